@@ -1,0 +1,84 @@
+"""Typed description of a procedural articulated object (the contract between objects/ and scene).
+
+Object frame O: origin at the centre of the carcass footprint (bottom face), +x_O out of the
+opening side (the "front"), +z_O up, +y_O = z_O × x_O (to the object's left when facing it).
+Joint value q = 0 is closed for every movable part; q grows as the part opens.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+
+PartKind = Literal["door", "drawer", "fixed"]
+JointKind = Literal["revolute", "prismatic"]
+HandleKind = Literal["bar_h", "bar_v", "knob", "none"]
+HingeSide = Literal["left", "right", "top", "bottom"]
+
+
+@dataclass(frozen=True)
+class ObjectSpec:
+    """Reproducible identity of a procedural shape: same spec, same object, always.
+
+    family: a name from `FAMILIES` (e.g. "drawer_chest").
+    seed: drives every random choice of the family's generator.
+    params: explicit overrides of sampled parameters (names per family; unknown names raise).
+    """
+
+    family: str
+    seed: int = 0
+    params: dict = field(default_factory=dict)
+
+    def __hash__(self) -> int:  # dict field: hash by value so specs can key caches
+        return hash((self.family, self.seed, tuple(sorted(self.params.items()))))
+
+
+@dataclass(frozen=True)
+class PartInfo:
+    """One link of the object. part_id 0 is the fixed carcass; movable parts are 1..n."""
+
+    part_id: int
+    link_name: str
+    kind: PartKind
+    joint_name: str | None = None
+    joint_kind: JointKind | None = None
+    axis_O: np.ndarray | None = None  # (3,) unit joint axis in O; +q opens the part
+    p_OAxis: np.ndarray | None = None  # (3,) a point on the joint axis, in O (revolute only matters)
+    lower: float = 0.0  # joint limits [rad] or [m]; lower is 0 (closed)
+    upper: float = 0.0
+    damping: float = 0.0  # viscous joint damping [N·s/m] or [N·m·s/rad]
+    friction: float = 0.0  # dry joint friction (force/torque cap of a velocity servo) [N] or [N·m]
+    hinge_side: HingeSide | None = None  # doors only
+    handle: HandleKind = "none"
+
+    @property
+    def movable(self) -> bool:
+        return self.kind != "fixed"
+
+
+@dataclass(frozen=True)
+class ObjectModel:
+    """A generated object: SDFormat text plus the labels the rest of the stack needs."""
+
+    spec: ObjectSpec
+    model_name: str  # SDF <model name=...>
+    base_link: str  # the carcass link, welded to the world at X_WO by the scene
+    sdf: str  # full SDFormat text for Parser.AddModelsFromString(sdf, "sdf")
+    parts: tuple[PartInfo, ...]  # part_id order; parts[0] is the carcass
+    size_O: np.ndarray  # (3,) outer extents of the closed object along x_O, y_O, z_O [m]
+    params: dict  # the resolved parameters (sampled + overrides) that produced it
+
+    @property
+    def movable_parts(self) -> tuple[PartInfo, ...]:
+        return tuple(p for p in self.parts if p.movable)
+
+    def part(self, *, link_name: str) -> PartInfo:
+        for p in self.parts:
+            if p.link_name == link_name:
+                return p
+        raise KeyError(
+            f"link_name={link_name!r} is not a part of {self.model_name}; "
+            f"valid names are {[p.link_name for p in self.parts]}"
+        )

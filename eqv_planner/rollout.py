@@ -1,0 +1,295 @@
+"""Execute one action in a Scene and label it: the one rollout path for collection, evaluation
+and scenario runs.
+
+Where2Act's success rule, on our gripper: the trial is valid (point on the object, start pose
+collision-free, no unexpected contact for strict pushes, finite simulation); it succeeds when the
+touched part's joint moved by more than `success_dq` (m or rad) or by `success_range_fraction`
+of its range, and, for directed primitives, the touched point moved with cosine >
+`direction_cos` to the stroke direction.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.systems.framework import EventStatus
+
+from eqv_planner.gripper import FINGER_JOINTS, FLIGHT_JOINTS
+from eqv_planner.primitives import (
+    DIRECTED,
+    STROKE_DIRECTION_G,
+    PrimitiveConfig,
+    check_primitive,
+    primitive_waypoints,
+)
+from eqv_planner.scene import ObjectState, Scene
+from eqv_planner.timing import time_polyline
+
+REASONS = (
+    "ok",
+    "point_not_on_object",
+    "start_pose_in_collision",
+    "unexpected_contact",
+    "non_finite_state",
+    "simulation_failed",
+)
+
+
+def check_rotation(R: np.ndarray, *, field_name: str) -> np.ndarray:
+    R = np.asarray(R, dtype=float)
+    if R.shape != (3, 3):
+        raise ValueError(f"{field_name} has shape {R.shape}; expected (3, 3)")
+    if not np.all(np.isfinite(R)):
+        raise ValueError(f"{field_name} has non-finite entries: {R.tolist()}")
+    err = np.abs(R.T @ R - np.eye(3)).max()
+    if err > 1e-6 or np.linalg.det(R) < 0:
+        raise ValueError(
+            f"{field_name} is not a rotation matrix (|RᵀR - I| = {err:.2e}, det = {np.linalg.det(R):.3f}); "
+            "expected orthonormal with det +1"
+        )
+    return R
+
+
+@dataclass(frozen=True)
+class Action:
+    """An interaction: point p_W on the object, tool orientation R_WG, primitive name."""
+
+    p_W: np.ndarray  # (3,) [m], world frame
+    R_WG: np.ndarray  # (3, 3) columns x_G, y_G, z_G in W; z_G points into the surface
+    primitive: str
+
+    def __post_init__(self) -> None:
+        p = np.asarray(self.p_W, dtype=float).reshape(-1)
+        if p.shape != (3,) or not np.all(np.isfinite(p)):
+            raise ValueError(f"action.p_W={np.asarray(self.p_W).tolist()}: expected 3 finite numbers [m]")
+        object.__setattr__(self, "p_W", p)
+        object.__setattr__(self, "R_WG", check_rotation(self.R_WG, field_name="action.R_WG"))
+        check_primitive(self.primitive)
+
+    @property
+    def stroke_direction_W(self) -> np.ndarray:
+        return self.R_WG @ STROKE_DIRECTION_G[self.primitive]
+
+
+@dataclass(frozen=True)
+class RolloutConfig:
+    primitive: PrimitiveConfig = field(default_factory=PrimitiveConfig)
+    on_surface_tolerance: float = 0.01  # [m] a point farther from every part is not on the object
+    far_distance: float = 0.25  # [m] a point this far away is a caller's bug (wrong frame?): raise
+    success_dq: float = 0.01  # [m] or [rad]
+    success_range_fraction: float = 0.5
+    direction_cos: float = 0.5
+    strict_push: bool = True  # pushes: palm contact or finger contact with another part invalidates
+
+
+@dataclass
+class ContactSummary:
+    """Gripper-object contact seen during the simulated part of the trial."""
+
+    pairs: list[tuple[str, str]]  # (gripper body, object link), each once
+    first_contact_time: float | None  # [s]
+    target_contact: bool  # a finger touched the target part
+    unexpected: list[str]  # why the contact broke the strict-push rule, if it did
+    max_normal_force: float  # [N]
+
+
+@dataclass
+class Outcome:
+    """The label of one trial. Invalid trials are kept (with their reason), never dropped."""
+
+    valid: bool
+    reason: str  # one of REASONS
+    success: bool
+    primitive: str
+    target_part_id: int | None  # None when the point is not on the object
+    target_link: str | None
+    target_joint: str | None  # None for the carcass
+    target_kind: str | None  # door / drawer / fixed
+    distance_to_surface: float  # [m] from p_W to the nearest object geometry
+    dq: float  # change of the target joint [m] or [rad]; 0 for the carcass
+    dq_all: dict[str, float]
+    motion_cos: float | None  # cosine(touched point motion, stroke direction); None if undefined
+    point_displacement_W: list[float]  # [m]
+    contacts: ContactSummary | None
+    sim_time: float  # [s] simulated
+    wall_time: float  # [s]
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+class _ContactMonitor:
+    """Called after every simulator step; records gripper-object contact pairs."""
+
+    def __init__(self, scene: Scene, target_body: int | None, strict: bool) -> None:
+        self.scene, self.target_body, self.strict = scene, target_body, strict
+        self.pairs: set[tuple[int, int]] = set()
+        self.first_time: float | None = None
+        self.max_force = 0.0
+        self.port = scene.plant.get_contact_results_output_port()
+
+    def __call__(self, root_context):
+        results = self.port.Eval(self.scene.plant_context)
+        gripper, parts = self.scene.gripper_bodies, self.scene.part_by_body
+        for i in range(results.num_point_pair_contacts()):
+            info = results.point_pair_contact_info(i)
+            a, b = int(info.bodyA_index()), int(info.bodyB_index())
+            if a in parts and b in gripper:
+                a, b = b, a
+            if a in gripper and b in parts:
+                self.pairs.add((a, b))
+                if self.first_time is None:
+                    self.first_time = root_context.get_time()
+                self.max_force = max(self.max_force, float(np.linalg.norm(info.contact_force())))
+        return EventStatus.Succeeded()
+
+    def summary(self) -> ContactSummary:
+        sc = self.scene
+        names = sorted(
+            (sc.gripper_bodies[g], sc.object_model.parts[sc.part_by_body[o]].link_name) for g, o in self.pairs
+        )
+        unexpected = []
+        for g, o in self.pairs:
+            gname = sc.gripper_bodies[g]
+            oname = sc.object_model.parts[sc.part_by_body[o]].link_name
+            if gname == "hand":
+                unexpected.append(f"palm touched {oname}")
+            elif o != self.target_body:
+                unexpected.append(f"{gname} touched non-target {oname}")
+        target = any(o == self.target_body and sc.gripper_bodies[g] != "hand" for g, o in self.pairs)
+        return ContactSummary(
+            pairs=names,
+            first_contact_time=self.first_time,
+            target_contact=target,
+            unexpected=sorted(unexpected),
+            max_normal_force=self.max_force,
+        )
+
+
+def _nearest_part(scene: Scene, p_W: np.ndarray) -> tuple[float, int | None]:
+    """Distance from p_W to the nearest object geometry and that geometry's body index."""
+    query = scene.scene_graph.get_query_output_port().Eval(scene.sg_context)
+    inspector = query.inspector()
+    best, body = np.inf, None
+    for d in query.ComputeSignedDistanceToPoint(p_W, threshold=np.inf):
+        b = scene.plant.GetBodyFromFrameId(inspector.GetFrameId(d.id_G))
+        if b is None or int(b.index()) not in scene.part_by_body:
+            continue
+        if abs(d.distance) < best:
+            best, body = abs(d.distance), int(b.index())
+    return best, body
+
+
+def _start_pose_collides(scene: Scene) -> bool:
+    query = scene.scene_graph.get_query_output_port().Eval(scene.sg_context)
+    inspector = query.inspector()
+    for pair in query.ComputePointPairPenetration():
+        bodies = {
+            int(scene.plant.GetBodyFromFrameId(inspector.GetFrameId(g)).index()) for g in (pair.id_A, pair.id_B)
+        }
+        if bodies & set(scene.gripper_bodies) and bodies & set(scene.part_by_body):
+            return True
+    return False
+
+
+def execute(
+    *,
+    scene: Scene,
+    action: Action,
+    state: ObjectState | None = None,
+    config: RolloutConfig | None = None,
+) -> Outcome:
+    """Reset the scene to `state`, run `action`, label the result."""
+    t_wall = time.perf_counter()
+    config = config or RolloutConfig()
+    state = state or ObjectState()
+    # The flight frame F: origin at p, axes of R_WG, so the primitive is axis-aligned in F.
+    X_WF = RigidTransform(RotationMatrix(action.R_WG), action.p_W)
+    waypoints = primitive_waypoints(primitive=action.primitive, config=config.primitive)
+    scene.reset(state=state, X_WF=X_WF, q_gripper=waypoints.start)
+    part_of = scene.part_by_body
+    parts = scene.object_model.parts
+
+    distance, body = _nearest_part(scene, action.p_W)
+    if distance > config.far_distance:
+        raise ValueError(
+            f"action.p_W={action.p_W.tolist()} is {distance:.3f} m from the object "
+            f"(more than far_distance={config.far_distance} m); is the point in the world frame?"
+        )
+    q_before = scene.object_q()
+
+    def outcome(*, valid, reason, success=False, dq=0.0, dq_all=None, cos=None, disp=None, contacts=None,
+                sim_time=0.0) -> Outcome:
+        part = parts[part_of[body]] if (body is not None and reason != "point_not_on_object") else None
+        return Outcome(
+            valid=valid,
+            reason=reason,
+            success=success,
+            primitive=action.primitive,
+            target_part_id=part.part_id if part else None,
+            target_link=part.link_name if part else None,
+            target_joint=part.joint_name if part else None,
+            target_kind=part.kind if part else None,
+            distance_to_surface=float(distance),
+            dq=float(dq),
+            dq_all=dq_all or {k: 0.0 for k in q_before},
+            motion_cos=cos,
+            point_displacement_W=list(map(float, disp)) if disp is not None else [0.0, 0.0, 0.0],
+            contacts=contacts,
+            sim_time=sim_time,
+            wall_time=time.perf_counter() - t_wall,
+        )
+
+    if distance > config.on_surface_tolerance:
+        return outcome(valid=False, reason="point_not_on_object")
+    if _start_pose_collides(scene):
+        return outcome(valid=False, reason="start_pose_in_collision")
+
+    target = parts[part_of[body]]
+    X_WP0 = scene.X_WB(target.link_name)
+    p_P = X_WP0.inverse() @ action.p_W
+
+    path = time_polyline(waypoints=waypoints.q, limits=config.primitive.limits)
+    dt = scene.physics.time_step
+    scene.set_gripper_trajectory(path.to_piecewise_polynomial(dt=dt, row_order=scene.gripper_row_order))
+
+    monitor = _ContactMonitor(scene, int(scene.plant.GetBodyByName(target.link_name, scene.object_instance).index()),
+                              config.strict_push)
+    sim = scene.simulator
+    sim.set_monitor(monitor)
+    t_end = path.duration + config.primitive.settle_time
+    try:
+        sim.Initialize()
+        sim.AdvanceTo(t_end)
+    except RuntimeError as err:  # solver failure: a label, not a crash
+        sim.clear_monitor()
+        return outcome(valid=False, reason="simulation_failed", contacts=None, sim_time=sim.get_context().get_time())
+    sim.clear_monitor()
+
+    x = scene.plant.GetPositionsAndVelocities(scene.plant_context)
+    contacts = monitor.summary()
+    if not np.all(np.isfinite(x)):
+        return outcome(valid=False, reason="non_finite_state", contacts=contacts, sim_time=t_end)
+
+    q_after = scene.object_q()
+    dq_all = {k: q_after[k] - q_before[k] for k in q_before}
+    p_W_after = scene.X_WB(target.link_name) @ p_P
+    disp = p_W_after - action.p_W
+    norm = float(np.linalg.norm(disp))
+    cos = float(disp @ action.stroke_direction_W / norm) if norm > 1e-6 else None
+
+    strict_violation = config.strict_push and action.primitive.startswith("pushing") and contacts.unexpected
+    if strict_violation:
+        return outcome(valid=False, reason="unexpected_contact", dq_all=dq_all, cos=cos, disp=disp,
+                       contacts=contacts, sim_time=t_end)
+    dq = dq_all.get(target.joint_name, 0.0) if target.movable else 0.0
+    moved = False
+    if target.movable:
+        joint_range = target.upper - target.lower
+        moved = abs(dq) > config.success_dq or (joint_range > 0 and abs(dq) / joint_range > config.success_range_fraction)
+    directed_ok = action.primitive not in DIRECTED or (cos is not None and cos > config.direction_cos)
+    return outcome(valid=True, reason="ok", success=bool(moved and directed_ok), dq=dq, dq_all=dq_all, cos=cos,
+                   disp=disp, contacts=contacts, sim_time=t_end)

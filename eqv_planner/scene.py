@@ -1,0 +1,173 @@
+"""The Drake diagram of one object and the flying gripper, built once and reset per trial.
+
+Per-trial state lives in the Context, not the diagram: the object pose X_WO is the parameter of
+the FixedOffsetFrame the carcass is welded to, the gripper's flight base F is another frame
+parameter, joint damping is a Context parameter. So one Scene serves any number of trials
+(poses, joint states, actions) without rebuilding (a rebuild costs 15–20 ms, a trial ~40 ms).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.math import RigidTransform
+from pydrake.multibody.parsing import Parser
+from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
+from pydrake.multibody.tree import FixedOffsetFrame
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import ConstantVectorSource, TrajectorySource
+from pydrake.trajectories import PiecewisePolynomial
+
+from eqv_planner.gripper import FINGER_JOINTS, FLIGHT_JOINTS, GripperHandles, add_gripper, finalize_gripper
+from eqv_planner.objects.types import ObjectModel
+
+_CONTACT_MODELS = ("point", "hydroelastic_with_fallback")
+_APPROXIMATIONS = ("lagged", "sap", "similar")
+
+
+@dataclass(frozen=True)
+class PhysicsConfig:
+    """Simulation settings. Defaults are the data-collection settings (see drake-notes.md)."""
+
+    time_step: float = 0.005  # [s] discrete plant step; validation uses 0.001
+    contact_model: str = "point"  # point contact: boxes only, ~2x faster than hydroelastic
+    discrete_contact_approximation: str = "lagged"  # tamsi ignores PD actuators; never use it
+
+    def __post_init__(self) -> None:
+        if not (np.isfinite(self.time_step) and 1e-4 <= self.time_step <= 0.02):
+            raise ValueError(f"physics.time_step={self.time_step!r}: must be in [1e-4, 0.02] s")
+        if self.contact_model not in _CONTACT_MODELS:
+            raise ValueError(f"physics.contact_model={self.contact_model!r}: allowed {list(_CONTACT_MODELS)}")
+        if self.discrete_contact_approximation not in _APPROXIMATIONS:
+            raise ValueError(
+                f"physics.discrete_contact_approximation={self.discrete_contact_approximation!r}: "
+                f"allowed {list(_APPROXIMATIONS)}"
+            )
+
+
+@dataclass(frozen=True)
+class ObjectState:
+    """Where the object is and how it is articulated at the start of a trial."""
+
+    X_WO: RigidTransform = field(default_factory=RigidTransform)
+    q: dict = field(default_factory=dict)  # joint name -> value; missing joints are closed (0)
+
+
+class Scene:
+    """Plant + SceneGraph + gripper trajectory source + a reusable Simulator.
+
+    Build with `Scene(object_model=..., physics=...)`; `rollout.execute` drives it.
+    """
+
+    def __init__(self, *, object_model: ObjectModel, physics: PhysicsConfig | None = None) -> None:
+        self.object_model = object_model
+        self.physics = physics or PhysicsConfig()
+        builder = DiagramBuilder()
+        self.plant, self.scene_graph = AddMultibodyPlant(
+            MultibodyPlantConfig(
+                time_step=self.physics.time_step,
+                contact_model=self.physics.contact_model,
+                discrete_contact_approximation=self.physics.discrete_contact_approximation,
+            ),
+            builder,
+        )
+        plant = self.plant
+        (self.object_instance,) = Parser(plant).AddModelsFromString(object_model.sdf, "sdf")
+        self.frame_O = plant.AddFrame(FixedOffsetFrame("object_pose", plant.world_frame(), RigidTransform()))
+        plant.WeldFrames(self.frame_O, plant.GetFrameByName(object_model.base_link, self.object_instance))
+        plant.set_gravity_enabled(self.object_instance, False)  # physics stays SE(3) equivariant
+        gripper = add_gripper(plant=plant)
+        plant.Finalize()
+        self.gripper: GripperHandles = finalize_gripper(plant=plant, handles=gripper)
+
+        n = self.gripper.num_actuated
+        self._traj_source = builder.AddSystem(
+            TrajectorySource(PiecewisePolynomial(np.zeros((n, 1))), output_derivative_order=1)
+        )
+        builder.Connect(
+            self._traj_source.get_output_port(), plant.get_desired_state_input_port(self.gripper.instance)
+        )
+        # Object joints with dry friction are velocity servos (p=0) toward v=0: desired state 0.
+        n_obj = len(plant.GetJointActuatorIndices(self.object_instance))
+        if n_obj:
+            zero = builder.AddSystem(ConstantVectorSource(np.zeros(2 * n_obj)))
+            builder.Connect(zero.get_output_port(), plant.get_desired_state_input_port(self.object_instance))
+        self.diagram = builder.Build()
+        self.simulator = Simulator(self.diagram)
+        self.context = self.simulator.get_mutable_context()
+        self.plant_context = plant.GetMyMutableContextFromRoot(self.context)
+        self.sg_context = self.scene_graph.GetMyContextFromRoot(self.context)
+
+        self.part_by_body: dict[int, int] = {}  # body index -> part_id
+        for part in object_model.parts:
+            body = plant.GetBodyByName(part.link_name, self.object_instance)
+            self.part_by_body[int(body.index())] = part.part_id
+        self.gripper_bodies = {
+            int(plant.GetBodyByName(name, self.gripper.instance).index()): name for name in self.gripper.body_names
+        }
+        self.joints = {
+            p.joint_name: plant.GetJointByName(p.joint_name, self.object_instance)
+            for p in object_model.movable_parts
+        }
+        self._X_WF = RigidTransform()
+        # Desired-state row r drives joint (FLIGHT_JOINTS + FINGER_JOINTS)[gripper_row_order[r]].
+        names = FLIGHT_JOINTS + FINGER_JOINTS
+        by_row = {row: names.index(name) for name, row in self.gripper.desired_index.items()}
+        self.gripper_row_order = np.array([by_row[r] for r in range(len(names))])
+        self._gripper_q_index = np.array(
+            [plant.GetJointByName(n, self.gripper.instance).position_start() for n in names]
+        )
+
+    # ----- per-trial state -------------------------------------------------------------------
+    @property
+    def X_WF(self) -> RigidTransform:
+        return self._X_WF
+
+    def reset(self, *, state: ObjectState, X_WF: RigidTransform, q_gripper: np.ndarray) -> None:
+        """Time 0, object at state.X_WO with joints state.q at rest, gripper at rest at q_gripper.
+
+        q_gripper: (8,) [flight x y z rx ry rz, finger_left, finger_right] in joint-name order.
+        """
+        ctx = self.plant_context
+        self.context.SetTime(0.0)
+        self.frame_O.SetPoseInParentFrame(ctx, state.X_WO)
+        self.gripper.frame_F.SetPoseInParentFrame(ctx, X_WF)
+        self._X_WF = X_WF
+        q = np.zeros(self.plant.num_positions())
+        for name, value in state.q.items():
+            if name not in self.joints:
+                raise ValueError(
+                    f"initial joint {name!r} is not a joint of {self.object_model.model_name}; "
+                    f"valid names are {sorted(self.joints)}"
+                )
+            joint = self.joints[name]
+            lo, hi = joint.position_lower_limits()[0], joint.position_upper_limits()[0]
+            if not (np.isfinite(value) and lo - 1e-9 <= value <= hi + 1e-9):
+                raise ValueError(f"initial joint {name}={value!r} outside its limits [{lo}, {hi}]")
+            q[joint.position_start()] = value
+        q[self._gripper_q_index] = q_gripper
+        self.plant.SetPositions(ctx, q)
+        self.plant.SetVelocities(ctx, np.zeros(self.plant.num_velocities()))
+
+    def set_gripper_positions(self, *, q_gripper: np.ndarray) -> None:
+        """Place the gripper kinematically (at rest); q_gripper (8,) in joint-name order."""
+        q = self.plant.GetPositions(self.plant_context)
+        q[self._gripper_q_index] = q_gripper
+        self.plant.SetPositions(self.plant_context, q)
+
+    def set_gripper_trajectory(self, traj: PiecewisePolynomial) -> None:
+        """traj: rows in desired-state (actuator) order, see GripperHandles.desired_index."""
+        self._traj_source.UpdateTrajectory(traj)
+
+    def object_q(self) -> dict[str, float]:
+        return {name: float(j.GetOnePosition(self.plant_context)) for name, j in self.joints.items()}
+
+    def X_WB(self, link_name: str) -> RigidTransform:
+        body = self.plant.GetBodyByName(link_name, self.object_instance)
+        return self.plant.EvalBodyPoseInWorld(self.plant_context, body)
+
+    def X_WG(self) -> RigidTransform:
+        body = self.plant.GetBodyByName("hand", self.gripper.instance)
+        return self.plant.EvalBodyPoseInWorld(self.plant_context, body)
