@@ -8,7 +8,6 @@ frame sits ~0.10 m behind them; their start offset 0.15 and contact offset 0.10 
 are our start offset 0.05 and contact offset 0 (fingertips).
 """
 
-from __future__ import annotations
 
 from dataclasses import dataclass, field
 
@@ -49,7 +48,7 @@ def _default_limits() -> MotionLimits:
     )
 
 
-@dataclass(frozen=True)
+@dataclass
 class PrimitiveConfig:
     """Distances [m] and timing of the primitives (Where2Act's distances as defaults)."""
 

@@ -8,7 +8,6 @@ of its range, and, for directed primitives, the touched point moved with cosine 
 `direction_cos` to the stroke direction.
 """
 
-from __future__ import annotations
 
 import time
 from dataclasses import asdict, dataclass, field
@@ -74,7 +73,7 @@ class Action:
         return self.R_WG @ STROKE_DIRECTION_G[self.primitive]
 
 
-@dataclass(frozen=True)
+@dataclass
 class RolloutConfig:
     primitive: PrimitiveConfig = field(default_factory=PrimitiveConfig)
     on_surface_tolerance: float = 0.01  # [m] a point farther from every part is not on the object
@@ -83,6 +82,35 @@ class RolloutConfig:
     success_range_fraction: float = 0.5
     direction_cos: float = 0.5
     strict_push: bool = True  # pushes: palm contact or finger contact with another part invalidates
+    # Label only once the object is at rest (Where2Act waits 2000 steps): after the primitive's
+    # settle time, simulate on in 50 ms chunks while any object joint moves faster than this...
+    # Contacts are read every this many seconds of simulation (rounded to whole steps, at least
+    # every step): reading them costs ~45 µs a step in Python, a quarter of a trial at every step.
+    contact_check_period: float = 0.01  # [s]
+    rest_speed: float = 1e-3  # [m/s] or [rad/s]
+    max_extra_settle: float = 1.0  # [s] ...but no longer than this
+
+    def __post_init__(self) -> None:
+        positive = (
+            "on_surface_tolerance",
+            "far_distance",
+            "success_dq",
+            "success_range_fraction",
+            "rest_speed",
+            "contact_check_period",
+        )
+        for name in positive:
+            value = getattr(self, name)
+            if not (np.isfinite(value) and value > 0):
+                raise ValueError(f"rollout.{name}={value!r}: must be finite and > 0")
+        if self.far_distance <= self.on_surface_tolerance:
+            raise ValueError(
+                f"rollout.far_distance={self.far_distance!r} must exceed on_surface_tolerance={self.on_surface_tolerance!r}"
+            )
+        if not (np.isfinite(self.max_extra_settle) and 0.0 <= self.max_extra_settle <= 10.0):
+            raise ValueError(f"rollout.max_extra_settle={self.max_extra_settle!r}: must be in [0, 10] s")
+        if not (-1.0 <= self.direction_cos < 1.0):
+            raise ValueError(f"rollout.direction_cos={self.direction_cos!r}: must be in [-1, 1)")
 
 
 @dataclass
@@ -124,14 +152,17 @@ class Outcome:
 class _ContactMonitor:
     """Called after every simulator step; records gripper-object contact pairs."""
 
-    def __init__(self, scene: Scene, target_body: int | None, strict: bool) -> None:
-        self.scene, self.target_body, self.strict = scene, target_body, strict
+    def __init__(self, scene: Scene, target_body: int | None, every: int) -> None:
+        self.scene, self.target_body, self.every, self.calls = scene, target_body, every, 0
         self.pairs: set[tuple[int, int]] = set()
         self.first_time: float | None = None
         self.max_force = 0.0
         self.port = scene.plant.get_contact_results_output_port()
 
     def __call__(self, root_context):
+        self.calls += 1
+        if self.calls % self.every:
+            return EventStatus.Succeeded()
         results = self.port.Eval(self.scene.plant_context)
         gripper, parts = self.scene.gripper_bodies, self.scene.part_by_body
         for i in range(results.num_point_pair_contacts()):
@@ -256,15 +287,20 @@ def execute(
     dt = scene.physics.time_step
     scene.set_gripper_trajectory(path.to_piecewise_polynomial(dt=dt, row_order=scene.gripper_row_order))
 
-    monitor = _ContactMonitor(scene, int(scene.plant.GetBodyByName(target.link_name, scene.object_instance).index()),
-                              config.strict_push)
+    target_body = int(scene.plant.GetBodyByName(target.link_name, scene.object_instance).index())
+    every = max(1, int(round(config.contact_check_period / dt)))
+    monitor = _ContactMonitor(scene, target_body, every)
     sim = scene.simulator
     sim.set_monitor(monitor)
     t_end = path.duration + config.primitive.settle_time
     try:
         sim.Initialize()
         sim.AdvanceTo(t_end)
-    except RuntimeError as err:  # solver failure: a label, not a crash
+        t_limit = t_end + config.max_extra_settle
+        while t_end < t_limit - 1e-9 and scene.object_speed() > config.rest_speed:
+            t_end = min(t_end + 0.05, t_limit)
+            sim.AdvanceTo(t_end)
+    except RuntimeError:  # solver failure: a label, not a crash
         sim.clear_monitor()
         return outcome(valid=False, reason="simulation_failed", contacts=None, sim_time=sim.get_context().get_time())
     sim.clear_monitor()

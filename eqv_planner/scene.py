@@ -6,7 +6,6 @@ parameter, joint damping is a Context parameter. So one Scene serves any number 
 (poses, joint states, actions) without rebuilding (a rebuild costs 15–20 ms, a trial ~40 ms).
 """
 
-from __future__ import annotations
 
 from dataclasses import dataclass, field
 
@@ -27,7 +26,7 @@ _CONTACT_MODELS = ("point", "hydroelastic_with_fallback")
 _APPROXIMATIONS = ("lagged", "sap", "similar")
 
 
-@dataclass(frozen=True)
+@dataclass
 class PhysicsConfig:
     """Simulation settings. Defaults are the data-collection settings (see drake-notes.md)."""
 
@@ -163,6 +162,11 @@ class Scene:
 
     def object_q(self) -> dict[str, float]:
         return {name: float(j.GetOnePosition(self.plant_context)) for name, j in self.joints.items()}
+
+    def object_speed(self) -> float:
+        """Largest |v| over the object's joints [m/s] or [rad/s]."""
+        v = self.plant.GetVelocities(self.plant_context, self.object_instance)
+        return float(np.abs(v).max()) if v.size else 0.0
 
     def X_WB(self, link_name: str) -> RigidTransform:
         body = self.plant.GetBodyByName(link_name, self.object_instance)

@@ -7,7 +7,6 @@ drake-notes.md); for the gripper's re-based flight joints a straight joint-space
 straight tool-frame line.
 """
 
-from __future__ import annotations
 
 from dataclasses import dataclass
 
@@ -16,7 +15,7 @@ import ruckig
 from pydrake.trajectories import PiecewisePolynomial
 
 
-@dataclass(frozen=True)
+@dataclass
 class MotionLimits:
     """Per-joint limits, each an array of the joint count (or a scalar for all joints).
 
@@ -32,7 +31,7 @@ class MotionLimits:
             value = np.atleast_1d(np.asarray(getattr(self, name), dtype=float))
             if not (np.all(np.isfinite(value)) and np.all(value > 0)):
                 raise ValueError(f"limits.{name}={value.tolist()}: every entry must be finite and > 0")
-            object.__setattr__(self, name, value)
+            setattr(self, name, value)
 
     def for_dofs(self, dofs: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         out = []

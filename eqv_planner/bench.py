@@ -1,0 +1,109 @@
+"""`eqv-planner bench ...`: one JSON object per line with bench, metric, value, unit, parameters."""
+
+import json
+import time
+
+import numpy as np
+from pydrake.math import RigidTransform, RotationMatrix
+
+from eqv_planner.objects import ObjectSpec, build_object, sample_initial_q
+from eqv_planner.part_geometry import body_pose, part_target, sample_front_points
+from eqv_planner.pipeline import rotation_from_approach
+from eqv_planner.rollout import Action, RolloutConfig, execute
+from eqv_planner.sampling import random_primitive, random_rotation, where2act_rotation
+from eqv_planner.scene import ObjectState, PhysicsConfig, Scene
+
+# The anchors' object: a box cabinet with one drawer with a bar handle.
+BENCH_OBJECT = ObjectSpec(family="drawer_chest", seed=0, params={"rows": 1, "cols": 1, "handle": "bar_h"})
+
+
+def emit(**fields) -> None:
+    print(json.dumps(fields), flush=True)
+
+
+def random_trials(*, scene: Scene, n: int, seed: int) -> list[tuple[ObjectState, Action]]:
+    """n (state, action) pairs: random SO(3) pose, Where2Act joint state, a point on a movable
+    part's front (its handle protrudes from it, so some approaches land on the handle),
+    Where2Act orientation, random primitive."""
+    rng = np.random.default_rng(seed)
+    model = scene.object_model
+    trials = []
+    for _ in range(n):
+        X_WO = RigidTransform(RotationMatrix(random_rotation(rng)), rng.uniform(-1, 1, 3))
+        state = ObjectState(X_WO=X_WO, q=sample_initial_q(model=model, rng=rng))
+        part = model.movable_parts[int(rng.integers(len(model.movable_parts)))]
+        p_B, n_B = sample_front_points(scene=scene, link_name=part.link_name, n=1, rng=rng)
+        X_WB = body_pose(scene=scene, state=state, link_name=part.link_name)
+        n_W = X_WB.rotation().multiply(n_B)
+        action = Action(p_W=X_WB @ p_B[0], R_WG=where2act_rotation(n_W=n_W, rng=rng), primitive=random_primitive(rng))
+        trials.append((state, action))
+    return trials
+
+
+def pull_handle_trials(*, scene: Scene, n: int, seed: int) -> list[tuple[ObjectState, Action]]:
+    """The anchors' protocol: pull the drawer's handle (approach jittered by up to ~15°), the
+    object in a random SO(3) pose and a random Where2Act joint state."""
+    rng = np.random.default_rng(seed)
+    model = scene.object_model
+    part = model.movable_parts[0]
+    target = part_target(scene=scene, link_name=part.link_name, at="handle")
+    trials = []
+    for _ in range(n):
+        X_WO = RigidTransform(RotationMatrix(random_rotation(rng)), rng.uniform(-1, 1, 3))
+        state = ObjectState(X_WO=X_WO, q=sample_initial_q(model=model, rng=rng))
+        X_WB = body_pose(scene=scene, state=state, link_name=part.link_name)
+        approach = np.array([-1.0, 0.0, 0.0]) + rng.normal(scale=0.15, size=3)
+        R_OG = rotation_from_approach(approach=approach, closing=target.closing_O)
+        R_WG = X_WB.rotation().matrix() @ target.X_OB_closed.rotation().matrix().T @ R_OG
+        trials.append((state, Action(p_W=X_WB @ target.p_B, R_WG=R_WG, primitive="pulling")))
+    return trials
+
+
+WORKLOADS = {"random_where2act": random_trials, "pull_handle": pull_handle_trials}
+
+
+def bench_rollout(*, trials: int, seed: int) -> list[dict]:
+    lines = []
+    for workload in WORKLOADS:
+        lines += _bench_workload(workload=workload, trials=trials, seed=seed)
+    return lines
+
+
+def _bench_workload(*, workload: str, trials: int, seed: int) -> list[dict]:
+    model = build_object(spec=BENCH_OBJECT)
+    configs = {"default": PhysicsConfig(), "fine": PhysicsConfig(time_step=0.001)}
+    labels, lines = {}, []
+    for name, physics in configs.items():
+        t0 = time.perf_counter()
+        scene = Scene(object_model=model, physics=physics)
+        build_s = time.perf_counter() - t0
+        work = WORKLOADS[workload](scene=scene, n=trials, seed=seed)
+        execute(scene=scene, action=work[0][1], state=work[0][0])  # warm-up (first-call costs)
+        t0 = time.perf_counter()
+        outcomes = [execute(scene=scene, action=a, state=s, config=RolloutConfig()) for s, a in work]
+        wall = time.perf_counter() - t0
+        simulated = [o for o in outcomes if o.sim_time > 0]
+        sim_wall = sum(o.wall_time for o in simulated)
+        labels[name] = [(o.valid, o.success) for o in outcomes]
+        common = dict(bench="rollout", workload=workload, config=name, time_step=physics.time_step,
+                      contact_model=physics.contact_model, trials=trials, seed=seed)
+        # Headline: trials that were simulated (early-invalid ones cost < 1 ms and would flatter it).
+        lines.append(dict(metric="trials_per_s_per_core", value=round(len(simulated) / max(sim_wall, 1e-9), 2),
+                          unit="1/s", simulated=len(simulated), **common))
+        lines.append(dict(metric="all_labelled_trials_per_s_per_core", value=round(len(outcomes) / wall, 2),
+                          unit="1/s", note="early-invalid trials included", **common))
+        lines.append(dict(metric="successes", value=sum(o.success for o in outcomes), unit="trials", **common))
+        lines.append(dict(metric="scene_build_time", value=round(build_s * 1e3, 1), unit="ms", **common))
+    agree = np.mean([a == b for a, b in zip(labels["default"], labels["fine"])])
+    lines.append(dict(bench="rollout", workload=workload, metric="label_agreement_default_vs_fine",
+                      value=round(float(agree), 3), unit="fraction", trials=trials, seed=seed))
+    return lines
+
+
+def main(args) -> int:
+    if args.bench == "rollout":
+        if args.trials < 2:
+            raise ValueError(f"--trials={args.trials}: must be >= 2")
+        for line in bench_rollout(trials=args.trials, seed=args.seed):
+            emit(**line)
+    return 0

@@ -1,0 +1,67 @@
+"""`eqv-planner` command line. Defaults come from the library's dataclasses, so they cannot drift."""
+
+import argparse
+import sys
+
+from eqv_planner.jsonio import write_json_atomic
+
+
+def _cmd_run(args) -> int:
+    from eqv_planner.pipeline import run
+    from eqv_planner.scenario import load_scenario, scenario_names
+
+    names = [args.scenario] if args.scenario else scenario_names(filename=args.scenario_file)
+    loaded = [load_scenario(filename=args.scenario_file, name=n) for n in names]  # check all first
+    results = []
+    for name, scenario in loaded:
+        result = run(scenario=scenario, name=name)
+        print(result.summary(), flush=True)
+        results.append(result.to_dict())
+    if args.out:
+        if len(results) == 1:
+            data = results[0]
+        else:
+            ok = all(r["success"] for r in results)
+            data = {"success": ok, "status": "success" if ok else "failure", "runs": results}
+        write_json_atomic(args.out, data)
+        print(f"wrote {args.out}")
+    return 0
+
+
+def _cmd_bench(args) -> int:
+    from eqv_planner import bench
+
+    return bench.main(args)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="eqv-planner", description=__doc__)
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    p = sub.add_parser("run", help="run the scenario(s) of a YAML file")
+    p.add_argument("scenario_file", help="scenario YAML file")
+    p.add_argument("--scenario", help="name of one scenario in the file (default: all of them)")
+    p.add_argument("--out", help="write the JSON result here")
+    p.set_defaults(func=_cmd_run)
+
+    p = sub.add_parser("bench", help="benchmarks; one JSON object per line")
+    bench_sub = p.add_subparsers(dest="bench", required=True)
+    b = bench_sub.add_parser("rollout", help="labelled trials per second per core, default vs fine physics")
+    b.add_argument("--trials", type=int, default=60, help="trials per configuration")
+    b.add_argument("--seed", type=int, default=0)
+    b.set_defaults(func=_cmd_bench)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except (ValueError, KeyError, FileNotFoundError) as err:  # bad input: a message, not a traceback
+        msg = err.args[0] if isinstance(err, KeyError) and err.args else err
+        print(f"eqv-planner: error: {msg}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

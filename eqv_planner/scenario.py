@@ -1,0 +1,191 @@
+"""Scenario files: a typed schema loaded with Drake's yaml_load_typed (unknown keys are errors).
+
+A file maps scenario names to scenarios; keys starting with "_" hold YAML anchors only (shared
+parts, as in Drake's hardware_sim) and are not scenarios. Loading checks every value and raises
+`ScenarioError` naming the file, the scenario, the field, the value and what is allowed.
+"""
+
+
+import dataclasses
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Dict, List, Optional, Union
+
+import numpy as np
+import yaml
+from pydrake.common.schema import Transform
+from pydrake.common.yaml import yaml_load_typed
+
+from eqv_planner.primitives import PRIMITIVES
+from eqv_planner.rollout import RolloutConfig
+from eqv_planner.scene import PhysicsConfig
+from eqv_planner.timing import MotionLimits
+
+
+class ScenarioError(ValueError):
+    """Bad scenario input; the message names file, scenario, field, value and what is allowed."""
+
+
+@dataclass
+class ObjectConfig:
+    # Procedural family name (eqv_planner.objects.FAMILIES).
+    family: str = "drawer_chest"
+    # Seed of the family's generator: (family, seed, params) is the object's identity.
+    seed: int = 0
+    # Overrides of sampled parameters, by the family's parameter names.
+    params: Dict[str, Union[float, str]] = field(default_factory=dict)
+
+
+@dataclass
+class InitialStateConfig:
+    # closed: every joint at 0; where2act: Where2Act's random rule (seeded by the scenario seed);
+    # q values below are applied on top of either.
+    mode: str = "closed"
+    # Joint name -> value [m] or [rad].
+    q: Dict[str, float] = field(default_factory=dict)
+
+
+@dataclass
+class ActionConfig:
+    # One of the six primitives.
+    primitive: str = "pulling"
+    # Frame of point / approach / closing: "object" (O) or "world" (W).
+    frame: str = "object"
+    # Interaction point [m] in `frame`. Leave empty to name a part instead.
+    point: List[float] = field(default_factory=list)
+    # Instead of a point: a part's link name (see the object's parts) and where on it.
+    part: str = ""
+    # With part: "handle" (the handle's grasp point; the panel centre if it has none) or "center"
+    # (centre of the part's front face).
+    at: str = "handle"
+    # Approach direction z_G in `frame` (into the surface); default: into the front of the object.
+    approach: List[float] = field(default_factory=lambda: [-1.0, 0.0, 0.0])
+    # Finger-closing axis y_G hint in `frame` (orthogonalised against approach). Empty: across
+    # the handle bar if there is one, else vertical.
+    closing: List[float] = field(default_factory=list)
+
+
+@dataclass
+class Scenario:
+    # What to interact with.
+    object: ObjectConfig = field(default_factory=ObjectConfig)
+    # Object pose X_WO. A !Uniform rotation or ranges are sampled with `seed`.
+    pose: Transform = field(default_factory=Transform)
+    # Initial joint state of the object.
+    initial_state: InitialStateConfig = field(default_factory=InitialStateConfig)
+    # Simulation settings.
+    physics: PhysicsConfig = field(default_factory=PhysicsConfig)
+    # Primitive distances and motion limits (rollout.primitive), success-rule thresholds and
+    # validity checks.
+    rollout: RolloutConfig = field(default_factory=RolloutConfig)
+    # The explicit action (until a learned policy chooses one).
+    action: ActionConfig = field(default_factory=ActionConfig)
+    # Seed for everything random in the scenario (pose sampling, initial state).
+    seed: int = 0
+
+
+class _TagTolerantLoader(yaml.SafeLoader):
+    """Reads the top-level keys only; Drake's tags (!Rpy, !Uniform, ...) are for yaml_load_typed."""
+
+
+def _untagged(loader, tag_suffix, node):
+    if isinstance(node, yaml.MappingNode):
+        return loader.construct_mapping(node)
+    if isinstance(node, yaml.SequenceNode):
+        return loader.construct_sequence(node)
+    return loader.construct_scalar(node)
+
+
+_TagTolerantLoader.add_multi_constructor("!", _untagged)
+
+
+def scenario_names(*, filename: str | Path) -> list[str]:
+    path = Path(filename)
+    if not path.is_file():
+        raise ScenarioError(f"scenario file {str(path)!r} does not exist")
+    try:
+        data = yaml.load(path.read_text(), Loader=_TagTolerantLoader)
+    except yaml.YAMLError as err:
+        raise ScenarioError(f"{path}: not valid YAML: {err}") from None
+    if not isinstance(data, dict) or not data:
+        raise ScenarioError(f"{path}: expected a map of scenario names to scenarios, got {type(data).__name__}")
+    return [k for k in data if not str(k).startswith("_")]
+
+
+def load_scenario(*, filename: str | Path, name: str | None = None) -> tuple[str, Scenario]:
+    """Load and check one scenario; `name` may be omitted when the file holds exactly one."""
+    names = scenario_names(filename=filename)
+    if name is None:
+        if len(names) != 1:
+            raise ScenarioError(f"{filename}: holds scenarios {names}; choose one with --scenario NAME")
+        name = names[0]
+    if name not in names:
+        raise ScenarioError(f"{filename}: no scenario {name!r}; valid names are {names}")
+    try:
+        scenario = yaml_load_typed(schema=Scenario, filename=str(filename), child_name=name)
+    except (RuntimeError, ValueError, TypeError) as err:
+        raise ScenarioError(f"{filename}: scenario {name!r}: {err}") from None
+    try:
+        return name, check_scenario(scenario)
+    except ValueError as err:
+        raise ScenarioError(f"{filename}: scenario {name!r}: {err}") from None
+
+
+def _vector3(value, *, field_name: str, allow_empty: bool = False) -> np.ndarray | None:
+    if allow_empty and len(value) == 0:
+        return None
+    v = np.asarray(value, dtype=float)
+    if v.shape != (3,) or not np.all(np.isfinite(v)):
+        raise ValueError(f"{field_name}={list(value)}: expected 3 finite numbers")
+    return v
+
+
+def check_scenario(scenario: Scenario) -> Scenario:
+    """Re-run every config's own checks (YAML loading sets fields without them) and check the rest."""
+    scenario.physics = dataclasses.replace(scenario.physics)
+    primitive = scenario.rollout.primitive
+    primitive = dataclasses.replace(primitive, limits=dataclasses.replace(primitive.limits))
+    scenario.rollout = dataclasses.replace(scenario.rollout, primitive=primitive)
+    a = scenario.action
+    if a.primitive not in PRIMITIVES:
+        raise ValueError(f"action.primitive={a.primitive!r}: allowed {list(PRIMITIVES)}")
+    if a.frame not in ("object", "world"):
+        raise ValueError(f"action.frame={a.frame!r}: allowed ['object', 'world']")
+    if bool(a.point) == bool(a.part):
+        raise ValueError(
+            f"action: give exactly one of point (got {list(a.point)}) or part (got {a.part!r})"
+        )
+    if a.point:
+        _vector3(a.point, field_name="action.point")
+    if a.part and a.at not in ("handle", "center"):
+        raise ValueError(f"action.at={a.at!r}: allowed ['handle', 'center']")
+    approach = _vector3(a.approach, field_name="action.approach")
+    if np.linalg.norm(approach) < 1e-9:
+        raise ValueError(f"action.approach={list(a.approach)}: must be non-zero")
+    closing = _vector3(a.closing, field_name="action.closing", allow_empty=True)
+    if closing is not None and np.linalg.norm(np.cross(approach, closing)) < 1e-6 * np.linalg.norm(closing):
+        raise ValueError(f"action.closing={list(a.closing)} is parallel to action.approach={list(a.approach)}")
+    if scenario.initial_state.mode not in ("closed", "where2act"):
+        raise ValueError(f"initial_state.mode={scenario.initial_state.mode!r}: allowed ['closed', 'where2act']")
+    if not isinstance(scenario.pose, Transform) or scenario.pose.base_frame not in (None, "", "world"):
+        raise ValueError(f"pose.base_frame={scenario.pose.base_frame!r}: only the world frame is supported")
+    return scenario
+
+
+def object_params(config: ObjectConfig) -> dict:
+    """YAML reads every number as float; integral values become ints (grid sizes, counts)."""
+    return {k: (int(v) if isinstance(v, float) and float(v).is_integer() else v) for k, v in config.params.items()}
+
+
+__all__ = [
+    "ActionConfig",
+    "InitialStateConfig",
+    "MotionLimits",
+    "ObjectConfig",
+    "Scenario",
+    "ScenarioError",
+    "check_scenario",
+    "load_scenario",
+    "object_params",
+    "scenario_names",
+]

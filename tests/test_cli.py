@@ -1,0 +1,115 @@
+"""The real CLI in a subprocess, as users run it."""
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from eqv_planner.scenario import scenario_names
+
+ROOT = Path(__file__).resolve().parent.parent
+SCENARIO_FILES = sorted((ROOT / "scenarios").glob("*.yaml"))
+
+
+def cli(*args, cwd=ROOT):
+    env = dict(os.environ, PYTHONUNBUFFERED="1")
+    return subprocess.run(
+        [sys.executable, "-m", "eqv_planner.cli", *map(str, args)], cwd=cwd, env=env, capture_output=True,
+        text=True, timeout=300,
+    )
+
+
+def test_the_examples_cover_every_task():
+    names = {p.stem for p in SCENARIO_FILES}
+    assert {"pull_drawer", "push_drawer", "pull_door", "push_door"} <= names
+    for path in SCENARIO_FILES:
+        assert {"z", "so3"} <= set(scenario_names(filename=path)), path
+
+
+@pytest.mark.parametrize("path", SCENARIO_FILES, ids=lambda p: p.stem)
+def test_every_scenario_file_runs_and_succeeds(path, tmp_path):
+    out = tmp_path / "result.json"
+    proc = cli("run", path, "--out", out)
+    assert proc.returncode == 0, proc.stderr
+    lines = [line for line in proc.stdout.splitlines() if ": SUCCESS" in line or ": FAILURE" in line]
+    assert len(lines) == len(scenario_names(filename=path)), proc.stdout
+    data = json.loads(out.read_text())
+    assert data["success"] is True and data["status"] == "success"
+    for run in data["runs"]:
+        assert run["success"] is True and run["status"] == "success"
+        o = run["outcome"]
+        assert o["valid"] and o["target_kind"] in ("door", "drawer")
+        assert abs(o["dq"]) > 0.01
+        expected_sign = 1 if run["action"]["primitive"] == "pulling" else -1
+        assert o["dq"] * expected_sign > 0
+        assert set(run["timings"]) >= {"build_object", "build_scene", "resolve_action", "execute", "total"}
+    # The SO(3) copy of a scenario moves the part exactly as the upright one does.
+    by_name = {r["scenario"]: r for r in data["runs"]}
+    assert abs(by_name["z"]["outcome"]["dq"] - by_name["so3"]["outcome"]["dq"]) < 2e-5
+
+
+def test_single_scenario_result_has_top_level_fields(tmp_path):
+    out = tmp_path / "r.json"
+    proc = cli("run", ROOT / "scenarios/pull_drawer.yaml", "--scenario", "so3", "--out", out)
+    assert proc.returncode == 0, proc.stderr
+    data = json.loads(out.read_text())
+    assert data["scenario"] == "so3" and data["success"] is True and data["status"] == "success"
+    assert data["outcome"]["target_joint"] == "drawer_1_joint"
+
+
+def test_failed_action_still_exits_zero(tmp_path):
+    path = tmp_path / "fail.yaml"
+    path.write_text(
+        "carcass:\n"
+        "  object: {family: drawer_chest, seed: 0, params: {rows: 1, cols: 1, handle: bar_h}}\n"
+        "  action: {primitive: pulling, part: base_link, at: center}\n"
+    )
+    out = tmp_path / "r.json"
+    proc = cli("run", path, "--out", out)
+    assert proc.returncode == 0, proc.stderr
+    data = json.loads(out.read_text())
+    assert data["success"] is False and data["status"] in ("failure", "start_pose_in_collision", "point_not_on_object")
+
+
+@pytest.mark.parametrize(
+    "text, message",
+    [
+        ("s:\n  objct: {}\n", "['objct'] were unknown"),
+        ("s:\n  action: {primitive: shove, part: drawer_1}\n", "action.primitive='shove'"),
+        ("s:\n  object: {family: sofa}\n  action: {part: drawer_1}\n", "sofa"),
+        ("s:\n  object: {family: drawer_chest, params: {rows: 99}}\n  action: {part: drawer_1}\n", "rows"),
+        ("s:\n  object: {family: drawer_chest, params: {rows: 1, cols: 1}}\n  action: {part: drawer_9}\n",
+         "drawer_9"),
+        ("s:\n  object: {family: drawer_chest, params: {rows: 1, cols: 1}}\n"
+         "  initial_state: {q: {drawer_1_joint: 5.0}}\n  action: {part: drawer_1}\n", "outside its limits"),
+    ],
+)
+def test_bad_input_exits_nonzero_with_a_message(tmp_path, text, message):
+    path = tmp_path / "bad.yaml"
+    path.write_text(text)
+    proc = cli("run", path)
+    assert proc.returncode == 2, (proc.stdout, proc.stderr)
+    assert message in proc.stderr and "Traceback" not in proc.stderr, proc.stderr
+
+
+def test_missing_file_and_unknown_scenario(tmp_path):
+    proc = cli("run", tmp_path / "nope.yaml")
+    assert proc.returncode == 2 and "does not exist" in proc.stderr
+    proc = cli("run", ROOT / "scenarios/pull_drawer.yaml", "--scenario", "nope")
+    assert proc.returncode == 2 and "valid names are ['z', 'so3']" in proc.stderr
+
+
+def test_bench_rollout_prints_json_lines():
+    proc = cli("bench", "rollout", "--trials", "3")
+    assert proc.returncode == 0, proc.stderr
+    rows = [json.loads(line) for line in proc.stdout.splitlines()]
+    for row in rows:
+        assert {"bench", "metric", "value", "unit"} <= set(row)
+    headline = [r for r in rows if r["metric"] == "trials_per_s_per_core"]
+    assert {(r["workload"], r["config"]) for r in headline} == {
+        (w, c) for w in ("random_where2act", "pull_handle") for c in ("default", "fine")
+    }
+    assert all(r["value"] > 0 for r in headline)
