@@ -26,6 +26,7 @@ from eqv_planner.primitives import (
 )
 from eqv_planner.scene import ObjectState, Scene
 from eqv_planner.timing import time_polyline
+from eqv_planner.validation import check_rotation
 
 REASONS = (
     "ok",
@@ -35,21 +36,6 @@ REASONS = (
     "non_finite_state",
     "simulation_failed",
 )
-
-
-def check_rotation(R: np.ndarray, *, field_name: str) -> np.ndarray:
-    R = np.asarray(R, dtype=float)
-    if R.shape != (3, 3):
-        raise ValueError(f"{field_name} has shape {R.shape}; expected (3, 3)")
-    if not np.all(np.isfinite(R)):
-        raise ValueError(f"{field_name} has non-finite entries: {R.tolist()}")
-    err = np.abs(R.T @ R - np.eye(3)).max()
-    if err > 1e-6 or np.linalg.det(R) < 0:
-        raise ValueError(
-            f"{field_name} is not a rotation matrix (|RᵀR - I| = {err:.2e}, det = {np.linalg.det(R):.3f}); "
-            "expected orthonormal with det +1"
-        )
-    return R
 
 
 @dataclass(frozen=True)

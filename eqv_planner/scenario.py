@@ -38,9 +38,10 @@ class ObjectConfig:
 
 @dataclass
 class InitialStateConfig:
-    # closed: every joint at 0; where2act: Where2Act's random rule (seeded by the scenario seed);
-    # q values below are applied on top of either.
-    mode: str = "closed"
+    # where2act: Where2Act's rule (50 % all closed, else each joint closed or uniform in its
+    # range; seeded by the scenario seed); closed: every joint at 0. The q values below are
+    # applied on top of either.
+    mode: str = "where2act"
     # Joint name -> value [m] or [rad].
     q: Dict[str, float] = field(default_factory=dict)
 

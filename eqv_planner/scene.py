@@ -21,6 +21,7 @@ from pydrake.trajectories import PiecewisePolynomial
 
 from eqv_planner.gripper import FINGER_JOINTS, FLIGHT_JOINTS, GripperHandles, add_gripper, finalize_gripper
 from eqv_planner.objects.types import ObjectModel
+from eqv_planner.validation import check_pose
 
 _CONTACT_MODELS = ("point", "hydroelastic_with_fallback")
 _APPROXIMATIONS = ("lagged", "sap", "similar")
@@ -129,6 +130,11 @@ class Scene:
 
         q_gripper: (8,) [flight x y z rx ry rz, finger_left, finger_right] in joint-name order.
         """
+        check_pose(state.X_WO, field_name="state.X_WO")
+        check_pose(X_WF, field_name="X_WF")
+        q_gripper = np.asarray(q_gripper, dtype=float)
+        if q_gripper.shape != (len(self._gripper_q_index),) or not np.all(np.isfinite(q_gripper)):
+            raise ValueError(f"q_gripper={q_gripper.tolist()}: expected {len(self._gripper_q_index)} finite values")
         ctx = self.plant_context
         self.context.SetTime(0.0)
         self.frame_O.SetPoseInParentFrame(ctx, state.X_WO)

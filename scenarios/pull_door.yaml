@@ -5,6 +5,7 @@ _object: &object
   params: {handle: bar_v}
 _common: &common
   object: *object
+  initial_state: {mode: closed}
   action: {primitive: pulling, part: door_1, at: handle}
 z:
   <<: *common

@@ -14,6 +14,7 @@ z:
   pose:
     translation: [0.8, 0.2, 0.0]
     rotation: !Rpy {deg: [0, 0, 25]}
+  initial_state: {mode: closed}
   action: *action
 so3:
   object: *object
@@ -21,4 +22,5 @@ so3:
     translation: [0.5, -0.4, 1.2]
     rotation: !Uniform {}
   seed: 3
+  initial_state: {mode: closed}
   action: *action

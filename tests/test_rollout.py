@@ -146,3 +146,26 @@ def test_bad_actions_raise_clear_errors(drawer_scene):
         execute(scene=drawer_scene, action=Action(p_W=[5.0, 5.0, 5.0], R_WG=R, primitive="pulling"))
     with pytest.raises(ValueError, match=r"not a joint of"):
         drawer_scene.reset(state=ObjectState(q={"nope": 0.1}), X_WF=RigidTransform(), q_gripper=np.zeros(8))
+
+
+def test_bad_object_pose_raises(drawer_scene):
+    part = drawer_link(drawer_scene.object_model)
+    action = handle_action(drawer_scene, ObjectState(), part.link_name, "pulling")
+    with pytest.raises(ValueError, match=r"state.X_WO has a non-finite translation"):
+        execute(scene=drawer_scene, action=action, state=ObjectState(X_WO=RigidTransform([np.nan, 0.0, 0.0])))
+
+
+def test_pull_door_handle_opens_it_in_the_stroke_direction():
+    from eqv_planner.objects import ObjectSpec, build_object
+    from eqv_planner.scene import Scene
+
+    scene = Scene(object_model=build_object(spec=ObjectSpec(family="microwave", seed=0, params={"handle": "bar_v"})))
+    (door,) = scene.object_model.movable_parts
+    assert door.kind == "door"
+    state = ObjectState(X_WO=RigidTransform(RotationMatrix(random_rotation(np.random.default_rng(3))), [0.3, 0.2, 1.0]))
+    out = execute(scene=scene, action=handle_action(scene, state, door.link_name, "pulling"), state=state)
+    assert out.valid and out.success, out
+    assert out.dq > 0.05 and out.motion_cos > 0.8
+    # Pulling on the door panel away from the handle: the fingers close on nothing.
+    out = execute(scene=scene, action=handle_action(scene, state, door.link_name, "pulling", at="center"), state=state)
+    assert out.valid and not out.success and abs(out.dq) < 0.01

@@ -1,0 +1,29 @@
+"""Input checks shared by the stages: they raise ValueError naming the field and the value."""
+
+import numpy as np
+from pydrake.math import RigidTransform
+
+
+def check_rotation(R: np.ndarray, *, field_name: str) -> np.ndarray:
+    R = np.asarray(R, dtype=float)
+    if R.shape != (3, 3):
+        raise ValueError(f"{field_name} has shape {R.shape}; expected (3, 3)")
+    if not np.all(np.isfinite(R)):
+        raise ValueError(f"{field_name} has non-finite entries: {R.tolist()}")
+    err = np.abs(R.T @ R - np.eye(3)).max()
+    if err > 1e-6 or np.linalg.det(R) < 0:
+        raise ValueError(
+            f"{field_name} is not a rotation matrix (|RᵀR - I| = {err:.2e}, det = {np.linalg.det(R):.3f}); "
+            "expected orthonormal with det +1"
+        )
+    return R
+
+
+def check_pose(X: RigidTransform, *, field_name: str) -> RigidTransform:
+    if not isinstance(X, RigidTransform):
+        raise ValueError(f"{field_name} is a {type(X).__name__}; expected a pydrake RigidTransform")
+    p = X.translation()
+    if not np.all(np.isfinite(p)):
+        raise ValueError(f"{field_name} has a non-finite translation {p.tolist()}")
+    check_rotation(X.rotation().matrix(), field_name=f"{field_name}.rotation")
+    return X
