@@ -11,7 +11,9 @@ from eqv_planner.part_geometry import body_pose, part_target, sample_front_point
 from eqv_planner.pipeline import rotation_from_approach
 from eqv_planner.rollout import Action, RolloutConfig, execute
 from eqv_planner.sampling import random_primitive, random_rotation, where2act_rotation
+from eqv_planner.primitives import PrimitiveConfig
 from eqv_planner.scene import ObjectState, PhysicsConfig, Scene
+from eqv_planner.timing import MotionLimits
 
 # The anchors' object: a box cabinet with one drawer with a bar handle.
 BENCH_OBJECT = ObjectSpec(family="drawer_chest", seed=0, params={"rows": 1, "cols": 1, "handle": "bar_h"})
@@ -62,25 +64,43 @@ def pull_handle_trials(*, scene: Scene, n: int, seed: int) -> list[tuple[ObjectS
 WORKLOADS = {"random_where2act": random_trials, "pull_handle": pull_handle_trials}
 
 
-def bench_rollout(*, trials: int, seed: int) -> list[dict]:
+def bench_rollout(*, trials: int, seed: int, configs: tuple[str, ...] = ("default", "fine", "slow")) -> list[dict]:
     lines = []
     for workload in WORKLOADS:
-        lines += _bench_workload(workload=workload, trials=trials, seed=seed)
+        lines += _bench_workload(workload=workload, trials=trials, seed=seed, configs=configs)
     return lines
 
 
-def _bench_workload(*, workload: str, trials: int, seed: int) -> list[dict]:
+def _slow_rollout() -> RolloutConfig:
+    """Where2Act-like pace: each 5 cm move takes ~2 s (they take 4 s), to check our speeds."""
+    limits = MotionLimits(
+        max_velocity=np.array([0.025] * 3 + [0.1] * 3 + [0.02] * 2),
+        max_acceleration=np.array([0.1] * 3 + [0.4] * 3 + [0.1] * 2),
+        max_jerk=np.array([1.0] * 3 + [4.0] * 3 + [1.0] * 2),
+    )
+    return RolloutConfig(primitive=PrimitiveConfig(limits=limits))
+
+
+# name -> (physics, rollout config): the data-collection defaults, a 1 ms step, a slow pace.
+CONFIGS = {
+    "default": (PhysicsConfig, RolloutConfig),
+    "fine": (lambda: PhysicsConfig(time_step=0.001), RolloutConfig),
+    "slow": (PhysicsConfig, _slow_rollout),
+}
+
+
+def _bench_workload(*, workload: str, trials: int, seed: int, configs: tuple[str, ...]) -> list[dict]:
     model = build_object(spec=BENCH_OBJECT)
-    configs = {"default": PhysicsConfig(), "fine": PhysicsConfig(time_step=0.001)}
     labels, lines = {}, []
-    for name, physics in configs.items():
+    for name in configs:
+        physics, rollout = CONFIGS[name][0](), CONFIGS[name][1]()
         t0 = time.perf_counter()
         scene = Scene(object_model=model, physics=physics)
         build_s = time.perf_counter() - t0
         work = WORKLOADS[workload](scene=scene, n=trials, seed=seed)
-        execute(scene=scene, action=work[0][1], state=work[0][0])  # warm-up (first-call costs)
+        execute(scene=scene, action=work[0][1], state=work[0][0], config=rollout)  # warm-up
         t0 = time.perf_counter()
-        outcomes = [execute(scene=scene, action=a, state=s, config=RolloutConfig()) for s, a in work]
+        outcomes = [execute(scene=scene, action=a, state=s, config=rollout) for s, a in work]
         wall = time.perf_counter() - t0
         simulated = [o for o in outcomes if o.sim_time > 0]
         sim_wall = sum(o.wall_time for o in simulated)
@@ -92,18 +112,24 @@ def _bench_workload(*, workload: str, trials: int, seed: int) -> list[dict]:
                           unit="1/s", simulated=len(simulated), **common))
         lines.append(dict(metric="all_labelled_trials_per_s_per_core", value=round(len(outcomes) / wall, 2),
                           unit="1/s", note="early-invalid trials included", **common))
+        lines.append(dict(metric="simulated_time_per_trial", value=round(float(np.mean([o.sim_time for o in simulated]))
+                          if simulated else 0.0, 3), unit="s", **common))
         lines.append(dict(metric="successes", value=sum(o.success for o in outcomes), unit="trials", **common))
         lines.append(dict(metric="scene_build_time", value=round(build_s * 1e3, 1), unit="ms", **common))
-    agree = np.mean([a == b for a, b in zip(labels["default"], labels["fine"])])
-    lines.append(dict(bench="rollout", workload=workload, metric="label_agreement_default_vs_fine",
-                      value=round(float(agree), 3), unit="fraction", trials=trials, seed=seed))
+    for other in configs[1:]:
+        agree = np.mean([a == b for a, b in zip(labels[configs[0]], labels[other])])
+        lines.append(dict(bench="rollout", workload=workload, metric=f"label_agreement_{configs[0]}_vs_{other}",
+                          value=round(float(agree), 3), unit="fraction", trials=trials, seed=seed))
     return lines
 
 
 def main(args) -> int:
     if args.bench == "rollout":
+        unknown = [c for c in args.configs if c not in CONFIGS]
+        if unknown or not args.configs or args.configs[0] != "default":
+            raise ValueError(f"--configs={args.configs}: 'default' first, then any of {list(CONFIGS)}")
         if args.trials < 2:
             raise ValueError(f"--trials={args.trials}: must be >= 2")
-        for line in bench_rollout(trials=args.trials, seed=args.seed):
+        for line in bench_rollout(trials=args.trials, seed=args.seed, configs=tuple(args.configs)):
             emit(**line)
     return 0

@@ -49,6 +49,8 @@ def build_parser() -> argparse.ArgumentParser:
     b = bench_sub.add_parser("rollout", help="labelled trials per second per core, default vs fine physics")
     b.add_argument("--trials", type=int, default=60, help="trials per configuration")
     b.add_argument("--seed", type=int, default=0)
+    b.add_argument("--configs", nargs="+", default=["default", "fine", "slow"],
+                   help="default (dt 5 ms), fine (dt 1 ms), slow (Where2Act-like pace)")
     b.set_defaults(func=_cmd_bench)
     return parser
 

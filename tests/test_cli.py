@@ -110,6 +110,13 @@ def test_bench_rollout_prints_json_lines():
         assert {"bench", "metric", "value", "unit"} <= set(row)
     headline = [r for r in rows if r["metric"] == "trials_per_s_per_core"]
     assert {(r["workload"], r["config"]) for r in headline} == {
-        (w, c) for w in ("random_where2act", "pull_handle") for c in ("default", "fine")
+        (w, c) for w in ("random_where2act", "pull_handle") for c in ("default", "fine", "slow")
     }
     assert all(r["value"] > 0 for r in headline)
+
+
+def test_bench_rejects_bad_arguments():
+    proc = cli("bench", "rollout", "--configs", "fine")
+    assert proc.returncode == 2 and "'default' first" in proc.stderr
+    proc = cli("bench", "rollout", "--trials", "1")
+    assert proc.returncode == 2 and "--trials=1" in proc.stderr

@@ -1,7 +1,8 @@
 """Typed description of a procedural articulated object (the contract between objects/ and scene).
 
 Object frame O: origin at the centre of the carcass footprint (bottom face), +x_O out of the
-opening side (the "front"), +z_O up, +y_O = z_O × x_O (to the object's left when facing it).
+opening side (the "front"), +z_O up, +y_O = z_O × x_O: the object's own left, i.e. the right of
+a viewer facing its front. Hinge sides are named as that viewer sees them: "left" is -y_O.
 Joint value q = 0 is closed for every movable part; q grows as the part opens.
 """
 

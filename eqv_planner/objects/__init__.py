@@ -1,0 +1,41 @@
+"""Procedural articulated objects (cabinets, drawer chests, wardrobes, appliances, ...) as
+SDFormat text for Drake, with the labels the rest of the stack needs.
+
+    model = build_object(spec=ObjectSpec("drawer_chest", 3, {"rows": 1, "cols": 1}))
+    q0 = sample_initial_q(model=model, rng=np.random.default_rng(0))
+
+The object frame O is described in types.py: +x_O out of the front, +z_O up, origin at the
+footprint centre on the floor; size_O is the bounding box of everything closed, handles included
+(the body spans x in [-depth/2, depth/2]; handles stand up to ~6 cm in front of it).
+Hinge sides "left"/"right" are as seen by someone facing the front: left = -y_O.
+
+Joint friction: Drake has no dry joint friction, so each object joint with friction > 0 gets a
+PD actuator with p = 0, d = FRICTION_SERVO_D and effort limit = friction. The scene must feed the
+object's desired-state input port with zeros; then the actuator is a saturated velocity servo,
+i.e. regularised Coulomb friction. Left unconnected, Drake disarms it (no friction).
+"""
+
+from .build import build_object, model_name, sample_initial_q
+from .families import FAMILIES, Family
+from .sdf import FRICTION_SERVO_D
+from .types import ObjectModel, ObjectSpec, PartInfo
+
+
+def single_drawer_spec(*, seed: int = 0, handle: str = "bar_h", **params) -> ObjectSpec:
+    """A drawer chest with exactly one drawer (default: a horizontal bar handle)."""
+    return ObjectSpec("drawer_chest", seed, {"rows": 1, "cols": 1, "handle": handle, **params})
+
+
+def single_door_spec(*, seed: int = 0, handle: str = "bar_v", hinge: str | None = None,
+                     **params) -> ObjectSpec:
+    """A storage cabinet with exactly one side-hinged door (default: a vertical bar handle)."""
+    p = {"rows": 1, "cols": 1, "part_kinds": "doors", "flaps": False, "handle": handle}
+    if hinge is not None:
+        p["hinge"] = hinge
+    return ObjectSpec("storage_cabinet", seed, {**p, **params})
+
+
+__all__ = [
+    "FAMILIES", "FRICTION_SERVO_D", "Family", "ObjectModel", "ObjectSpec", "PartInfo",
+    "build_object", "model_name", "sample_initial_q", "single_door_spec", "single_drawer_spec",
+]
