@@ -54,3 +54,36 @@ def test_rotation_from_approach_is_a_rotation_with_the_asked_axes():
         np.testing.assert_allclose(R[:, 2], approach / np.linalg.norm(approach), atol=1e-12)
         assert abs(R[:, 1] @ R[:, 2]) < 1e-12
         assert R[:, 1] @ closing > 0
+
+
+def test_world_frame_point_equals_object_frame_point(tmp_path):
+    from pydrake.common import RandomGenerator
+
+    text = """
+    obj:
+      object: {family: drawer_chest, seed: 0, params: {rows: 1, cols: 1, handle: bar_h}}
+      pose: {translation: [0.4, -0.2, 0.7], rotation: !Rpy {deg: [30, -60, 10]}}
+      initial_state: {mode: closed}
+      action: {primitive: pulling, frame: object, point: %s, approach: [-1, 0, 0], closing: [0, 0, 1]}
+    """
+    from eqv_planner.objects import ObjectSpec, build_object
+    from eqv_planner.part_geometry import part_target
+    from eqv_planner.scene import Scene
+
+    scene = Scene(object_model=build_object(spec=ObjectSpec("drawer_chest", 0, {"rows": 1, "cols": 1, "handle": "bar_h"})))
+    target = part_target(scene=scene, link_name="drawer_1", at="handle")
+    p_O = target.X_OB_closed @ target.p_B
+    path = tmp_path / "o.yaml"
+    path.write_text(textwrap.dedent(text % p_O.tolist()))
+    _, s_obj = load_scenario(filename=path)
+    X_WO = s_obj.pose.Sample(RandomGenerator(0))
+    R_WO = X_WO.rotation().matrix()
+    world = textwrap.dedent(text % (X_WO @ p_O).tolist()).replace("frame: object", "frame: world")
+    world = world.replace("approach: [-1, 0, 0], closing: [0, 0, 1]",
+                          f"approach: {(R_WO @ [-1.0, 0, 0]).tolist()}, closing: {(R_WO @ [0, 0, 1.0]).tolist()}")
+    path.write_text(world)
+    _, s_world = load_scenario(filename=path)
+    a, b = run(scenario=s_obj), run(scenario=s_world)
+    np.testing.assert_allclose(a.action["p_W"], b.action["p_W"], atol=1e-12)
+    np.testing.assert_allclose(a.action["R_WG"], b.action["R_WG"], atol=1e-12)
+    assert a.success and b.success and abs(a.outcome["dq"] - b.outcome["dq"]) < 1e-9

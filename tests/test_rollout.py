@@ -169,3 +169,23 @@ def test_pull_door_handle_opens_it_in_the_stroke_direction():
     # Pulling on the door panel away from the handle: the fingers close on nothing.
     out = execute(scene=scene, action=handle_action(scene, state, door.link_name, "pulling", at="center"), state=state)
     assert out.valid and not out.success and abs(out.dq) < 0.01
+
+
+def test_non_finite_state_is_an_invalid_outcome(drawer_scene, monkeypatch):
+    part = drawer_link(drawer_scene.object_model)
+    state = ObjectState()
+    action = handle_action(drawer_scene, state, part.link_name, "pulling")
+    plant = drawer_scene.plant
+
+    class NanPlant:
+        def __getattr__(self, name):
+            return getattr(plant, name)
+
+        def GetPositionsAndVelocities(self, context):
+            x = plant.GetPositionsAndVelocities(context)
+            x[0] = np.nan
+            return x
+
+    monkeypatch.setattr(drawer_scene, "plant", NanPlant())
+    out = execute(scene=drawer_scene, action=action, state=state)
+    assert not out.valid and out.reason == "non_finite_state" and not out.success
