@@ -10,8 +10,8 @@ parameter, joint damping is a Context parameter. So one Scene serves any number 
 from dataclasses import dataclass, field
 
 import numpy as np
+from pydrake.geometry import MakeRenderEngineVtk, RenderEngineVtkParams, Role
 from pydrake.math import RigidTransform
-from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
 from pydrake.multibody.tree import FixedOffsetFrame
 from pydrake.systems.analysis import Simulator
@@ -20,9 +20,11 @@ from pydrake.systems.primitives import ConstantVectorSource, TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
 from eqv_planner.gripper import FINGER_JOINTS, FLIGHT_JOINTS, GripperHandles, add_gripper, finalize_gripper
+from eqv_planner.objects.loading import add_object_to_plant
 from eqv_planner.objects.types import ObjectModel
 from eqv_planner.validation import check_pose
 
+RENDERER = "vtk"
 _CONTACT_MODELS = ("point", "hydroelastic_with_fallback")
 _APPROXIMATIONS = ("lagged", "sap", "similar")
 
@@ -61,7 +63,10 @@ class Scene:
     Build with `Scene(object_model=..., physics=...)`; `rollout.execute` drives it.
     """
 
-    def __init__(self, *, object_model: ObjectModel, physics: PhysicsConfig | None = None) -> None:
+    def __init__(
+        self, *, object_model: ObjectModel, physics: PhysicsConfig | None = None, render: bool = False
+    ) -> None:
+        """render: add a VTK render engine (headless) so `observation.observe` can take pictures."""
         self.object_model = object_model
         self.physics = physics or PhysicsConfig()
         builder = DiagramBuilder()
@@ -74,11 +79,23 @@ class Scene:
             builder,
         )
         plant = self.plant
-        (self.object_instance,) = Parser(plant).AddModelsFromString(object_model.sdf, "sdf")
+        self.renderer_name = RENDERER if render else None
+        if render:
+            self.scene_graph.AddRenderer(RENDERER, MakeRenderEngineVtk(RenderEngineVtkParams()))
         self.frame_O = plant.AddFrame(FixedOffsetFrame("object_pose", plant.world_frame(), RigidTransform()))
-        plant.WeldFrames(self.frame_O, plant.GetFrameByName(object_model.base_link, self.object_instance))
+        self.object_instance = add_object_to_plant(
+            plant=plant, scene_graph=self.scene_graph, model=object_model, frame_O=self.frame_O
+        )
         plant.set_gravity_enabled(self.object_instance, False)  # physics stays SE(3) equivariant
         gripper = add_gripper(plant=plant)
+        if render:  # the camera sees the object only: the gripper is not in the picture
+            inspector = self.scene_graph.model_inspector()
+            for body in plant.GetBodyIndices(gripper.instance):
+                frame_id = plant.GetBodyFrameIdIfExists(body)
+                if frame_id is None:
+                    continue
+                for gid in inspector.GetGeometries(frame_id, Role.kPerception):
+                    self.scene_graph.RemoveRole(plant.get_source_id(), gid, Role.kPerception)
         plant.Finalize()
         self.gripper: GripperHandles = finalize_gripper(plant=plant, handles=gripper)
 
@@ -90,9 +107,12 @@ class Scene:
             self._traj_source.get_output_port(), plant.get_desired_state_input_port(self.gripper.instance)
         )
         # Object joints with dry friction are velocity servos (p=0) toward v=0: desired state 0.
-        n_obj = len(plant.GetJointActuatorIndices(self.object_instance))
-        if n_obj:
-            zero = builder.AddSystem(ConstantVectorSource(np.zeros(2 * n_obj)))
+        actuators = [plant.get_joint_actuator(i) for i in plant.GetJointActuatorIndices(self.object_instance)]
+        if actuators:  # a model file's own (non-PD) actuators get zero effort: the object is passive
+            zero_u = builder.AddSystem(ConstantVectorSource(np.zeros(len(actuators))))
+            builder.Connect(zero_u.get_output_port(), plant.get_actuation_input_port(self.object_instance))
+        if actuators and all(a.has_controller() for a in actuators):
+            zero = builder.AddSystem(ConstantVectorSource(np.zeros(2 * len(actuators))))
             builder.Connect(zero.get_output_port(), plant.get_desired_state_input_port(self.object_instance))
         self.diagram = builder.Build()
         self.simulator = Simulator(self.diagram)
@@ -112,6 +132,7 @@ class Scene:
             for p in object_model.movable_parts
         }
         self._X_WF = RigidTransform()
+        self._q_closed = plant.GetPositions(plant.CreateDefaultContext())  # object joints at default (closed)
         # Desired-state row r drives joint (FLIGHT_JOINTS + FINGER_JOINTS)[gripper_row_order[r]].
         names = FLIGHT_JOINTS + FINGER_JOINTS
         by_row = {row: names.index(name) for name, row in self.gripper.desired_index.items()}
@@ -140,7 +161,7 @@ class Scene:
         self.frame_O.SetPoseInParentFrame(ctx, state.X_WO)
         self.gripper.frame_F.SetPoseInParentFrame(ctx, X_WF)
         self._X_WF = X_WF
-        q = np.zeros(self.plant.num_positions())
+        q = self._q_closed.copy()  # joints not named in state.q are closed (at their lower limit)
         for name, value in state.q.items():
             if name not in self.joints:
                 raise ValueError(
