@@ -123,7 +123,48 @@ def _bench_workload(*, workload: str, trials: int, seed: int, configs: tuple[str
     return lines
 
 
+def bench_observe(*, views: int, seed: int, n_points: int) -> list[dict]:
+    """Observation time per cloud on train shapes of every train category, so3 poses."""
+    from eqv_planner.observation import CameraConfig, observe, sample_camera_pose
+    from eqv_planner.split import load_split, sample_object_pose
+
+    split = load_split()
+    rng = np.random.default_rng(seed)
+    lines = []
+    for width, height in ((640, 480), (320, 240)):
+        config = CameraConfig(width=width, height=height, n_points=n_points)
+        times, statuses, families = [], {}, sorted({s.family for s in split.specs("train")})
+        scenes = {}
+        for k in range(views):
+            spec = [s for s in split.specs("train") if s.family == families[k % len(families)]][k // len(families)]
+            if spec not in scenes:  # a scene's first render sets VTK up (~150 ms): not per cloud
+                scenes[spec] = scene = Scene(object_model=build_object(spec=spec), render=True)
+                observe(scene=scene, state=ObjectState(), X_OC=sample_camera_pose(scene=scene, config=config, rng=rng),
+                        config=config, rng=rng)
+            scene = scenes[spec]
+            state = ObjectState(X_WO=sample_object_pose(setting="so3", rng=rng),
+                                q=sample_initial_q(model=scene.object_model, rng=rng))
+            X_OC = sample_camera_pose(scene=scene, config=config, rng=rng)
+            t0 = time.perf_counter()
+            result = observe(scene=scene, state=state, X_OC=X_OC, config=config, rng=rng)
+            times.append(time.perf_counter() - t0)
+            statuses[result.status] = statuses.get(result.status, 0) + 1
+        common = dict(bench="observe", width=width, height=height, n_points=n_points, views=views, seed=seed)
+        lines.append(dict(metric="ms_per_observation", value=round(float(np.median(times)) * 1e3, 2), unit="ms",
+                          statistic="median", **common))
+        lines.append(dict(metric="ms_per_observation_p90", value=round(float(np.percentile(times, 90)) * 1e3, 2),
+                          unit="ms", **common))
+        lines.append(dict(metric="observation_statuses", value=statuses, unit="count", **common))
+    return lines
+
+
 def main(args) -> int:
+    if args.bench == "observe":
+        if args.views < 1:
+            raise ValueError(f"--views={args.views}: must be >= 1")
+        for line in bench_observe(views=args.views, seed=args.seed, n_points=args.n_points):
+            emit(**line)
+        return 0
     if args.bench == "rollout":
         unknown = [c for c in args.configs if c not in CONFIGS]
         if unknown or not args.configs or args.configs[0] != "default":

@@ -28,6 +28,12 @@ def _cmd_run(args) -> int:
     return 0
 
 
+def _cmd_dataset(args) -> int:
+    from eqv_planner import datasets_cli
+
+    return datasets_cli.main(args)
+
+
 def _cmd_bench(args) -> int:
     from eqv_planner import bench
 
@@ -44,6 +50,20 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", help="write the JSON result here")
     p.set_defaults(func=_cmd_run)
 
+    p = sub.add_parser("dataset", help="the benchmark split: shapes per split, one shape in detail")
+    ds = p.add_subparsers(dest="dataset_command", required=True)
+    d = ds.add_parser("summary", help="shapes per family and split")
+    d.add_argument("--split-file", help="split JSON (default: the repo's current version)")
+    d.set_defaults(func=_cmd_dataset)
+    d = ds.add_parser("show", help="one shape of a split: its spec, parts and (optionally) an observation")
+    d.add_argument("--split", required=True, help="train | test_shapes | test_cats")
+    d.add_argument("--index", type=int, required=True)
+    d.add_argument("--split-file", help="split JSON (default: the repo's current version)")
+    d.add_argument("--observe", action="store_true", help="render one observation and summarise it")
+    d.add_argument("--setting", default="so3", help="z | so3 (with --observe)")
+    d.add_argument("--seed", type=int, default=0, help="pose, joint state and camera seed (with --observe)")
+    d.set_defaults(func=_cmd_dataset)
+
     p = sub.add_parser("bench", help="benchmarks; one JSON object per line")
     bench_sub = p.add_subparsers(dest="bench", required=True)
     b = bench_sub.add_parser("rollout", help="labelled trials per second per core, default vs fine physics")
@@ -51,6 +71,11 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--seed", type=int, default=0)
     b.add_argument("--configs", nargs="+", default=["default", "fine", "slow"],
                    help="default (dt 5 ms), fine (dt 1 ms), slow (Where2Act-like pace)")
+    b.set_defaults(func=_cmd_bench)
+    b = bench_sub.add_parser("observe", help="ms per observation (render + back-project + FPS)")
+    b.add_argument("--views", type=int, default=40, help="observations per resolution")
+    b.add_argument("--seed", type=int, default=0)
+    b.add_argument("--n-points", type=int, default=2048)
     b.set_defaults(func=_cmd_bench)
     return parser
 

@@ -114,3 +114,13 @@ def body_pose(*, scene: Scene, state: ObjectState, link_name: str) -> RigidTrans
         q[joint.position_start()] = value
         plant.SetPositions(context, q)
     return plant.EvalBodyPoseInWorld(context, plant.GetBodyByName(link_name, scene.object_instance))
+
+
+def object_aabb_closed(*, scene: Scene) -> tuple[np.ndarray, np.ndarray]:
+    """(lo, hi) (3,) corners of the axis-aligned box in O around the closed object's geometry."""
+    if "aabb_closed" not in scene.cache:
+        corners = np.concatenate(
+            [b.corners_O() for p in scene.object_model.parts for b in part_boxes_closed(scene=scene, link_name=p.link_name)[0]]
+        )
+        scene.cache["aabb_closed"] = (corners.min(axis=0), corners.max(axis=0))
+    return scene.cache["aabb_closed"]

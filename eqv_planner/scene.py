@@ -124,6 +124,11 @@ class Scene:
         for part in object_model.parts:
             body = plant.GetBodyByName(part.link_name, self.object_instance)
             self.part_by_body[int(body.index())] = part.part_id
+        # Label images carry body indices: body index -> part id (-1: not the object).
+        self.part_lookup = np.full(plant.num_bodies(), -1, dtype=np.int64)
+        for body_index, part_id in self.part_by_body.items():
+            self.part_lookup[body_index] = part_id
+        self.cache: dict = {}  # derived, per-scene values (camera models, closed-object boxes)
         self.gripper_bodies = {
             int(plant.GetBodyByName(name, self.gripper.instance).index()): name for name in self.gripper.body_names
         }

@@ -120,3 +120,23 @@ def test_bench_rejects_bad_arguments():
     assert proc.returncode == 2 and "'default' first" in proc.stderr
     proc = cli("bench", "rollout", "--trials", "1")
     assert proc.returncode == 2 and "--trials=1" in proc.stderr
+
+
+def test_dataset_summary_and_show():
+    proc = cli("dataset", "summary")
+    assert proc.returncode == 0, proc.stderr
+    assert "total" in proc.stdout and "600" in proc.stdout and "dishwasher" in proc.stdout
+    proc = cli("dataset", "show", "--split", "train", "--index", "3", "--observe", "--setting", "z")
+    assert proc.returncode == 0, proc.stderr
+    assert "train[3]: family=" in proc.stdout and "observation (z, seed 0): ok" in proc.stdout
+    proc = cli("dataset", "show", "--split", "test_cats", "--index", "5000")
+    assert proc.returncode == 2 and "index=5000" in proc.stderr
+
+
+def test_bench_observe_prints_json_lines():
+    proc = cli("bench", "observe", "--views", "2", "--n-points", "256")
+    assert proc.returncode == 0, proc.stderr
+    rows = [json.loads(line) for line in proc.stdout.splitlines()]
+    ms = [r for r in rows if r["metric"] == "ms_per_observation"]
+    assert {(r["width"], r["height"], r["n_points"]) for r in ms} == {(640, 480, 256), (320, 240, 256)}
+    assert all(r["value"] > 0 and r["unit"] == "ms" for r in ms)
