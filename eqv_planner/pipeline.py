@@ -7,10 +7,10 @@ import numpy as np
 from pydrake.common import RandomGenerator
 from pydrake.math import RigidTransform
 
-from eqv_planner.objects import ObjectSpec, build_object, sample_initial_q
+from eqv_planner.objects import build_object, sample_initial_q
 from eqv_planner.part_geometry import body_pose, part_target
 from eqv_planner.rollout import Action, Outcome, execute
-from eqv_planner.scenario import ActionConfig, Scenario, object_params
+from eqv_planner.scenario import ActionConfig, Scenario, object_spec
 from eqv_planner.scene import ObjectState, Scene
 
 
@@ -92,7 +92,7 @@ def run(*, scenario: Scenario, name: str = "scenario") -> RunResult:
 
     t = t_start
     # Object: procedural spec -> SDFormat -> labels.
-    spec = ObjectSpec(family=scenario.object.family, seed=scenario.object.seed, params=object_params(scenario.object))
+    spec = object_spec(scenario.object)
     model = build_object(spec=spec)
     t = lap("build_object", t)
     # Scene: plant + gripper + trajectory source, built once.

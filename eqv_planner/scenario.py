@@ -16,6 +16,7 @@ import yaml
 from pydrake.common.schema import Transform
 from pydrake.common.yaml import yaml_load_typed
 
+from eqv_planner.objects.types import ObjectSpec
 from eqv_planner.primitives import PRIMITIVES
 from eqv_planner.rollout import RolloutConfig
 from eqv_planner.scene import PhysicsConfig
@@ -28,8 +29,11 @@ class ScenarioError(ValueError):
 
 @dataclass
 class ObjectConfig:
-    # Procedural family name (eqv_planner.objects.FAMILIES).
-    family: str = "drawer_chest"
+    # Procedural family name (eqv_planner.objects.FAMILIES); or leave empty and name a `file`.
+    family: str = ""
+    # An articulated object model file (URDF, SDFormat or MJCF) instead of a family; a relative
+    # path is relative to the scenario file.
+    file: str = ""
     # Seed of the family's generator: (family, seed, params) is the object's identity.
     seed: int = 0
     # Overrides of sampled parameters, by the family's parameter names.
@@ -126,6 +130,8 @@ def load_scenario(*, filename: str | Path, name: str | None = None) -> tuple[str
         scenario = yaml_load_typed(schema=Scenario, filename=str(filename), child_name=name)
     except (RuntimeError, ValueError, TypeError) as err:
         raise ScenarioError(f"{filename}: scenario {name!r}: {err}") from None
+    if scenario.object.file and not Path(scenario.object.file).is_absolute():
+        scenario.object.file = str((Path(filename).resolve().parent / scenario.object.file).resolve())
     try:
         return name, check_scenario(scenario)
     except ValueError as err:
@@ -168,14 +174,21 @@ def check_scenario(scenario: Scenario) -> Scenario:
         raise ValueError(f"action.closing={list(a.closing)} is parallel to action.approach={list(a.approach)}")
     if scenario.initial_state.mode not in ("closed", "where2act"):
         raise ValueError(f"initial_state.mode={scenario.initial_state.mode!r}: allowed ['closed', 'where2act']")
+    if bool(scenario.object.family) == bool(scenario.object.file):
+        raise ValueError(
+            f"object: give exactly one of family (got {scenario.object.family!r}) or file (got {scenario.object.file!r})"
+        )
     if not isinstance(scenario.pose, Transform) or scenario.pose.base_frame not in (None, "", "world"):
         raise ValueError(f"pose.base_frame={scenario.pose.base_frame!r}: only the world frame is supported")
     return scenario
 
 
-def object_params(config: ObjectConfig) -> dict:
-    """YAML reads every number as float; integral values become ints (grid sizes, counts)."""
-    return {k: (int(v) if isinstance(v, float) and float(v).is_integer() else v) for k, v in config.params.items()}
+def object_spec(config: ObjectConfig) -> ObjectSpec:
+    """The object's identity. YAML reads every number as float; integral values become ints."""
+    params = {k: (int(v) if isinstance(v, float) and float(v).is_integer() else v) for k, v in config.params.items()}
+    if config.file:
+        return ObjectSpec(family="file", seed=config.seed, params={**params, "path": config.file})
+    return ObjectSpec(family=config.family, seed=config.seed, params=params)
 
 
 __all__ = [
@@ -187,6 +200,6 @@ __all__ = [
     "ScenarioError",
     "check_scenario",
     "load_scenario",
-    "object_params",
+    "object_spec",
     "scenario_names",
 ]

@@ -50,6 +50,8 @@ def test_named_scenarios_and_anchors(tmp_path):
         ("s: {action: {part: d}, rollout: {success_dq: 0}}", r"rollout.success_dq=0"),
         ("s: {action: {part: d}, initial_state: {mode: random}}", r"initial_state.mode='random'"),
         ("s: {action: {part: d}, seed: abc}", r"seed|abc"),
+        ("s: {action: {part: d}}", r"object: give exactly one of family \(got ''\) or file"),
+        ("s: {object: {family: safe, file: a.urdf}, action: {part: d}}", r"object: give exactly one of family"),
     ],
 )
 def test_bad_values_name_the_field(tmp_path, body, match):
@@ -57,6 +59,18 @@ def test_bad_values_name_the_field(tmp_path, body, match):
     with pytest.raises(ScenarioError, match=match) as err:
         load_scenario(filename=path, name="s")
     assert "scenario 's'" in str(err.value) and str(path) in str(err.value)
+
+
+def test_object_file_paths_resolve_against_the_scenario_file(tmp_path):
+    from eqv_planner.scenario import object_spec
+
+    sub = tmp_path / "scenarios"
+    sub.mkdir()
+    path = write(sub, "s: {object: {file: ../models/cab.urdf}, action: {part: drawer}}")
+    _, s = load_scenario(filename=path)
+    assert s.object.file == str((tmp_path / "models" / "cab.urdf").resolve())
+    spec = object_spec(s.object)
+    assert spec.family == "file" and spec.params["path"] == s.object.file
 
 
 def test_file_level_errors(tmp_path):

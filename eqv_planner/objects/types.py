@@ -53,6 +53,9 @@ class PartInfo:
     friction: float = 0.0  # dry joint friction (force/torque cap of a velocity servo) [N] or [N·m]
     hinge_side: HingeSide | None = None  # doors only
     handle: HandleKind = "none"
+    # Other links welded to this one (directly or through other welds): they move with it and
+    # their geometry belongs to the part. Always empty for procedural objects (one link per part).
+    welded_links: tuple[str, ...] = ()
 
     @property
     def movable(self) -> bool:
@@ -70,6 +73,12 @@ class ObjectModel:
     parts: tuple[PartInfo, ...]  # part_id order; parts[0] is the carcass
     size_O: np.ndarray  # (3,) outer extents of the closed object along x_O, y_O, z_O [m]
     params: dict  # the resolved parameters (sampled + overrides) that produced it
+    # Model files (family "file", see external.py): the file to parse (the user's file, or its
+    # copy in the cache with meshes converted for Drake); `sdf` is then "". None: procedural.
+    source_path: str | None = None
+    # Model files only: whether add_object_to_plant filters collisions among the object's own
+    # bodies (procedural SDF text carries its own filter group).
+    self_collision_filter: bool = True
 
     @property
     def movable_parts(self) -> tuple[PartInfo, ...]:
