@@ -158,7 +158,34 @@ def bench_observe(*, views: int, seed: int, n_points: int) -> list[dict]:
     return lines
 
 
+def bench_collect(*, observations: int, interactions: int, seed: int) -> list[dict]:
+    """Labelled interactions per hour through the real collection path (pool executor, spawned
+    workers, shards written, worker start-up included), with 1 and 2 workers on the same units."""
+    import tempfile
+
+    from eqv_planner.data.collect import CollectConfig
+    from eqv_planner.data.run import collect
+
+    rates, lines = {}, []
+    for workers in (1, 2):
+        config = CollectConfig(observations=observations, interactions=interactions, seed=seed)
+        with tempfile.TemporaryDirectory() as out:
+            summary = collect(config=config, out=out, workers=workers, executor="pool", progress=False)
+        rates[workers] = summary.interactions_per_hour
+        lines.append(dict(bench="collect", metric="interactions_per_hour", value=round(summary.interactions_per_hour),
+                          unit="1/h", workers=workers, observations=config.observations, interactions=interactions,
+                          positives=summary.positives, invalid=summary.invalid, wall_time_s=round(summary.wall_time, 2),
+                          seed=seed))
+    lines.append(dict(bench="collect", metric="scaling_ratio", value=round(rates[2] / rates[1], 3), unit="ratio",
+                      workers="2/1", seed=seed))
+    return lines
+
+
 def main(args) -> int:
+    if args.bench == "collect":
+        for line in bench_collect(observations=args.observations, interactions=args.interactions, seed=args.seed):
+            emit(**line)
+        return 0
     if args.bench == "observe":
         if args.views < 1:
             raise ValueError(f"--views={args.views}: must be >= 1")

@@ -34,6 +34,22 @@ def _cmd_dataset(args) -> int:
     return datasets_cli.main(args)
 
 
+def _cmd_collect(args) -> int:
+    from eqv_planner.data.collect import load_collect_config
+    from eqv_planner.data.run import collect
+
+    overrides = {k: v for k, v in (("observations", args.observations), ("interactions", args.interactions),
+                                   ("seed", args.seed), ("split", args.split)) if v is not None}
+    config = load_collect_config(path=args.config, overrides=overrides)
+    summary = collect(config=config, out=args.out, workers=args.workers, executor=args.executor,
+                      resume=args.resume, ray_address=args.ray_address)
+    print(f"{summary.out}: run {summary.run}: {summary.units_written} units written, {summary.units_skipped} "
+          f"already there, {summary.units_failed} unobservable; {summary.interactions} interactions "
+          f"({summary.positives} positive, {summary.invalid} invalid) in {summary.wall_time:.1f} s "
+          f"({summary.interactions_per_hour:.0f}/h)")
+    return 0
+
+
 def _cmd_bench(args) -> int:
     from eqv_planner import bench
 
@@ -64,6 +80,25 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("--seed", type=int, default=0, help="pose, joint state and camera seed (with --observe)")
     d.set_defaults(func=_cmd_dataset)
 
+    d = ds.add_parser("stats", help="positives / negatives / invalid per primitive, part kind, family, split")
+    d.add_argument("path", help="dataset directory")
+    d.add_argument("--check", action="store_true", help="also verify every shard's checksum and size")
+    d.add_argument("--json", action="store_true", help="print JSON instead of tables")
+    d.set_defaults(func=_cmd_dataset)
+
+    p = sub.add_parser("collect", help="collect labelled interactions (offline random) into a dataset")
+    p.add_argument("--config", help="collection config YAML (eqv_planner.data.collect.CollectConfig)")
+    p.add_argument("--out", required=True, help="dataset directory (created, or appended to as a new run)")
+    p.add_argument("--workers", type=int, default=1)
+    p.add_argument("--executor", default="pool", help="pool (spawned processes), ray, or serial")
+    p.add_argument("--resume", action="store_true", help="continue the last run of --out after a kill")
+    p.add_argument("--ray-address", help="with --executor ray: an existing cluster (default: start one)")
+    p.add_argument("--observations", type=int, help="override config.observations")
+    p.add_argument("--interactions", type=int, help="override config.interactions")
+    p.add_argument("--seed", type=int, help="override config.seed")
+    p.add_argument("--split", help="override config.split")
+    p.set_defaults(func=_cmd_collect)
+
     p = sub.add_parser("bench", help="benchmarks; one JSON object per line")
     bench_sub = p.add_subparsers(dest="bench", required=True)
     b = bench_sub.add_parser("rollout", help="labelled trials per second per core, default vs fine physics")
@@ -71,6 +106,11 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--seed", type=int, default=0)
     b.add_argument("--configs", nargs="+", default=["default", "fine", "slow"],
                    help="default (dt 5 ms), fine (dt 1 ms), slow (Where2Act-like pace)")
+    b.set_defaults(func=_cmd_bench)
+    b = bench_sub.add_parser("collect", help="labelled interactions per hour with 1 and 2 workers")
+    b.add_argument("--observations", type=int, default=16, help="units (observations) per measurement")
+    b.add_argument("--interactions", type=int, default=32)
+    b.add_argument("--seed", type=int, default=0)
     b.set_defaults(func=_cmd_bench)
     b = bench_sub.add_parser("observe", help="ms per observation (render + back-project + FPS)")
     b.add_argument("--views", type=int, default=40, help="observations per resolution")

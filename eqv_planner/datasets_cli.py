@@ -51,5 +51,31 @@ def _show(args) -> int:
     return 0
 
 
+def _stats(args) -> int:
+    import json
+
+    from eqv_planner.data.dataset import Dataset
+
+    dataset = Dataset(args.path)
+    if args.check:
+        dataset.check()
+    stats = dataset.stats()
+    if args.json:
+        print(json.dumps(stats, indent=1))
+        return 0
+    t = stats["total"]
+    print(f"{args.path}: {stats['units']} observations ({stats['failed_units']} unobservable), "
+          f"{sum(t.values())} interactions: {t['positive']} positive, {t['negative']} negative, {t['invalid']} invalid"
+          + (" (checksums ok)" if args.check else ""))
+    for group in ("primitive", "part_kind", "family", "split", "setting"):
+        rows = stats[group]
+        width = max([len(group)] + [len(k) for k in rows])
+        print(f"\n{group:<{width}}  {'positive':>9} {'negative':>9} {'invalid':>9}")
+        for key in sorted(rows):
+            r = rows[key]
+            print(f"{key:<{width}}  {r['positive']:>9} {r['negative']:>9} {r['invalid']:>9}")
+    return 0
+
+
 def main(args) -> int:
-    return {"summary": _summary, "show": _show}[args.dataset_command](args)
+    return {"summary": _summary, "show": _show, "stats": _stats}[args.dataset_command](args)

@@ -27,17 +27,18 @@ class BoxInO:
 
 
 def part_boxes_closed(*, scene: Scene, link_name: str) -> tuple[list[BoxInO], RigidTransform]:
-    """The part's boxes in O at q = 0, and X_OB (body pose in O at q = 0)."""
+    """The part's boxes in O at q = 0 (links welded to it included), and X_OB (body pose in O at q = 0)."""
     plant, inspector = scene.plant, scene.scene_graph.model_inspector()
-    context = plant.CreateDefaultContext()  # q = 0 (closed) and X_WO = identity: W reads as O
-    body = plant.GetBodyByName(link_name, scene.object_instance)
-    X_OB = plant.EvalBodyPoseInWorld(context, body)
+    context = plant.CreateDefaultContext()  # closed and X_WO = identity: W reads as O
+    X_OB = plant.EvalBodyPoseInWorld(context, plant.GetBodyByName(link_name, scene.object_instance))
     boxes = []
-    frame_id = plant.GetBodyFrameIdOrThrow(body.index())
-    for gid in inspector.GetGeometries(frame_id, Role.kProximity):
-        obb = inspector.GetObbInGeometryFrame(gid)
-        X_BGeo = inspector.GetPoseInFrame(gid)
-        boxes.append(BoxInO(X_OBox=X_OB @ X_BGeo @ obb.pose(), half_extents=np.asarray(obb.half_width())))
+    for name in (link_name, *scene.object_model.part(link_name=link_name).welded_links):
+        body = plant.GetBodyByName(name, scene.object_instance)
+        X_OBody = plant.EvalBodyPoseInWorld(context, body)
+        for gid in inspector.GetGeometries(plant.GetBodyFrameIdOrThrow(body.index()), Role.kProximity):
+            obb = inspector.GetObbInGeometryFrame(gid)
+            X_BodyGeo = inspector.GetPoseInFrame(gid)
+            boxes.append(BoxInO(X_OBox=X_OBody @ X_BodyGeo @ obb.pose(), half_extents=np.asarray(obb.half_width())))
     if not boxes:
         raise ValueError(f"part {link_name!r} has no collision geometry")
     return boxes, X_OB

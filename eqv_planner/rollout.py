@@ -138,8 +138,8 @@ class Outcome:
 class _ContactMonitor:
     """Called after every simulator step; records gripper-object contact pairs."""
 
-    def __init__(self, scene: Scene, target_body: int | None, every: int) -> None:
-        self.scene, self.target_body, self.every, self.calls = scene, target_body, every, 0
+    def __init__(self, scene: Scene, target_part: int | None, every: int) -> None:
+        self.scene, self.target_part, self.every, self.calls = scene, target_part, every, 0
         self.pairs: set[tuple[int, int]] = set()
         self.first_time: float | None = None
         self.max_force = 0.0
@@ -174,9 +174,9 @@ class _ContactMonitor:
             oname = sc.object_model.parts[sc.part_by_body[o]].link_name
             if gname == "hand":
                 unexpected.append(f"palm touched {oname}")
-            elif o != self.target_body:
+            elif sc.part_by_body[o] != self.target_part:
                 unexpected.append(f"{gname} touched non-target {oname}")
-        target = any(o == self.target_body and sc.gripper_bodies[g] != "hand" for g, o in self.pairs)
+        target = any(sc.part_by_body[o] == self.target_part and sc.gripper_bodies[g] != "hand" for g, o in self.pairs)
         return ContactSummary(
             pairs=names,
             first_contact_time=self.first_time,
@@ -273,9 +273,8 @@ def execute(
     dt = scene.physics.time_step
     scene.set_gripper_trajectory(path.to_piecewise_polynomial(dt=dt, row_order=scene.gripper_row_order))
 
-    target_body = int(scene.plant.GetBodyByName(target.link_name, scene.object_instance).index())
     every = max(1, int(round(config.contact_check_period / dt)))
-    monitor = _ContactMonitor(scene, target_body, every)
+    monitor = _ContactMonitor(scene, target.part_id, every)
     sim = scene.simulator
     sim.set_monitor(monitor)
     t_end = path.duration + config.primitive.settle_time

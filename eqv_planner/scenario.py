@@ -43,7 +43,7 @@ class ObjectConfig:
 @dataclass
 class InitialStateConfig:
     # where2act: Where2Act's rule (50 % all closed, else each joint closed or uniform in its
-    # range; seeded by the scenario seed); closed: every joint at 0. The q values below are
+    # range; seeded by the scenario seed); closed: every joint at its lower limit. The q values below are
     # applied on top of either.
     mode: str = "where2act"
     # Joint name -> value [m] or [rad].

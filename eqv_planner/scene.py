@@ -20,7 +20,7 @@ from pydrake.systems.primitives import ConstantVectorSource, TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
 from eqv_planner.gripper import FINGER_JOINTS, FLIGHT_JOINTS, GripperHandles, add_gripper, finalize_gripper
-from eqv_planner.objects.loading import add_object_to_plant
+from eqv_planner.objects.loading import add_object_to_plant, part_of_body
 from eqv_planner.objects.types import ObjectModel
 from eqv_planner.validation import check_pose
 
@@ -54,7 +54,7 @@ class ObjectState:
     """Where the object is and how it is articulated at the start of a trial."""
 
     X_WO: RigidTransform = field(default_factory=RigidTransform)
-    q: dict = field(default_factory=dict)  # joint name -> value; missing joints are closed (0)
+    q: dict = field(default_factory=dict)  # joint name -> value; missing joints are closed (lower limit)
 
 
 class Scene:
@@ -120,10 +120,8 @@ class Scene:
         self.plant_context = plant.GetMyMutableContextFromRoot(self.context)
         self.sg_context = self.scene_graph.GetMyContextFromRoot(self.context)
 
-        self.part_by_body: dict[int, int] = {}  # body index -> part_id
-        for part in object_model.parts:
-            body = plant.GetBodyByName(part.link_name, self.object_instance)
-            self.part_by_body[int(body.index())] = part.part_id
+        # body index -> part_id; a model file's part may span several welded bodies
+        self.part_by_body: dict[int, int] = part_of_body(plant=plant, instance=self.object_instance, model=object_model)
         # Label images carry body indices: body index -> part id (-1: not the object).
         self.part_lookup = np.full(plant.num_bodies(), -1, dtype=np.int64)
         for body_index, part_id in self.part_by_body.items():

@@ -13,10 +13,24 @@ Joint friction: Drake has no dry joint friction, so each object joint with frict
 PD actuator with p = 0, d = FRICTION_SERVO_D and effort limit = friction. The scene must feed the
 object's desired-state input port with zeros; then the actuator is a saturated velocity servo,
 i.e. regularised Coulomb friction. Left unconnected, Drake disarms it (no friction).
+
+Model files: family "file" loads a URDF, SDFormat or MJCF file instead of generating a shape,
+
+    model = build_object(spec=ObjectSpec("file", 0, {"path": "my_cabinet.urdf"}))
+
+with the same ObjectModel contract (rules, defaults and mesh conversion in external.py).
 """
 
 from .build import build_object, model_name, sample_initial_q
+from .external import (
+    DEFAULT_PRISMATIC_RANGE,
+    DEFAULT_REVOLUTE_RANGE,
+    FILE_FAMILY,
+    cache_dir,
+    load_object_file,
+)
 from .families import FAMILIES, Family
+from .loading import part_of_body
 from .sdf import FRICTION_SERVO_D
 from .types import ObjectModel, ObjectSpec, PartInfo
 
@@ -36,6 +50,7 @@ def single_door_spec(*, seed: int = 0, handle: str = "bar_v", hinge: str | None 
 
 
 __all__ = [
-    "FAMILIES", "FRICTION_SERVO_D", "Family", "ObjectModel", "ObjectSpec", "PartInfo",
-    "build_object", "model_name", "sample_initial_q", "single_door_spec", "single_drawer_spec",
+    "DEFAULT_PRISMATIC_RANGE", "DEFAULT_REVOLUTE_RANGE", "FAMILIES", "FILE_FAMILY", "FRICTION_SERVO_D",
+    "Family", "ObjectModel", "ObjectSpec", "PartInfo", "build_object", "cache_dir", "load_object_file",
+    "model_name", "part_of_body", "sample_initial_q", "single_door_spec", "single_drawer_spec",
 ]

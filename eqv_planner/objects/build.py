@@ -6,6 +6,7 @@ import hashlib
 
 import numpy as np
 
+from .external import FILE_FAMILY, load_file_spec
 from .families import FAMILIES
 from .params import Draw, family_rng, validate_overrides
 from .parts import assemble
@@ -18,12 +19,16 @@ def build_object(*, spec: ObjectSpec, self_collision_filter: bool = True) -> Obj
 
     self_collision_filter=False leaves out the filter group that stops the object's links from
     colliding with each other (tests use it to check that parts never interpenetrate).
+    Family "file" loads a URDF/SDFormat/MJCF model file instead (params "path", "model_name";
+    see external.py).
     Raises ValueError for an unknown family, an unknown parameter name or a value not allowed.
     """
+    if spec.family == FILE_FAMILY:
+        return load_file_spec(spec=spec, self_collision_filter=self_collision_filter)
     family = FAMILIES.get(spec.family)
     if family is None:
         raise ValueError(
-            f"family={spec.family!r} is unknown; valid families are {sorted(FAMILIES)}")
+            f"family={spec.family!r} is unknown; valid families are {sorted(FAMILIES)} and {FILE_FAMILY!r}")
     if not isinstance(spec.params, dict):
         raise ValueError(f"params={spec.params!r} is invalid; allowed: a dict name -> value")
     validate_overrides(family=spec.family, schema=family.schema, params=spec.params)
@@ -57,15 +62,16 @@ def model_name(spec: ObjectSpec) -> str:
 def sample_initial_q(*, model: ObjectModel, rng: np.random.Generator,
                      all_closed_prob: float = 0.5) -> dict[str, float]:
     """Where2Act's initial state: with probability all_closed_prob every joint is closed;
-    otherwise each joint independently is closed (1/2) or uniform in [lower, upper] (1/2)."""
+    otherwise each joint independently is closed (1/2) or uniform in [lower, upper] (1/2).
+    Closed is the lower limit (0 for procedural objects; a model file's may differ)."""
     if not 0.0 <= all_closed_prob <= 1.0:
         raise ValueError(f"all_closed_prob={all_closed_prob!r} is invalid; allowed: [0, 1]")
     parts = model.movable_parts
     if rng.random() < all_closed_prob:
-        return {p.joint_name: 0.0 for p in parts}
+        return {p.joint_name: float(p.lower) for p in parts}
     q = {}
     for p in parts:
         closed = rng.random() < 0.5
         u = rng.random()
-        q[p.joint_name] = 0.0 if closed else float(p.lower + u * (p.upper - p.lower))
+        q[p.joint_name] = float(p.lower) if closed else float(p.lower + u * (p.upper - p.lower))
     return q

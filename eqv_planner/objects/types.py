@@ -3,7 +3,7 @@
 Object frame O: origin at the centre of the carcass footprint (bottom face), +x_O out of the
 opening side (the "front"), +z_O up, +y_O = z_O × x_O: the object's own left, i.e. the right of
 a viewer facing its front. Hinge sides are named as that viewer sees them: "left" is -y_O.
-Joint value q = 0 is closed for every movable part; q grows as the part opens.
+A movable part is closed at its lower joint limit (0 for procedural objects); q grows as it opens.
 """
 
 from __future__ import annotations
@@ -47,7 +47,7 @@ class PartInfo:
     joint_kind: JointKind | None = None
     axis_O: np.ndarray | None = None  # (3,) unit joint axis in O; +q opens the part
     p_OAxis: np.ndarray | None = None  # (3,) a point on the joint axis, in O (revolute only matters)
-    lower: float = 0.0  # joint limits [rad] or [m]; lower is 0 (closed)
+    lower: float = 0.0  # joint limits [rad] or [m]; lower is closed (0 for procedural objects)
     upper: float = 0.0
     damping: float = 0.0  # viscous joint damping [N·s/m] or [N·m·s/rad]
     friction: float = 0.0  # dry joint friction (force/torque cap of a velocity servo) [N] or [N·m]

@@ -1,0 +1,1 @@
+"""Learning-from-interaction data: collection (offline random, online adaptive), storage, loading."""

@@ -1,0 +1,128 @@
+"""Balanced training batches from a dataset, loading only the shards a batch needs.
+
+A batch is M interactions over U ≤ M distinct clouds (`cloud_index` maps each interaction to
+its cloud), so a model encodes each cloud once and scores many interactions on it. Negatives
+are drawn preferably from the positives' own clouds. Where2Act's flipped-direction negatives
+(approach z_G reversed, label 0) are an option here, never stored.
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from eqv_planner.primitives import PRIMITIVES
+
+from .dataset import Dataset
+
+# z_G -> -z_G with y_G kept (x_G = y_G × z_G flips too): still a rotation.
+FLIP_G = np.diag([-1.0, 1.0, -1.0])
+
+
+@dataclass
+class InteractionBatch:
+    """points, normals (U, N, 3) float32 world-frame clouds; part_id (U, N) int32 (labels, for
+    evaluation only); cloud_index (M,) int64; point_index (M,) int64 into the cloud; p_W (M, 3);
+    R_WG (M, 3, 3); primitive (M,) int64; label (M,) float32; flipped (M,) bool."""
+
+    points: np.ndarray
+    normals: np.ndarray
+    part_id: np.ndarray
+    cloud_index: np.ndarray
+    point_index: np.ndarray
+    p_W: np.ndarray
+    R_WG: np.ndarray
+    primitive: np.ndarray
+    label: np.ndarray
+    flipped: np.ndarray
+
+
+class BalancedLoader:
+    """Endless balanced batches: `next(iter(loader))`.
+
+    positive_fraction: share of positives among the batch's interactions (default 1:1).
+    primitives: restrict to these primitive names (None: all).
+    flip_negatives: add each positive's flipped approach as a negative (counted as a negative).
+    invalid_as_negative: use invalid trials as negatives too (default: valid trials only).
+    """
+
+    def __init__(self, dataset: Dataset, *, batch_size: int = 64, positive_fraction: float = 0.5,
+                 primitives: list[str] | None = None, flip_negatives: bool = False,
+                 invalid_as_negative: bool = False, seed: int = 0) -> None:
+        if not 0.0 < positive_fraction < 1.0:
+            raise ValueError(f"positive_fraction={positive_fraction!r}: must be in (0, 1)")
+        if batch_size < 2:
+            raise ValueError(f"batch_size={batch_size!r}: must be >= 2")
+        allowed = set(range(len(PRIMITIVES)))
+        if primitives is not None:
+            bad = [p for p in primitives if p not in PRIMITIVES]
+            if bad:
+                raise ValueError(f"primitives={primitives}: {bad} not in {list(PRIMITIVES)}")
+            allowed = {PRIMITIVES.index(p) for p in primitives}
+        self.dataset, self.batch_size, self.positive_fraction = dataset, batch_size, positive_fraction
+        self.flip_negatives, self.rng = flip_negatives, np.random.default_rng(seed)
+        pos, neg = [], []
+        neg_labels = "nx" if invalid_as_negative else "n"
+        for u, e in enumerate(dataset.entries):
+            for j, (lab, prim) in enumerate(zip(e.labels, e.primitives)):
+                if int(prim) in allowed:
+                    if lab == "p":
+                        pos.append((u, j))
+                    elif lab in neg_labels:
+                        neg.append((u, j))
+        self.positives, self.negatives = np.array(pos, dtype=np.int64), np.array(neg, dtype=np.int64)
+        if not len(self.positives) or not (len(self.negatives) or flip_negatives):
+            raise ValueError(
+                f"{dataset.root}: {len(self.positives)} positives and {len(self.negatives)} negatives for "
+                f"primitives {primitives or 'all'}: need both to balance batches"
+            )
+        self._neg_by_unit: dict[int, np.ndarray] = {}
+        for u, j in self.negatives:
+            self._neg_by_unit.setdefault(int(u), []).append(int(j))
+        self._neg_by_unit = {u: np.array(js) for u, js in self._neg_by_unit.items()}
+
+    def __iter__(self):
+        while True:
+            yield self.batch()
+
+    def batch(self) -> InteractionBatch:
+        rng = self.rng
+        n_pos = max(1, int(round(self.batch_size * self.positive_fraction)))
+        n_neg = self.batch_size - n_pos
+        picks = [(int(u), int(j), False) for u, j in self.positives[rng.integers(len(self.positives), size=n_pos)]]
+        negatives = []
+        if self.flip_negatives:
+            negatives += [(u, j, True) for u, j, _ in picks[: n_neg]]
+        units = list(dict.fromkeys(u for u, _, _ in picks))
+        while len(negatives) < n_neg:
+            u = units[int(rng.integers(len(units)))] if rng.random() < 0.5 else None
+            if u is not None and u in self._neg_by_unit:
+                js = self._neg_by_unit[u]
+                negatives.append((u, int(js[rng.integers(len(js))]), False))
+            elif len(self.negatives):
+                uu, jj = self.negatives[rng.integers(len(self.negatives))]
+                negatives.append((int(uu), int(jj), False))
+            else:
+                negatives.append(picks[int(rng.integers(len(picks)))][:2] + (True,))
+        return self._assemble(picks + negatives)
+
+    def _assemble(self, items: list[tuple[int, int, bool]]) -> InteractionBatch:
+        units = list(dict.fromkeys(u for u, _, _ in items))
+        slot = {u: k for k, u in enumerate(units)}
+        loaded = [self.dataset.load(self.dataset.entries[u]) for u in units]
+        M = len(items)
+        point_index, p_W = np.empty(M, np.int64), np.empty((M, 3))
+        R_WG, primitive = np.empty((M, 3, 3)), np.empty(M, np.int64)
+        label, flipped = np.empty(M, np.float32), np.empty(M, bool)
+        for m, (u, j, flip) in enumerate(items):
+            inter = loaded[slot[u]].interactions
+            point_index[m], p_W[m], primitive[m] = inter["point_index"][j], inter["p_W"][j], inter["primitive"][j]
+            R_WG[m] = inter["R_WG"][j] @ FLIP_G if flip else inter["R_WG"][j]
+            label[m] = 0.0 if flip else float(inter["success"][j])
+            flipped[m] = flip
+        return InteractionBatch(
+            points=np.stack([x.observation.p_W for x in loaded]).astype(np.float32),
+            normals=np.stack([x.observation.n_W for x in loaded]).astype(np.float32),
+            part_id=np.stack([x.observation.part_id for x in loaded]),
+            cloud_index=np.array([slot[u] for u, _, _ in items], dtype=np.int64),
+            point_index=point_index, p_W=p_W, R_WG=R_WG, primitive=primitive, label=label, flipped=flipped,
+        )

@@ -1,0 +1,105 @@
+"""Shards, index, checksums, resume after a killed run, appending runs."""
+
+import json
+import shutil
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from conftest import ROOT, SMALL, cli, same_data
+from eqv_planner.data.collect import CollectConfig
+from eqv_planner.data.dataset import Dataset
+from eqv_planner.data.run import collect
+from eqv_planner.data.storage import read_index
+
+
+def test_format_and_checks(serial_dataset, tmp_path):
+    root = tmp_path / "ds"
+    shutil.copytree(serial_dataset.root, root)
+    meta = json.loads((root / "dataset.json").read_text())
+    assert meta["format"] == 1 and meta["runs"][0]["kind"] == "random"
+    assert meta["runs"][0]["config"]["interactions"] == SMALL["interactions"]
+    ds = Dataset(root)
+    ds.check()
+    assert not list(root.rglob("*.tmp"))  # atomic writes leave no temp files
+    # A corrupted shard is caught by its checksum, a shard of the wrong size by the count.
+    shard = root / ds.entries[0].file
+    data = bytearray(shard.read_bytes())
+    data[-10] ^= 0xFF
+    shard.write_bytes(bytes(data))
+    with pytest.raises(ValueError, match="checksum mismatch"):
+        Dataset(root).check()
+    (root / ds.entries[1].file).unlink()
+    with pytest.raises(ValueError, match="missing"):
+        Dataset(root).load(ds.entries[1])
+
+
+def test_torn_index_line_is_ignored_and_repaired(serial_dataset, tmp_path):
+    root = tmp_path / "ds"
+    shutil.copytree(serial_dataset.root, root)
+    index = root / "index.jsonl"
+    good = index.read_bytes()
+    index.write_bytes(good + b'{"run": 0, "unit": 99, "fi')  # crash mid-append
+    assert len(read_index(index)) == 4
+    # Resuming repairs the index (cuts the torn line) and finds nothing left to do.
+    summary = collect(config=CollectConfig(**SMALL), out=root, executor="serial", resume=True, progress=False)
+    assert summary.units_written == 0 and summary.units_skipped == 4
+    assert index.read_bytes() == good
+
+
+def test_resume_after_killing_the_whole_run(serial_dataset, tmp_path):
+    out = tmp_path / "killed"
+    args = [sys.executable, "-m", "eqv_planner.cli", "collect", "--out", str(out), "--workers", "2",
+            "--observations", str(SMALL["observations"]), "--interactions", str(SMALL["interactions"]),
+            "--seed", str(SMALL["seed"])]
+    proc = subprocess.Popen(args, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                            start_new_session=True)
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and len(read_index(out / "index.jsonl")) < 1:
+        time.sleep(0.05)
+    import os
+
+    os.killpg(proc.pid, signal.SIGKILL)  # the run and its workers, mid-collection
+    proc.wait()
+    done_before = len(read_index(out / "index.jsonl"))
+    assert 1 <= done_before < SMALL["observations"], done_before
+    r = cli("collect", "--out", out, "--workers", "2", "--observations", SMALL["observations"],
+            "--interactions", SMALL["interactions"], "--seed", SMALL["seed"], "--resume")
+    assert r.returncode == 0, r.stderr
+    assert f"{done_before} already there" in r.stdout
+    ds = Dataset(out)
+    ds.check()
+    assert sorted(e.unit for e in ds.entries) == list(range(SMALL["observations"]))  # no holes, no duplicates
+    same_data(serial_dataset, ds)
+    log = (out / "collect.log").read_text()
+    assert "resume:" in log and "finished:" in log
+
+
+def test_resume_refuses_another_config_and_appending_adds_a_run(serial_dataset, tmp_path):
+    root = tmp_path / "ds"
+    shutil.copytree(serial_dataset.root, root)
+    with pytest.raises(ValueError, match="another configuration"):
+        collect(config=CollectConfig(**{**SMALL, "seed": 4}), out=root, executor="serial", resume=True, progress=False)
+    collect(config=CollectConfig(**{**SMALL, "observations": 2, "seed": 4}), out=root, executor="serial", progress=False)
+    ds = Dataset(root)
+    assert len(ds) == 6 and {e.run for e in ds.entries} == {0, 1}
+    with pytest.raises(ValueError, match="holds no dataset"):
+        collect(config=CollectConfig(**SMALL), out=tmp_path / "none", executor="serial", resume=True, progress=False)
+
+
+def test_dataset_stats_cli(serial_dataset):
+    r = cli("dataset", "stats", serial_dataset.root, "--check")
+    assert r.returncode == 0, r.stderr
+    assert "(checksums ok)" in r.stdout and "pulling" in r.stdout and "part_kind" in r.stdout
+    r = cli("dataset", "stats", serial_dataset.root, "--json")
+    stats = json.loads(r.stdout)
+    total = stats["total"]
+    assert sum(total.values()) == 4 * SMALL["interactions"]
+    for group in ("primitive", "part_kind", "family", "split"):
+        assert sum(sum(v.values()) for v in stats[group].values()) == sum(total.values())
+    r = cli("dataset", "stats", serial_dataset.root / "nope")
+    assert r.returncode == 2 and "not a dataset" in r.stderr
