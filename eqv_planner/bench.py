@@ -176,6 +176,9 @@ def bench_collect(*, observations: int, interactions: int, seed: int) -> list[di
                           unit="1/h", workers=workers, observations=config.observations, interactions=interactions,
                           positives=summary.positives, invalid=summary.invalid, wall_time_s=round(summary.wall_time, 2),
                           seed=seed))
+        valid = (summary.interactions - summary.invalid) / max(summary.wall_time, 1e-9) * 3600.0
+        lines.append(dict(bench="collect", metric="valid_interactions_per_hour", value=round(valid), unit="1/h",
+                          workers=workers, note="invalid trials (mostly start pose in collision) excluded", seed=seed))
     lines.append(dict(bench="collect", metric="scaling_ratio", value=round(rates[2] / rates[1], 3), unit="ratio",
                       workers="2/1", seed=seed))
     return lines

@@ -140,3 +140,14 @@ def test_bench_observe_prints_json_lines():
     ms = [r for r in rows if r["metric"] == "ms_per_observation"]
     assert {(r["width"], r["height"], r["n_points"]) for r in ms} == {(640, 480, 256), (320, 240, 256)}
     assert all(r["value"] > 0 and r["unit"] == "ms" for r in ms)
+
+
+def test_bench_collect_prints_rates_and_the_scaling_ratio():
+    proc = cli("bench", "collect", "--observations", "2", "--interactions", "4")
+    assert proc.returncode == 0, proc.stderr
+    rows = [json.loads(line) for line in proc.stdout.splitlines()]
+    rates = {r["workers"]: r["value"] for r in rows if r["metric"] == "interactions_per_hour"}
+    assert set(rates) == {1, 2} and all(v > 0 for v in rates.values())
+    (ratio,) = [r for r in rows if r["metric"] == "scaling_ratio"]
+    assert ratio["value"] == pytest.approx(rates[2] / rates[1], rel=0.01)
+    assert all({"bench", "metric", "value", "unit"} <= set(r) for r in rows)
