@@ -84,9 +84,10 @@ def test_sensor_is_se3_equivariant(cabinet_scene):
     np.testing.assert_array_equal(A.part_id, B.part_id)
     np.testing.assert_array_equal(A.pixel_vu, B.pixel_vu)
     R, p = g.rotation().matrix(), g.translation()
-    # Stated tolerance: 0.5 mm (VTK renders in float32 at a different world pose).
-    np.testing.assert_allclose((R @ A.p_W.T).T + p, B.p_W, atol=5e-4)
-    assert np.mean(np.einsum("ij,ij->i", (R @ A.n_W.T).T, B.n_W) > np.cos(np.deg2rad(2))) > 0.99
+    # Stated tolerance: 1 µm (measured 2e-15 m: the camera moves with the object, so VTK renders
+    # the same image and FPS, run in the camera frame, picks the same pixels).
+    np.testing.assert_allclose((R @ A.p_W.T).T + p, B.p_W, atol=1e-6)
+    np.testing.assert_allclose((R @ A.n_W.T).T, B.n_W, atol=1e-6)
 
 
 def test_deterministic_for_a_seed_and_round_trips_losslessly(cabinet_scene, tmp_path):
