@@ -184,7 +184,81 @@ def bench_collect(*, observations: int, interactions: int, seed: int) -> list[di
     return lines
 
 
+def bench_model(*, repeats: int, seed: int, proposals: int = 16) -> list[dict]:
+    """Forward latency (encode + affordance map, batch 1) and a training step (8 clouds x 32
+    interactions, N = 1024, the three losses, backward, optimizer step) for EqvAfford and the
+    baseline; the EqvAfford encoder in the published layout as reference (encoder only)."""
+    import torch
+
+    from eqv_planner.learning.checkpoint import build_model
+    from eqv_planner.learning.common import losses
+    from eqv_planner.learning.encoder import EncoderConfig
+    from eqv_planner.learning.equivariance import random_cloud, random_rotation
+    from eqv_planner.learning.published import PublishedLayoutEncoder
+
+    torch.manual_seed(seed)
+    threads = torch.get_num_threads()
+
+    def timed(fn, n):
+        fn()  # warm-up
+        ts = []
+        for _ in range(n):
+            t0 = time.perf_counter()
+            fn()
+            ts.append(time.perf_counter() - t0)
+        return float(np.median(ts))
+
+    lines, forward = [], {}
+    models = {kind: build_model(kind=kind).eval() for kind in ("eqvafford", "where2act")}
+    published = PublishedLayoutEncoder(EncoderConfig()).eval()
+    for n in (1024, 2048):
+        x = random_cloud(n=n, dtype=torch.float32, seed=seed)
+        prim = torch.zeros(1, dtype=torch.long)
+        with torch.no_grad():
+            for kind, model in models.items():
+                name = "eqvafford" if kind == "eqvafford" else "baseline"
+                forward[(name, n)] = timed(lambda: model.affordance(model.encode(x), prim), repeats)
+            forward[("published_layout", n)] = timed(lambda: published(x), max(2, repeats // 3))
+        for name in ("eqvafford", "baseline", "published_layout"):
+            lines.append(dict(bench="model", metric="forward_ms", value=round(forward[(name, n)] * 1e3, 1), unit="ms",
+                              model=name, n_points=n, batch=1, threads=threads,
+                              note="encoder only" if name == "published_layout" else "encode + affordance map"))
+    for n in (1024, 2048):
+        lines.append(dict(bench="model", metric="speedup_vs_published_layout", n_points=n, unit="ratio",
+                          value=round(forward[("published_layout", n)] / forward[("eqvafford", n)], 2), threads=threads))
+    g = torch.Generator().manual_seed(seed)
+    U, per, N = 8, 32, 1024
+    points = random_cloud(n=N, batch=U, dtype=torch.float32, seed=seed + 1)
+    M = U * per
+    cloud = torch.arange(U).repeat_interleave(per)
+    point = torch.randint(0, N, (M,), generator=g)
+    primitive = torch.randint(0, 6, (M,), generator=g)
+    R = torch.stack([random_rotation(g, torch.float32) for _ in range(M)])
+    label = (torch.rand(M, generator=g) < 0.5).float()
+    for kind, model in models.items():
+        model.train()
+        opt = torch.optim.Adam(model.parameters(), lr=1e-3)
+
+        def step():
+            opt.zero_grad()
+            enc = model.encode(points)
+            loss = losses(model, enc, cloud=cloud, point=point, R_WG=R, primitive=primitive, label=label,
+                          proposals=proposals)
+            (loss["critic"] + loss["actor"] + 100.0 * loss["affordance"]).backward()
+            opt.step()
+
+        lines.append(dict(bench="model", metric="train_step_s", value=round(timed(step, max(2, repeats // 3)), 3),
+                          unit="s", model="eqvafford" if kind == "eqvafford" else "baseline", clouds=U,
+                          interactions_per_cloud=per, n_points=N, proposals=proposals, threads=threads))
+        model.eval()
+    return lines
+
+
 def main(args) -> int:
+    if args.bench == "model":
+        for line in bench_model(repeats=args.repeats, seed=args.seed):
+            emit(**line)
+        return 0
     if args.bench == "collect":
         for line in bench_collect(observations=args.observations, interactions=args.interactions, seed=args.seed):
             emit(**line)

@@ -151,3 +151,13 @@ def test_bench_collect_prints_rates_and_the_scaling_ratio():
     (ratio,) = [r for r in rows if r["metric"] == "scaling_ratio"]
     assert ratio["value"] == pytest.approx(rates[2] / rates[1], rel=0.01)
     assert all({"bench", "metric", "value", "unit"} <= set(r) for r in rows)
+
+
+def test_bench_model_prints_the_side_by_side_figures():
+    proc = cli("bench", "model", "--repeats", "2")
+    assert proc.returncode == 0, proc.stderr
+    rows = [json.loads(line) for line in proc.stdout.splitlines()]
+    fwd = {(r["model"], r["n_points"]) for r in rows if r["metric"] == "forward_ms"}
+    assert fwd == {(m, n) for m in ("eqvafford", "baseline", "published_layout") for n in (1024, 2048)}
+    assert {r["model"] for r in rows if r["metric"] == "train_step_s"} == {"eqvafford", "baseline"}
+    assert all(r["value"] > 0 for r in rows)

@@ -1,0 +1,97 @@
+"""What EqvAfford and the baseline share: the interface, rotations from vectors, the losses."""
+
+from dataclasses import dataclass
+
+import torch
+from torch import nn
+
+from eqv_planner.primitives import PRIMITIVES
+
+NUM_PRIMITIVES = len(PRIMITIVES)
+
+
+def gram_schmidt(approach: torch.Tensor, closing: torch.Tensor) -> torch.Tensor:
+    """Two vectors (..., 3) -> rotations (..., 3, 3) with columns [x_G, y_G, z_G]:
+    z_G along `approach`, y_G = `closing` made orthogonal to it, x_G = y_G × z_G."""
+    z = approach / torch.sqrt((approach * approach).sum(-1, keepdim=True) + 1e-12)
+    y = closing
+    for _ in range(2):  # twice: one pass leaves y off-orthogonal by eps/|y| when y ≈ ±z
+        y = y - (y * z).sum(-1, keepdim=True) * z
+        y = y / torch.sqrt((y * y).sum(-1, keepdim=True) + 1e-12)
+    x = torch.cross(y, z, dim=-1)
+    return torch.stack([x, y, z], dim=-1)
+
+
+def geodesic_angle(R1: torch.Tensor, R2: torch.Tensor) -> torch.Tensor:
+    """(..., 3, 3) x2 -> (...) rotation angle of R1ᵀR2 [rad]."""
+    trace = (R1 * R2).sum((-1, -2))
+    return torch.acos(torch.clamp((trace - 1.0) / 2.0, -1.0 + 1e-7, 1.0 - 1e-7))
+
+
+def mlp(sizes: list[int]) -> nn.Sequential:
+    layers = []
+    for a, b in zip(sizes[:-2], sizes[1:-1]):
+        layers += [nn.Linear(a, b), nn.LayerNorm(b), nn.LeakyReLU(0.2)]
+    layers.append(nn.Linear(sizes[-2], sizes[-1]))
+    return nn.Sequential(*layers)
+
+
+@dataclass
+class Encoding:
+    """A model's per-point features for U clouds: whatever its heads need (model specific)."""
+
+    per_point: tuple  # tensors with leading (U, N)
+
+
+def check_primitive_ids(primitive: torch.Tensor) -> None:
+    if primitive.dtype not in (torch.int64, torch.int32):
+        raise ValueError(f"primitive has dtype {primitive.dtype}; expected integer PRIMITIVES indices")
+    if primitive.numel() and (primitive.min() < 0 or primitive.max() >= NUM_PRIMITIVES):
+        raise ValueError(f"primitive ids must be in [0, {NUM_PRIMITIVES}); got {primitive.unique().tolist()}")
+
+
+class AffordanceModel(nn.Module):
+    """The interface training and evaluation use, for EqvAfford and the baseline alike.
+
+    encode(points (U, N, 3)) -> Encoding
+    affordance(enc, primitive (U,)) -> (U, N) in [0, 1]; affordance_at(enc, cloud, point,
+    primitive) -> (M,) the same at chosen points (training batches mix primitives)
+    propose(enc, cloud (M,), point (M,), primitive (M,), z (M, K, latent)) -> (M, K, 3, 3)
+    score(enc, cloud (M,), point (M,), R_WG (M, 3, 3), primitive (M,)) -> (M,) in [0, 1]
+    (score_logits: the same before the sigmoid, for the BCE loss).
+    """
+
+    kind = "abstract"
+    latent_dim = 10
+
+    def score(self, enc, cloud, point, R_WG, primitive):
+        return torch.sigmoid(self.score_logits(enc, cloud, point, R_WG, primitive))
+
+
+def losses(model: AffordanceModel, enc: Encoding, *, cloud, point, R_WG, primitive, label, proposals: int = 16,
+           top_k: int | None = None) -> dict[str, torch.Tensor]:
+    """Where2Act's three losses on one batch (each module trained through its own head):
+
+    critic: BCE of score(R_WG) vs label; actor: min over `proposals` samples of the geodesic
+    angle to R_WG, on positives; affordance: L2 to the mean (or top-k mean) of the detached
+    critic scores of proposals at the same points.
+    """
+    critic = nn.functional.binary_cross_entropy_with_logits(
+        model.score_logits(enc, cloud, point, R_WG, primitive), label)
+    M = cloud.shape[0]
+    dtype = enc.per_point[0].dtype
+    z = torch.randn(M, proposals, model.latent_dim, dtype=dtype)
+    R_prop = model.propose(enc, cloud, point, primitive, z)  # (M, K, 3, 3)
+    pos = label > 0.5
+    if pos.any():
+        angle = geodesic_angle(R_prop[pos], R_WG[pos].unsqueeze(1).expand(-1, proposals, -1, -1))
+        actor = angle.min(dim=1).values.mean()
+    else:
+        actor = R_prop.sum() * 0.0
+    with torch.no_grad():
+        K = proposals
+        rep = lambda t: t.unsqueeze(1).expand(-1, K).reshape(-1)  # noqa: E731
+        s = model.score(enc, rep(cloud), rep(point), R_prop.detach().reshape(-1, 3, 3), rep(primitive)).reshape(M, K)
+        target = s.topk(top_k, dim=1).values.mean(1) if top_k else s.mean(1)
+    affordance = ((model.affordance_at(enc, cloud, point, primitive) - target) ** 2).mean()
+    return {"critic": critic, "actor": actor, "affordance": affordance}

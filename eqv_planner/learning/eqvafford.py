@@ -1,0 +1,86 @@
+"""EqvAfford: VN-DGCNN features and three heads, SE(3)-equivariant by construction.
+
+- affordance a = D_a(f_inv, primitive) ∈ [0, 1]: invariant inputs only.
+- proposal R = D_r(f_eqv, z, primitive) ∈ SO(3): the latent z and the primitive enter only as
+  invariant gates on the vector channels (computed from f_inv, z, primitive); two VN-linear
+  output vectors, Gram–Schmidt -> R(g·x) = R_g R(x).
+- score s = D_s(f_inv, f_eqvᵀ R, primitive): f_eqv R holds the feature vectors' coordinates in
+  the gripper frame, (f Qᵀ)(Q R) = f R, so s(g·x, R_g R) = s(x, R) exactly.
+One shared encoder, one set of heads conditioned on a learned primitive embedding (an
+invariant input): one encoding serves all six primitives, and they share what geometry says.
+"""
+
+from dataclasses import asdict, dataclass, field
+
+import torch
+from torch import nn
+
+from .common import NUM_PRIMITIVES, AffordanceModel, Encoding, check_primitive_ids, gram_schmidt, mlp
+from .encoder import EncoderConfig, VNDGCNNEncoder
+from .vn import VNBlock, VNLinear
+
+
+@dataclass
+class EqvAffordConfig:
+    encoder: EncoderConfig = field(default_factory=EncoderConfig)
+    primitive_dim: int = 16
+    hidden: int = 128
+    latent_dim: int = 10
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "EqvAffordConfig":
+        return cls(**{**d, "encoder": EncoderConfig(**d["encoder"])})
+
+
+class EqvAfford(AffordanceModel):
+    kind = "eqvafford"
+
+    def __init__(self, config: EqvAffordConfig | None = None) -> None:
+        super().__init__()
+        self.config = config = config or EqvAffordConfig()
+        self.latent_dim = config.latent_dim
+        self.encoder = VNDGCNNEncoder(config.encoder)
+        C = config.encoder.out_width
+        D, P, H = 3 * C, config.primitive_dim, config.hidden
+        self.primitive_embedding = nn.Embedding(NUM_PRIMITIVES, P)
+        self.affordance_head = mlp([D + P, H, H // 2, 1])
+        self.gates = mlp([D + P + config.latent_dim, H, C])
+        self.actor_vn = nn.Sequential(VNBlock(C, C, batch_norm=False), VNLinear(C, 2))
+        self.critic_head = mlp([D + 3 * C + P, H, H // 2, 1])
+
+    def encode(self, points: torch.Tensor) -> Encoding:
+        """points (U, N, 3) -> Encoding((f_inv (U, N, 3C), f_eqv (U, N, C, 3)))."""
+        return Encoding(per_point=self.encoder(points))
+
+    def affordance(self, enc: Encoding, primitive: torch.Tensor) -> torch.Tensor:
+        f_inv, _ = enc.per_point
+        check_primitive_ids(primitive)
+        e = self.primitive_embedding(primitive).unsqueeze(1).expand(-1, f_inv.shape[1], -1)
+        return torch.sigmoid(self.affordance_head(torch.cat([f_inv, e], -1)).squeeze(-1))
+
+    def affordance_at(self, enc, cloud, point, primitive):
+        f_inv, _ = enc.per_point
+        check_primitive_ids(primitive)
+        x = torch.cat([f_inv[cloud, point], self.primitive_embedding(primitive)], -1)
+        return torch.sigmoid(self.affordance_head(x).squeeze(-1))
+
+    def propose(self, enc, cloud, point, primitive, z):
+        """z (M, K, latent) -> R (M, K, 3, 3), columns [x_G, y_G, z_G]."""
+        f_inv, f_eqv = enc.per_point
+        check_primitive_ids(primitive)
+        M, K = z.shape[:2]
+        inv = torch.cat([f_inv[cloud, point], self.primitive_embedding(primitive)], -1)  # (M, D+P)
+        gates = torch.sigmoid(self.gates(torch.cat([inv.unsqueeze(1).expand(-1, K, -1), z], -1)))  # (M, K, C)
+        v = f_eqv[cloud, point].unsqueeze(1) * gates.unsqueeze(-1)  # (M, K, C, 3)
+        out = self.actor_vn(v)  # (M, K, 2, 3)
+        return gram_schmidt(out[..., 0, :], out[..., 1, :])
+
+    def score_logits(self, enc, cloud, point, R_WG, primitive):
+        f_inv, f_eqv = enc.per_point
+        check_primitive_ids(primitive)
+        in_gripper = torch.matmul(f_eqv[cloud, point], R_WG)  # (M, C, 3): (f Qᵀ)(Q R) = f R
+        x = torch.cat([f_inv[cloud, point], in_gripper.flatten(1), self.primitive_embedding(primitive)], -1)
+        return self.critic_head(x).squeeze(-1)

@@ -1,0 +1,130 @@
+"""PointNet++ (single-scale grouping) segmentation backbone in plain PyTorch, as in Where2Act:
+farthest point sampling, ball query, set abstraction, feature propagation. No compiled ops.
+
+points (B, N, 3) -> per-point features (B, N, F). Not equivariant (it sees raw coordinates);
+the cloud is centred first so only rotation, not translation, changes its view.
+"""
+
+from dataclasses import dataclass, field
+from typing import List
+
+import torch
+from torch import nn
+
+
+@dataclass
+class PointNet2Config:
+    # Per set-abstraction level: centroids, radius [m], neighbours, MLP widths.
+    npoints: List[int] = field(default_factory=lambda: [512, 128, 32, 8])
+    radii: List[float] = field(default_factory=lambda: [0.08, 0.2, 0.5, 1.2])
+    nsamples: List[int] = field(default_factory=lambda: [32, 32, 32, 8])
+    mlps: List[List[int]] = field(default_factory=lambda: [[32, 32, 64], [64, 64, 128], [128, 128, 256], [256, 256, 512]])
+    out_dim: int = 128
+
+    def __post_init__(self) -> None:
+        n = len(self.npoints)
+        if not (len(self.radii) == len(self.nsamples) == len(self.mlps) == n) or n == 0:
+            raise ValueError("pointnet2: npoints, radii, nsamples and mlps must have the same, non-zero length")
+
+
+def farthest_point_sample(x: torch.Tensor, n: int) -> torch.Tensor:
+    """(B, N, 3) -> (B, n) indices, starting at index 0 (deterministic)."""
+    B, N, _ = x.shape
+    idx = torch.zeros(B, n, dtype=torch.long)
+    dist = torch.full((B, N), float("inf"), dtype=x.dtype)
+    far = torch.zeros(B, dtype=torch.long)
+    rows = torch.arange(B)
+    for i in range(n):
+        idx[:, i] = far
+        d = ((x - x[rows, far].unsqueeze(1)) ** 2).sum(-1)
+        dist = torch.minimum(dist, d)
+        far = dist.argmax(-1)
+    return idx
+
+
+def index_points(x: torch.Tensor, idx: torch.Tensor) -> torch.Tensor:
+    """x (B, N, C), idx (B, ...) -> (B, ..., C)."""
+    B = x.shape[0]
+    batch = torch.arange(B).view(B, *([1] * (idx.dim() - 1)))
+    return x[batch, idx]
+
+
+def ball_query(radius: float, nsample: int, xyz: torch.Tensor, centres: torch.Tensor) -> torch.Tensor:
+    """(B, N, 3), (B, S, 3) -> (B, S, nsample): the first nsample points within radius (by
+    index), padded with the first one found (the centre itself is always within)."""
+    d = torch.cdist(centres, xyz) ** 2  # (B, S, N)
+    N = xyz.shape[1]
+    order = torch.arange(N).expand_as(d).clone()
+    order[d > radius * radius] = N
+    idx = order.sort(-1).values[..., :nsample]
+    first = idx[..., :1].expand_as(idx)
+    return torch.where(idx == N, first, idx)
+
+
+def shared_mlp(sizes: list[int]) -> nn.Sequential:
+    layers = []
+    for a, b in zip(sizes[:-1], sizes[1:]):
+        layers += [nn.Linear(a, b), nn.LayerNorm(b), nn.ReLU()]
+    return nn.Sequential(*layers)
+
+
+class SetAbstraction(nn.Module):
+    def __init__(self, npoint: int, radius: float, nsample: int, c_in: int, widths: list[int]) -> None:
+        super().__init__()
+        self.npoint, self.radius, self.nsample = npoint, radius, nsample
+        self.mlp = shared_mlp([c_in + 3, *widths])
+
+    def forward(self, xyz: torch.Tensor, feats: torch.Tensor | None):
+        centres = index_points(xyz, farthest_point_sample(xyz, min(self.npoint, xyz.shape[1])))
+        group = ball_query(self.radius, self.nsample, xyz, centres)  # (B, S, ns)
+        rel = index_points(xyz, group) - centres.unsqueeze(2)
+        x = rel if feats is None else torch.cat([rel, index_points(feats, group)], -1)
+        return centres, self.mlp(x).max(dim=2).values
+
+
+class FeaturePropagation(nn.Module):
+    def __init__(self, c_in: int, widths: list[int]) -> None:
+        super().__init__()
+        self.mlp = shared_mlp([c_in, *widths])
+
+    def forward(self, xyz1, xyz2, feats1, feats2):
+        """Interpolate feats2 (at xyz2) onto xyz1 by inverse distance of the 3 nearest."""
+        d = torch.cdist(xyz1, xyz2)
+        k = min(3, xyz2.shape[1])
+        dist, idx = d.topk(k, dim=-1, largest=False)
+        w = 1.0 / (dist + 1e-8)
+        w = w / w.sum(-1, keepdim=True)
+        interp = (index_points(feats2, idx) * w.unsqueeze(-1)).sum(2)
+        x = interp if feats1 is None else torch.cat([feats1, interp], -1)
+        return self.mlp(x)
+
+
+class PointNet2Seg(nn.Module):
+    def __init__(self, config: PointNet2Config) -> None:
+        super().__init__()
+        self.config = config
+        self.sa = nn.ModuleList()
+        c = 0
+        channels = []
+        for npoint, r, ns, widths in zip(config.npoints, config.radii, config.nsamples, config.mlps):
+            self.sa.append(SetAbstraction(npoint, r, ns, c, widths))
+            c = widths[-1]
+            channels.append(c)
+        self.fp = nn.ModuleList()
+        skip = [0] + channels[:-1]  # feature widths at the finer level of each FP step
+        c_up = channels[-1]
+        for level in reversed(range(len(channels))):
+            out = max(config.out_dim, skip[level]) if level else config.out_dim
+            self.fp.append(FeaturePropagation(c_up + skip[level], [out, out]))
+            c_up = out
+
+    def forward(self, points: torch.Tensor) -> torch.Tensor:
+        xyz = points - points.mean(dim=1, keepdim=True)
+        levels = [(xyz, None)]
+        for sa in self.sa:
+            levels.append(sa(*levels[-1]))
+        feats = levels[-1][1]
+        for step, level in enumerate(reversed(range(len(self.sa)))):
+            fine_xyz, fine_feats = levels[level]
+            feats = self.fp[step](fine_xyz, levels[level + 1][0], fine_feats, feats)
+        return feats

@@ -1,0 +1,119 @@
+"""EqvAfford is exactly SE(3)-equivariant (float64 and float32); the baseline is not."""
+
+import pytest
+import torch
+
+from eqv_planner.learning.checkpoint import build_model
+from eqv_planner.learning.common import geodesic_angle, losses
+from eqv_planner.learning.encoder import EncoderConfig
+from eqv_planner.learning.eqvafford import EqvAfford, EqvAffordConfig
+from eqv_planner.learning.equivariance import (
+    assert_equivariant,
+    check_equivariance,
+    permutation_check,
+    random_cloud,
+    random_rotation,
+)
+
+
+@pytest.fixture(params=[torch.float64, torch.float32], ids=["float64", "float32"])
+def dtype(request):
+    return request.param
+
+
+def _model(kind="eqvafford", dtype=torch.float64, **encoder):
+    torch.manual_seed(0)
+    if encoder:
+        return EqvAfford(EqvAffordConfig(encoder=EncoderConfig(**encoder))).to(dtype).eval()
+    return build_model(kind=kind).to(dtype).eval()
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_eqvafford_is_se3_equivariant(dtype, seed):
+    model = _model(dtype=dtype)
+    points = random_cloud(n=600, batch=2, dtype=dtype, seed=seed)
+    report = assert_equivariant(model, points, generator=torch.Generator().manual_seed(seed), n_queries=48)
+    if dtype == torch.float64:
+        assert max(report.errors.values()) < 1e-9  # every proposal, near-parallel ones included
+    else:
+        # Near-parallel predicted vectors are counted and reported, not hidden.
+        assert report.near_parallel <= 0.1 * report.proposals, report
+    print(report)
+
+
+def test_dynamic_graph_is_equivariant_in_float64():
+    model = _model(dynamic_graph=True)
+    assert_equivariant(model, random_cloud(n=400, batch=1, seed=3))
+
+
+def test_permutation_equivariance(dtype):
+    model = _model(dtype=dtype)
+    assert permutation_check(model, random_cloud(n=500, dtype=dtype, seed=4)) < (1e-12 if dtype == torch.float64 else 1e-6)
+
+
+def test_the_baseline_is_not_invariant_so_the_check_can_fail():
+    model = _model("where2act")
+    report = check_equivariance(model, random_cloud(n=600, batch=2, seed=5))
+    assert not report.ok
+    assert report.errors["invariant:affordance"] > 1e-3 and report.errors["rotation:proposal"] > 1e-2
+    with pytest.raises(AssertionError, match="not equivariant"):
+        assert_equivariant(model, random_cloud(n=600, batch=2, seed=5))
+
+
+@pytest.mark.parametrize("kind", ["eqvafford", "where2act"])
+def test_outputs_shapes_ranges_and_losses(kind):
+    model = _model(kind, torch.float32)
+    points = random_cloud(n=512, batch=3, dtype=torch.float32, seed=6)
+    g = torch.Generator().manual_seed(0)
+    enc = model.encode(points)
+    aff = model.affordance(enc, torch.tensor([0, 3, 5]))
+    assert aff.shape == (3, 512) and aff.min() >= 0 and aff.max() <= 1
+    M = 10
+    cloud, point, prim = torch.randint(0, 3, (M,)), torch.randint(0, 512, (M,)), torch.randint(0, 6, (M,))
+    R = model.propose(enc, cloud, point, prim, torch.randn(M, 7, model.latent_dim))
+    assert R.shape == (M, 7, 3, 3)
+    torch.testing.assert_close(R.transpose(-1, -2) @ R, torch.eye(3).expand(M, 7, 3, 3), atol=1e-5, rtol=0)
+    assert torch.allclose(torch.det(R), torch.ones(M, 7), atol=1e-5)
+    s = model.score(enc, cloud, point, R[:, 0], prim)
+    assert s.shape == (M,) and 0 <= s.min() and s.max() <= 1
+    torch.testing.assert_close(model.affordance_at(enc, cloud, point, prim[:]),
+                               torch.stack([model.affordance(enc, prim[i:i + 1].expand(3))[cloud[i], point[i]]
+                                            for i in range(M)]))
+    model.train()
+    enc = model.encode(points)
+    Rq = torch.stack([random_rotation(g, torch.float32) for _ in range(M)])
+    label = torch.tensor([1.0, 0.0] * 5)
+    loss = losses(model, enc, cloud=cloud, point=point, R_WG=Rq, primitive=prim, label=label, proposals=8)
+    total = loss["critic"] + loss["actor"] + 100 * loss["affordance"]
+    total.backward()
+    assert all(torch.isfinite(v) for v in loss.values())
+    assert 0 <= loss["actor"] <= torch.pi
+    grads = [p.grad for p in model.parameters() if p.requires_grad]
+    assert sum(g is not None and bool(torch.any(g != 0)) for g in grads) > 0.8 * len(grads)
+
+
+def test_geodesic_angle():
+    g = torch.Generator().manual_seed(3)
+    R = random_rotation(g)
+    assert geodesic_angle(R, R) < 1e-3
+    Rz = torch.tensor([[0.0, -1, 0], [1, 0, 0], [0, 0, 1]], dtype=torch.float64)
+    assert abs(float(geodesic_angle(R, R @ Rz)) - torch.pi / 2) < 1e-6
+
+
+@pytest.mark.parametrize("kind", ["eqvafford", "where2act"])
+def test_bad_input_gives_clear_errors(kind):
+    model = _model(kind, torch.float32)
+    with pytest.raises(ValueError, match="non-finite"):
+        model.encode(torch.tensor([[[float("nan"), 0, 0]] * 64]))
+    with pytest.raises(ValueError, match=r"expected \(B, N, 3\)"):
+        model.encode(torch.zeros(64, 3))
+    with pytest.raises(ValueError, match="dtype"):
+        model.encode(torch.zeros(1, 64, 3, dtype=torch.int64))
+    with pytest.raises(ValueError, match="torch.Tensor"):
+        model.encode([[0.0, 0.0, 0.0]])
+    enc = model.encode(random_cloud(n=64, dtype=torch.float32))
+    with pytest.raises(ValueError, match="primitive ids"):
+        model.affordance(enc, torch.tensor([6]))
+    if kind == "eqvafford":
+        with pytest.raises(ValueError, match="fewer than k=16"):
+            model.encode(torch.randn(1, 10, 3))
