@@ -50,6 +50,50 @@ def _cmd_collect(args) -> int:
     return 0
 
 
+def _cmd_train(args) -> int:
+    import dataclasses
+
+    from pydrake.common.yaml import yaml_load_typed
+
+    from eqv_planner.train import TrainConfig, train
+
+    config = TrainConfig()
+    if args.config:
+        try:
+            config = yaml_load_typed(schema=TrainConfig, filename=args.config)
+        except (RuntimeError, ValueError, TypeError) as err:
+            raise ValueError(f"{args.config}: {err}") from None
+    overrides = {k: v for k, v in (("data", args.data), ("model", args.model), ("seed", args.seed)) if v is not None}
+    if args.threads:
+        import torch
+
+        torch.set_num_threads(args.threads)
+    config = dataclasses.replace(config, **overrides)
+    summary = train(config=config, out=args.out, resume=args.resume)
+    print(f"{summary.out}: {summary.steps} steps, validation F1 {summary.final_val_f1:.3f}, {summary.wall_time:.0f} s")
+    return 0
+
+
+def _cmd_evaluate(args) -> int:
+    from eqv_planner.evaluate import evaluate
+
+    r = evaluate(checkpoint=args.checkpoint, setting=args.setting, split=args.split, episodes=args.episodes,
+                 seed=args.seed, data=args.data, out=args.out)
+    for task, s in r.success.items():
+        f1 = r.f1.get(task, {}).get("f1")
+        print(f"{task:<12} success {100 * s['rate']:5.1f} % ({s['successes']}/{s['episodes']}, 95 % CI "
+              f"{100 * s['ci95'][0]:.1f}-{100 * s['ci95'][1]:.1f})" + (f"  F1 {f1:.3f}" if f1 is not None else ""))
+    return 0
+
+
+def _cmd_report(args) -> int:
+    from eqv_planner.report import report
+
+    paths = report(results=args.results, out=args.out)
+    print("wrote " + ", ".join(map(str, paths)))
+    return 0
+
+
 def _cmd_bench(args) -> int:
     from eqv_planner import bench
 
@@ -98,6 +142,31 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, help="override config.seed")
     p.add_argument("--split", help="override config.split")
     p.set_defaults(func=_cmd_collect)
+
+    p = sub.add_parser("train", help="staged training (critic, actor, affordance) on a dataset")
+    p.add_argument("--config", help="training config YAML (eqv_planner.train.TrainConfig)")
+    p.add_argument("--out", required=True, help="run directory: checkpoint, metrics.jsonl, curves.png")
+    p.add_argument("--data", help="override config.data (dataset directory)")
+    p.add_argument("--model", help="override config.model: eqvafford | where2act")
+    p.add_argument("--seed", type=int)
+    p.add_argument("--threads", type=int, default=0, help="torch CPU threads (default: torch's)")
+    p.add_argument("--resume", action="store_true", help="continue a killed run in --out")
+    p.set_defaults(func=_cmd_train)
+
+    p = sub.add_parser("evaluate", help="task success rate in Drake (and critic F1 with --data)")
+    p.add_argument("--checkpoint", required=True)
+    p.add_argument("--setting", default="z", help="z | so3")
+    p.add_argument("--split", default="train-cats", help="train-cats (test shapes) | test-cats")
+    p.add_argument("--episodes", type=int, default=200, help="episodes per task")
+    p.add_argument("--data", help="held-out dataset for the critic's F1")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--out", help="write the result JSON here")
+    p.set_defaults(func=_cmd_evaluate)
+
+    p = sub.add_parser("report", help="the paper's Tables 1-2 layout from evaluation JSONs (markdown, JSON, PNG)")
+    p.add_argument("results", nargs="+", help="evaluation JSON files")
+    p.add_argument("--out", required=True, help="output stem, e.g. models/RESULTS (writes .md, .json, .png)")
+    p.set_defaults(func=_cmd_report)
 
     p = sub.add_parser("bench", help="benchmarks; one JSON object per line")
     bench_sub = p.add_subparsers(dest="bench", required=True)

@@ -39,6 +39,13 @@ class Dataset:
         self._cache: OrderedDict = OrderedDict()
         self._cache_units = cache_units
 
+    def select(self, keep) -> "Dataset":
+        """A view holding only the entries for which keep(entry) is true (shards shared)."""
+        view = object.__new__(Dataset)
+        view.__dict__.update(self.__dict__)
+        view.entries = [e for e in self.entries if keep(e)]
+        return view
+
     def __len__(self) -> int:
         return len(self.entries)
 

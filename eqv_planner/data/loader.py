@@ -47,7 +47,8 @@ class BalancedLoader:
 
     def __init__(self, dataset: Dataset, *, batch_size: int = 64, positive_fraction: float = 0.5,
                  primitives: list[str] | None = None, flip_negatives: bool = False,
-                 invalid_as_negative: bool = False, seed: int = 0) -> None:
+                 invalid_as_negative: bool = False, seed: int = 0, clouds_per_batch: int | None = None,
+                 n_points: int = 0) -> None:
         if not 0.0 < positive_fraction < 1.0:
             raise ValueError(f"positive_fraction={positive_fraction!r}: must be in (0, 1)")
         if batch_size < 2:
@@ -59,6 +60,7 @@ class BalancedLoader:
                 raise ValueError(f"primitives={primitives}: {bad} not in {list(PRIMITIVES)}")
             allowed = {PRIMITIVES.index(p) for p in primitives}
         self.dataset, self.batch_size, self.positive_fraction = dataset, batch_size, positive_fraction
+        self.clouds_per_batch, self.n_points = clouds_per_batch, n_points
         self.flip_negatives, self.rng = flip_negatives, np.random.default_rng(seed)
         pos, neg = [], []
         neg_labels = "nx" if invalid_as_negative else "n"
@@ -85,6 +87,8 @@ class BalancedLoader:
             yield self.batch()
 
     def batch(self) -> InteractionBatch:
+        if self.clouds_per_batch:
+            return self._cloud_batch()
         rng = self.rng
         n_pos = max(1, int(round(self.batch_size * self.positive_fraction)))
         n_neg = self.batch_size - n_pos
@@ -105,6 +109,33 @@ class BalancedLoader:
                 negatives.append(picks[int(rng.integers(len(picks)))][:2] + (True,))
         return self._assemble(picks + negatives)
 
+    def _cloud_batch(self) -> InteractionBatch:
+        """clouds_per_batch clouds that hold positives, batch_size / clouds interactions each,
+        balanced within each cloud (positives with replacement; negatives from the same cloud,
+        else flipped positives)."""
+        rng = self.rng
+        if not hasattr(self, "_pos_by_unit"):
+            self._pos_by_unit = {}
+            for u, j in self.positives:
+                self._pos_by_unit.setdefault(int(u), []).append(int(j))
+            self._pos_units = np.array(sorted(self._pos_by_unit))
+        U = min(self.clouds_per_batch, len(self._pos_units))
+        units = rng.choice(self._pos_units, size=U, replace=False)
+        per = max(2, self.batch_size // U)
+        n_pos = max(1, int(round(per * self.positive_fraction)))
+        items = []
+        for u in units:
+            pos = self._pos_by_unit[int(u)]
+            picks = [(int(u), pos[i], False) for i in rng.integers(len(pos), size=n_pos)]
+            negs = self._neg_by_unit.get(int(u))
+            for _ in range(per - n_pos):
+                if negs is not None and (not self.flip_negatives or rng.random() < 0.5):
+                    items.append((int(u), int(negs[rng.integers(len(negs))]), False))
+                else:
+                    items.append((int(u), pos[int(rng.integers(len(pos)))], True))
+            items += picks
+        return self._assemble(items)
+
     def _assemble(self, items: list[tuple[int, int, bool]]) -> InteractionBatch:
         units = list(dict.fromkeys(u for u, _, _ in items))
         slot = {u: k for k, u in enumerate(units)}
@@ -119,10 +150,22 @@ class BalancedLoader:
             R_WG[m] = inter["R_WG"][j] @ FLIP_G if flip else inter["R_WG"][j]
             label[m] = 0.0 if flip else float(inter["success"][j])
             flipped[m] = flip
+        cloud_index = np.array([slot[u] for u, _, _ in items], dtype=np.int64)
+        keep = [np.arange(len(x.observation.p_W)) for x in loaded]
+        if self.n_points and self.n_points < len(keep[0]):
+            # Keep the batch's interaction points, fill up with random others (seeded).
+            for c in range(len(loaded)):
+                needed = np.unique(point_index[cloud_index == c])
+                rest = np.setdiff1d(keep[c], needed)
+                fill = self.rng.choice(rest, size=max(self.n_points - needed.size, 0), replace=False)
+                keep[c] = np.concatenate([needed, fill])
+                remap = np.full(len(loaded[c].observation.p_W), -1)
+                remap[keep[c]] = np.arange(keep[c].size)
+                point_index[cloud_index == c] = remap[point_index[cloud_index == c]]
         return InteractionBatch(
-            points=np.stack([x.observation.p_W for x in loaded]).astype(np.float32),
-            normals=np.stack([x.observation.n_W for x in loaded]).astype(np.float32),
-            part_id=np.stack([x.observation.part_id for x in loaded]),
-            cloud_index=np.array([slot[u] for u, _, _ in items], dtype=np.int64),
+            points=np.stack([x.observation.p_W[k] for x, k in zip(loaded, keep)]).astype(np.float32),
+            normals=np.stack([x.observation.n_W[k] for x, k in zip(loaded, keep)]).astype(np.float32),
+            part_id=np.stack([x.observation.part_id[k] for x, k in zip(loaded, keep)]),
+            cloud_index=cloud_index,
             point_index=point_index, p_W=p_W, R_WG=R_WG, primitive=primitive, label=label, flipped=flipped,
         )

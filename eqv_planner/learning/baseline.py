@@ -40,6 +40,11 @@ class Where2Act(AffordanceModel):
         self.actor_head = mlp([F + P + config.latent_dim, H, H, 6])
         self.critic_head = mlp([F + 6 + P, H, H // 2, 1])
 
+    def stage_parameters(self, stage: str) -> list:
+        heads = {"critic": [self.backbone, self.primitive_embedding, self.critic_head],
+                 "actor": [self.actor_head], "affordance": [self.affordance_head], "joint": [self]}
+        return [p for m in heads[stage] for p in m.parameters()]
+
     def encode(self, points: torch.Tensor) -> Encoding:
         check_points(points, k=3)  # 3-NN interpolation needs 3 points
         return Encoding(per_point=(self.backbone(points),))

@@ -69,29 +69,34 @@ class AffordanceModel(nn.Module):
 
 
 def losses(model: AffordanceModel, enc: Encoding, *, cloud, point, R_WG, primitive, label, proposals: int = 16,
-           top_k: int | None = None) -> dict[str, torch.Tensor]:
+           top_k: int | None = None, terms=("critic", "actor", "affordance")) -> dict[str, torch.Tensor]:
     """Where2Act's three losses on one batch (each module trained through its own head):
 
     critic: BCE of score(R_WG) vs label; actor: min over `proposals` samples of the geodesic
     angle to R_WG, on positives; affordance: L2 to the mean (or top-k mean) of the detached
-    critic scores of proposals at the same points.
+    critic scores of proposals at the same points. `terms`: which ones to compute.
     """
-    critic = nn.functional.binary_cross_entropy_with_logits(
-        model.score_logits(enc, cloud, point, R_WG, primitive), label)
+    out = {}
+    if "critic" in terms:
+        out["critic"] = nn.functional.binary_cross_entropy_with_logits(
+            model.score_logits(enc, cloud, point, R_WG, primitive), label)
+    if "actor" not in terms and "affordance" not in terms:
+        return out
     M = cloud.shape[0]
-    dtype = enc.per_point[0].dtype
-    z = torch.randn(M, proposals, model.latent_dim, dtype=dtype)
+    z = torch.randn(M, proposals, model.latent_dim, dtype=enc.per_point[0].dtype, device=cloud.device)
     R_prop = model.propose(enc, cloud, point, primitive, z)  # (M, K, 3, 3)
-    pos = label > 0.5
-    if pos.any():
-        angle = geodesic_angle(R_prop[pos], R_WG[pos].unsqueeze(1).expand(-1, proposals, -1, -1))
-        actor = angle.min(dim=1).values.mean()
-    else:
-        actor = R_prop.sum() * 0.0
-    with torch.no_grad():
-        K = proposals
-        rep = lambda t: t.unsqueeze(1).expand(-1, K).reshape(-1)  # noqa: E731
-        s = model.score(enc, rep(cloud), rep(point), R_prop.detach().reshape(-1, 3, 3), rep(primitive)).reshape(M, K)
-        target = s.topk(top_k, dim=1).values.mean(1) if top_k else s.mean(1)
-    affordance = ((model.affordance_at(enc, cloud, point, primitive) - target) ** 2).mean()
-    return {"critic": critic, "actor": actor, "affordance": affordance}
+    if "actor" in terms:
+        pos = label > 0.5
+        if pos.any():
+            angle = geodesic_angle(R_prop[pos], R_WG[pos].unsqueeze(1).expand(-1, proposals, -1, -1))
+            out["actor"] = angle.min(dim=1).values.mean()
+        else:
+            out["actor"] = R_prop.sum() * 0.0
+    if "affordance" in terms:
+        with torch.no_grad():
+            rep = lambda t: t.unsqueeze(1).expand(-1, proposals).reshape(-1)  # noqa: E731
+            s = model.score(enc, rep(cloud), rep(point), R_prop.detach().reshape(-1, 3, 3), rep(primitive))
+            s = s.reshape(M, proposals)
+            target = s.topk(min(top_k, proposals), dim=1).values.mean(1) if top_k else s.mean(1)
+        out["affordance"] = ((model.affordance_at(enc, cloud, point, primitive) - target) ** 2).mean()
+    return out

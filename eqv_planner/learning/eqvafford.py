@@ -51,6 +51,12 @@ class EqvAfford(AffordanceModel):
         self.actor_vn = nn.Sequential(VNBlock(C, C, batch_norm=False), VNLinear(C, 2))
         self.critic_head = mlp([D + 3 * C + P, H, H // 2, 1])
 
+    def stage_parameters(self, stage: str) -> list:
+        """Parameters trained in each stage: the critic stage trains the encoder with it."""
+        heads = {"critic": [self.encoder, self.primitive_embedding, self.critic_head],
+                 "actor": [self.gates, self.actor_vn], "affordance": [self.affordance_head], "joint": [self]}
+        return [p for m in heads[stage] for p in m.parameters()]
+
     def encode(self, points: torch.Tensor) -> Encoding:
         """points (U, N, 3) -> Encoding((f_inv (U, N, 3C), f_eqv (U, N, C, 3)))."""
         return Encoding(per_point=self.encoder(points))

@@ -89,3 +89,14 @@ def test_collect_adaptive_appends_a_run(serial_dataset, tmp_path):
         inter = ds.load(e).interactions
         assert set(inter["source"]) == {SOURCES.index("adaptive")}
         assert set(inter["primitive"]) == {PRIMITIVES.index("pushing")}
+
+
+def test_cloud_batches_with_subsampled_points(serial_dataset):
+    loader = BalancedLoader(serial_dataset, batch_size=24, clouds_per_batch=2, n_points=512, flip_negatives=True,
+                            seed=3)
+    b = loader.batch()
+    assert b.points.shape[1] == 512 and b.points.shape[0] <= 2
+    assert len(b.label) == 24 and b.label.mean() == pytest.approx(0.5)
+    np.testing.assert_allclose(b.points[b.cloud_index, b.point_index], b.p_W, atol=1e-6)
+    for c in range(b.points.shape[0]):  # positives and negatives share their cloud
+        assert set(b.label[b.cloud_index == c]) == {0.0, 1.0}

@@ -1,0 +1,11 @@
+# The Where2Act baseline on push/pull, z setting (the released checkpoint's recipe; see models/README.md).
+model: where2act
+data: data/pushpull_z
+primitives: [pushing, pulling]
+steps: [1500, 500, 500, 0]
+batch_size: 256
+clouds_per_batch: 8
+n_points: 1024
+checkpoint_every_s: 120
+val_every: 100
+seed: 0

@@ -1,0 +1,153 @@
+"""`eqv-planner evaluate`: critic F1 on held-out interactions and task success rate in Drake.
+
+Tasks (the paper's): push door, pull door, push drawer, pull drawer. An episode: a shape of the
+split with a part of the task's kind, the setting's pose, a joint state where the task is
+possible (push: those parts opened to 30–90 % of their range; pull: Where2Act's rule),
+observe, affordance over all points (no labels), the top point, K proposals scored, the best
+executed; success by the one rule, on a part of the task's kind.
+"""
+
+import json
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+import torch
+from tqdm import tqdm
+
+from eqv_planner.data.collect import OBSERVE_ATTEMPTS
+from eqv_planner.data.dataset import Dataset
+from eqv_planner.jsonio import write_json_atomic
+from eqv_planner.objects import build_object, sample_initial_q
+from eqv_planner.observation import CameraConfig, observe, sample_camera_pose
+from eqv_planner.policy import Policy
+from eqv_planner.primitives import PRIMITIVES
+from eqv_planner.rollout import execute
+from eqv_planner.scene import ObjectState, Scene
+from eqv_planner.split import SETTINGS, load_split, sample_object_pose
+from eqv_planner.train import f1_score
+
+TASKS = {"push door": ("pushing", "door"), "pull door": ("pulling", "door"),
+         "push drawer": ("pushing", "drawer"), "pull drawer": ("pulling", "drawer")}
+KIND_CHAR = {"door": "d", "drawer": "r"}
+
+
+def wilson(successes: int, n: int, z: float = 1.96) -> tuple[float, float]:
+    """95 % Wilson score interval of a rate."""
+    if n == 0:
+        return (0.0, 1.0)
+    p = successes / n
+    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
+    half = z * np.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
+    return (max(0.0, centre - half), min(1.0, centre + half))
+
+
+@dataclass
+class EvalResult:
+    checkpoint: str
+    model: str
+    setting: str
+    split: str
+    episodes: int
+    seed: int
+    success: dict = field(default_factory=dict)  # task -> {"successes", "episodes", "rate", "ci95"}
+    f1: dict = field(default_factory=dict)  # task -> {"f1", "interactions"}
+    wall_time: float = 0.0
+
+
+def task_success(*, policy: Policy, split: str, setting: str, task: str, episodes: int, seed: int,
+                 proposals: int = 100, progress: bool = False) -> dict:
+    primitive, kind = TASKS[task]
+    specs = [s for s in load_split().specs(split) if any(p.kind == kind for p in build_object(spec=s).parts)]
+    camera = CameraConfig()
+    scenes: dict = {}
+    successes = 0
+    for i in tqdm(range(episodes), disable=not progress, desc=task, unit="ep"):
+        rng = np.random.default_rng([seed, list(TASKS).index(task), i])
+        spec = specs[int(rng.integers(len(specs)))]
+        if spec not in scenes:
+            scenes.clear()  # keep memory flat: one renderer at a time
+            scenes[spec] = Scene(object_model=build_object(spec=spec), render=True)
+        scene = scenes[spec]
+        model = scene.object_model
+        q = sample_initial_q(model=model, rng=rng)
+        if primitive == "pushing":
+            for p in model.movable_parts:
+                if p.kind == kind:
+                    q[p.joint_name] = p.lower + rng.uniform(0.3, 0.9) * (p.upper - p.lower)
+        state = ObjectState(X_WO=sample_object_pose(setting=setting, rng=rng), q=q)
+        result = None
+        for _ in range(OBSERVE_ATTEMPTS):
+            result = observe(scene=scene, state=state, X_OC=sample_camera_pose(scene=scene, config=camera, rng=rng),
+                             config=camera, rng=rng)
+            if result.ok:
+                break
+        if not result.ok:
+            continue  # counted as a failure: the policy had nothing to act on
+        best = policy.decide(observation=result.observation, primitive=primitive, proposals=proposals,
+                             seed=int(rng.integers(1 << 31)))[0]
+        outcome = execute(scene=scene, action=best.action, state=state)
+        successes += int(outcome.success and outcome.target_kind == kind)
+    low, high = wilson(successes, episodes)
+    return {"successes": successes, "episodes": episodes, "rate": successes / max(episodes, 1), "ci95": [low, high]}
+
+
+@torch.no_grad()
+def critic_f1_per_task(*, policy: Policy, data: str | Path, max_units: int = 400, seed: int = 0) -> dict:
+    """F1 (threshold 0.5) per task on a dataset's valid interactions, balanced per task by
+    subsampling the larger class."""
+    ds = Dataset(data)
+    model = policy.model
+    rng = np.random.default_rng(seed)
+    scores = {t: ([], []) for t in TASKS}
+    for entry in ds.entries[:max_units]:
+        unit = ds.load(entry)
+        inter = unit.interactions
+        enc = model.encode(torch.as_tensor(unit.observation.p_W[None], dtype=torch.float32))
+        for task, (primitive, kind) in TASKS.items():
+            sel = np.flatnonzero(inter["valid"] & (inter["primitive"] == PRIMITIVES.index(primitive))
+                                 & np.array([c == KIND_CHAR[kind] for c in entry.kinds]))
+            if sel.size == 0:
+                continue
+            n = sel.size
+            s = model.score(enc, torch.zeros(n, dtype=torch.long), torch.as_tensor(inter["point_index"][sel]),
+                            torch.as_tensor(inter["R_WG"][sel], dtype=torch.float32),
+                            torch.full((n,), PRIMITIVES.index(primitive), dtype=torch.long)).numpy()
+            scores[task][0].extend(s.tolist())
+            scores[task][1].extend(inter["success"][sel].tolist())
+    out = {}
+    for task, (s, y) in scores.items():
+        s, y = np.array(s), np.array(y, dtype=bool)
+        pos, neg = np.flatnonzero(y), np.flatnonzero(~y)
+        n = min(pos.size, neg.size)
+        if n == 0:
+            out[task] = {"f1": None, "interactions": 0}
+            continue
+        keep = np.concatenate([rng.choice(pos, n, replace=False), rng.choice(neg, n, replace=False)])
+        out[task] = {"f1": f1_score(s[keep] > 0.5, y[keep]), "interactions": int(2 * n)}
+    return out
+
+
+def evaluate(*, checkpoint: str, setting: str, split: str, episodes: int, seed: int = 0, data: str | None = None,
+             out: str | None = None, progress: bool = True) -> EvalResult:
+    if setting not in SETTINGS:
+        raise ValueError(f"--setting={setting!r}: allowed {list(SETTINGS)}")
+    split_name = {"train-cats": "test_shapes", "test-cats": "test_cats"}.get(split, split)
+    if split_name not in ("test_shapes", "test_cats", "train"):
+        raise ValueError(f"--split={split!r}: allowed ['train-cats', 'test-cats']")
+    if episodes < 1:
+        raise ValueError(f"--episodes={episodes}: must be >= 1")
+    t0 = time.perf_counter()
+    policy = Policy.from_checkpoint(checkpoint)
+    result = EvalResult(checkpoint=str(checkpoint), model=policy.model.kind, setting=setting, split=split,
+                        episodes=episodes, seed=seed)
+    for task in TASKS:
+        result.success[task] = task_success(policy=policy, split=split_name, setting=setting, task=task,
+                                            episodes=episodes, seed=seed, progress=progress)
+    if data:
+        result.f1 = critic_f1_per_task(policy=policy, data=data, seed=seed)
+    result.wall_time = time.perf_counter() - t0
+    if out:
+        write_json_atomic(out, asdict(result))
+    return result

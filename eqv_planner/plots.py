@@ -1,0 +1,57 @@
+"""One plotting module for training and evaluation figures (PNG, headless)."""
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+
+def training_curves(*, rows: list[dict], path: str | Path) -> None:
+    """Losses per step (log scale) and validation F1 of the critic."""
+    if not rows:
+        return
+    fig, (ax_loss, ax_f1) = plt.subplots(1, 2, figsize=(11, 4))
+    for name in ("critic", "actor", "affordance"):
+        pts = [(r["step"], max(r[name], 1e-6)) for r in rows if name in r]
+        if pts:
+            ax_loss.plot(*zip(*pts), label=name, lw=0.8)
+    ax_loss.set_yscale("log")
+    ax_loss.set_xlabel("step")
+    ax_loss.set_ylabel("loss (BCE / rad / squared score)")
+    ax_loss.set_title("training losses")
+    ax_loss.legend()
+    val = [(r["step"], r["val_f1"]) for r in rows if "val_f1" in r]
+    if val:
+        ax_f1.plot(*zip(*val), marker="o")
+    ax_f1.set_ylim(0, 1)
+    ax_f1.set_xlabel("step")
+    ax_f1.set_ylabel("F1 (threshold 0.5)")
+    ax_f1.set_title("critic F1 on held-out interactions")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def results_bars(*, table: dict, path: str | Path, title: str) -> None:
+    """table: task -> column -> (rate, low, high) in [0, 1]; grouped bars with 95 % intervals."""
+    import numpy as np
+
+    tasks = list(table)
+    columns = sorted({c for t in table.values() for c in t})
+    width = 0.8 / max(len(columns), 1)
+    fig, ax = plt.subplots(figsize=(2 + 1.6 * len(tasks), 4))
+    for i, col in enumerate(columns):
+        vals = [table[t].get(col, (np.nan, np.nan, np.nan)) for t in tasks]
+        rate = np.array([v[0] for v in vals]) * 100
+        err = np.array([[v[0] - v[1], v[2] - v[0]] for v in vals]).T * 100
+        ax.bar(np.arange(len(tasks)) + i * width, rate, width, yerr=err, capsize=3, label=col)
+    ax.set_xticks(np.arange(len(tasks)) + width * (len(columns) - 1) / 2, tasks)
+    ax.set_ylabel("success rate [%]")
+    ax.set_ylim(0, 100)
+    ax.set_title(title)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

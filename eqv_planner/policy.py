@@ -1,0 +1,64 @@
+"""Observation -> ranked actions, from a trained model (no ground-truth labels used)."""
+
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+
+from eqv_planner.learning.checkpoint import load_checkpoint
+from eqv_planner.observation import Observation
+from eqv_planner.primitives import PRIMITIVES, check_primitive
+from eqv_planner.rollout import Action
+
+
+@dataclass(frozen=True)
+class RankedAction:
+    action: Action
+    point_index: int
+    affordance: float
+    score: float
+
+
+class Policy:
+    """affordance over all points -> top-m points -> K proposals each -> scores, one batched pass."""
+
+    def __init__(self, model) -> None:
+        self.model = model.eval()
+
+    @classmethod
+    def from_checkpoint(cls, path) -> "Policy":
+        model, _ = load_checkpoint(path=path)
+        return cls(model)
+
+    @torch.no_grad()
+    def decide(self, *, observation: Observation, primitive: str, top_points: int = 1, proposals: int = 100,
+               seed: int = 0) -> list[RankedAction]:
+        """Ranked actions (best first) at the top_points highest-affordance points."""
+        check_primitive(primitive)
+        model = self.model
+        points = torch.as_tensor(observation.p_W[None], dtype=torch.float32)
+        enc = model.encode(points)
+        prim = PRIMITIVES.index(primitive)
+        aff = model.affordance(enc, torch.tensor([prim]))[0].numpy()
+        top = np.argsort(-aff, kind="stable")[:top_points]
+        m = len(top)
+        g = torch.Generator().manual_seed(seed)
+        z = torch.randn(m, proposals, model.latent_dim, generator=g)
+        cloud = torch.zeros(m, dtype=torch.long)
+        point = torch.as_tensor(top, dtype=torch.long)
+        primitive_ids = torch.full((m,), prim, dtype=torch.long)
+        R = model.propose(enc, cloud, point, primitive_ids, z)  # (m, K, 3, 3)
+        rep = lambda t: t.unsqueeze(1).expand(-1, proposals).reshape(-1)  # noqa: E731
+        s = model.score(enc, rep(cloud), rep(point), R.reshape(-1, 3, 3), rep(primitive_ids)).reshape(m, proposals)
+        ranked = []
+        for i, k in enumerate(top):
+            for j in range(proposals):
+                ranked.append((float(s[i, j]), int(k), R[i, j].double().numpy()))
+        ranked.sort(key=lambda r: -r[0])
+        out = []
+        for score, k, R_WG in ranked:
+            U, _, Vt = np.linalg.svd(R_WG)  # float32 round-off -> exactly orthonormal
+            R_WG = U @ np.diag([1, 1, np.linalg.det(U @ Vt)]) @ Vt
+            out.append(RankedAction(action=Action(p_W=observation.p_W[k], R_WG=R_WG, primitive=primitive),
+                                    point_index=k, affordance=float(aff[k]), score=score))
+        return out

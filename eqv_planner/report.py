@@ -1,0 +1,71 @@
+"""`eqv-planner report`: evaluation JSONs -> the layout of the paper's Tables 1 and 2.
+
+Rows: push door, pull door, push drawer, pull drawer (success, then F1). Columns: Where2Act z /
+SO(3), EqvAfford z / SO(3). Cells: train-cat test shapes / test cats, with episode counts; the
+JSON keeps the 95 % intervals; a bar chart shows the success rates with them.
+"""
+
+import json
+from pathlib import Path
+
+from eqv_planner.evaluate import TASKS
+from eqv_planner.jsonio import write_json_atomic
+from eqv_planner.plots import results_bars
+
+COLUMNS = [("where2act", "z"), ("where2act", "so3"), ("eqvafford", "z"), ("eqvafford", "so3")]
+NAMES = {"where2act": "Where2Act", "eqvafford": "EqvAfford", "z": "z", "so3": "SO(3)"}
+
+
+def report(*, results: list[str], out: str) -> list[Path]:
+    cells: dict = {}
+    for path in results:
+        r = json.loads(Path(path).read_text())
+        split = "test_cats" if r["split"] in ("test-cats", "test_cats") else "train_cats"
+        cells[(r["model"], r["setting"], split)] = r
+    if not cells:
+        raise ValueError("report: no evaluation results given")
+
+    def cell(model, setting, task, what):
+        parts = []
+        for split in ("train_cats", "test_cats"):
+            r = cells.get((model, setting, split))
+            if r is None:
+                parts.append("–")
+            elif what == "success":
+                s = r["success"][task]
+                parts.append(f"{100 * s['rate']:.1f}")
+            else:
+                f = r.get("f1", {}).get(task, {}).get("f1")
+                parts.append("–" if f is None else f"{100 * f:.1f}")
+        return " / ".join(parts)
+
+    header = "| task | " + " | ".join(f"{NAMES[m]} {NAMES[s]}" for m, s in COLUMNS) + " |"
+    lines = ["# Results", "", "Cells: train-category test shapes / test categories (%). "
+             "Episodes per cell and 95 % intervals in the JSON.", "", "## Task success rate", "", header,
+             "|" + "---|" * (len(COLUMNS) + 1)]
+    for task in TASKS:
+        lines.append(f"| {task} | " + " | ".join(cell(m, s, task, "success") for m, s in COLUMNS) + " |")
+    lines += ["", "## Critic F1 (threshold 0.5, balanced held-out interactions)", "", header,
+              "|" + "---|" * (len(COLUMNS) + 1)]
+    for task in TASKS:
+        lines.append(f"| {task} | " + " | ".join(cell(m, s, task, "f1") for m, s in COLUMNS) + " |")
+    lines += ["", "## Runs", ""]
+    for (model, setting, split), r in sorted(cells.items()):
+        n = sum(s["episodes"] for s in r["success"].values())
+        lines.append(f"- {NAMES[model]} {NAMES[setting]} {split}: {r['checkpoint']}, {r['episodes']} episodes per "
+                     f"task ({n} in all), seed {r['seed']}, {r['wall_time']:.0f} s")
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    md, js, png = out.with_suffix(".md"), out.with_suffix(".json"), out.with_suffix(".png")
+    tmp = md.with_suffix(".md.tmp")
+    tmp.write_text("\n".join(lines) + "\n")
+    tmp.replace(md)
+    write_json_atomic(js, {f"{m}/{s}/{sp}": r for (m, s, sp), r in cells.items()})
+    table = {}
+    for task in TASKS:
+        table[task] = {}
+        for (model, setting, split), r in cells.items():
+            s = r["success"][task]
+            table[task][f"{NAMES[model]} {NAMES[setting]} {split}"] = (s["rate"], *s["ci95"])
+    results_bars(table=table, path=png, title="task success rate (95 % Wilson intervals)")
+    return [md, js, png]

@@ -1,0 +1,240 @@
+"""`eqv-planner train`: the paper's staged training on collected interactions.
+
+Stage 1 critic (BCE on balanced batches, encoder trained with it), stage 2 actor (min over K
+proposals of the geodesic distance on positives), stage 3 affordance (L2 to the mean or top-k
+critic score of K proposals), optional joint fine-tuning; encoder frozen after stage 1 so the
+critic the later stages learn from stays fixed. Online adaptive collection can be interleaved
+in stage 1 (the current critic picks new rollouts). One encoded cloud serves many interactions.
+Progress bar, metrics.jsonl, PNG curves, checkpoints every few minutes, --resume, fixed seeds;
+the GPU when present.
+"""
+
+import dataclasses
+import json
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import List
+
+import numpy as np
+import torch
+from tqdm import tqdm
+
+from eqv_planner.data.dataset import Dataset
+from eqv_planner.data.loader import BalancedLoader, InteractionBatch
+from eqv_planner.learning.checkpoint import build_model, load_checkpoint, save_checkpoint
+from eqv_planner.learning.common import losses
+from eqv_planner.primitives import PRIMITIVES
+
+STAGES = ("critic", "actor", "affordance", "joint")
+
+
+@dataclass
+class TrainConfig:
+    model: str = "eqvafford"  # eqvafford | where2act
+    data: str = ""  # dataset directory (adaptive rounds append to it)
+    primitives: List[str] = field(default_factory=lambda: ["pushing", "pulling"])
+    steps: List[int] = field(default_factory=lambda: [2000, 500, 500, 0])  # per stage: critic actor affordance joint
+    batch_size: int = 256  # interactions per step
+    clouds_per_batch: int = 8  # ... over this many clouds (each encoded once per step)
+    n_points: int = 1024  # clouds are subsampled to this many points for training (0: all)
+    lr: float = 1e-3
+    weight_decay: float = 1e-5
+    proposals: int = 16  # K for the actor loss and the affordance target
+    affordance_target: str = "mean"  # mean | topk (VAT-Mart's top-k mean, k = topk)
+    topk: int = 5
+    flip_negatives: bool = True
+    val_every: int = 200  # steps
+    val_batches: int = 8
+    checkpoint_every_s: float = 300.0
+    adaptive_rounds: int = 0  # online adaptive collection rounds during stage 1
+    adaptive_observations: int = 20  # units per round
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        if self.model not in ("eqvafford", "where2act"):
+            raise ValueError(f"train.model={self.model!r}: allowed ['eqvafford', 'where2act']")
+        bad = [p for p in self.primitives if p not in PRIMITIVES]
+        if bad or not self.primitives:
+            raise ValueError(f"train.primitives={self.primitives}: each one of {list(PRIMITIVES)}")
+        if len(self.steps) != len(STAGES) or any(s < 0 for s in self.steps):
+            raise ValueError(f"train.steps={self.steps}: {len(STAGES)} non-negative counts ({', '.join(STAGES)})")
+        if self.affordance_target not in ("mean", "topk"):
+            raise ValueError(f"train.affordance_target={self.affordance_target!r}: allowed ['mean', 'topk']")
+        if self.batch_size < 2 or self.proposals < 1:
+            raise ValueError(f"train.batch_size={self.batch_size}, proposals={self.proposals}: must be >= 2 and >= 1")
+
+
+def _is_val(entry) -> bool:
+    """A fixed tenth of the units (by key) is held out for validation F1."""
+    return (entry.run * 1_000_003 + entry.unit * 7919) % 10 == 0
+
+
+def to_tensors(batch: InteractionBatch, device) -> dict:
+    t = lambda a, dtype: torch.as_tensor(a, dtype=dtype, device=device)  # noqa: E731
+    return dict(points=t(batch.points, torch.float32), cloud=t(batch.cloud_index, torch.long),
+                point=t(batch.point_index, torch.long), R_WG=t(batch.R_WG, torch.float32),
+                primitive=t(batch.primitive, torch.long), label=t(batch.label, torch.float32))
+
+
+def f1_score(pred: np.ndarray, label: np.ndarray) -> float:
+    tp = float(np.sum(pred & label))
+    fp, fn = float(np.sum(pred & ~label)), float(np.sum(~pred & label))
+    return 2 * tp / max(2 * tp + fp + fn, 1e-9)
+
+
+@torch.no_grad()
+def critic_f1(model, batches: list[dict]) -> float:
+    model.eval()
+    preds, labels = [], []
+    for b in batches:
+        enc = model.encode(b["points"])
+        s = model.score(enc, b["cloud"], b["point"], b["R_WG"], b["primitive"])
+        preds.append((s > 0.5).cpu().numpy())
+        labels.append((b["label"] > 0.5).cpu().numpy())
+    model.train()
+    return f1_score(np.concatenate(preds), np.concatenate(labels))
+
+
+def _plot(out: Path, rows: list[dict]) -> None:
+    from eqv_planner.plots import training_curves
+
+    training_curves(rows=rows, path=out / "curves.png")
+
+
+@dataclass
+class TrainSummary:
+    out: str
+    steps: int
+    final_val_f1: float
+    wall_time: float
+
+
+def train(*, config: TrainConfig, out: str | Path, resume: bool = False, progress: bool = True) -> TrainSummary:
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    device = torch.device("cuda" if torch.cuda.is_available() else "cpu")
+    torch.manual_seed(config.seed)
+    state_path, ckpt_path, metrics_path = out / "train_state.pt", out / "checkpoint.pt", out / "metrics.jsonl"
+    cfg_dict = dataclasses.asdict(config)
+    if resume:
+        if not (state_path.is_file() and ckpt_path.is_file()):
+            raise ValueError(f"--resume: {out} has no train_state.pt/checkpoint.pt to resume from")
+        saved_cfg = json.loads((out / "train_config.json").read_text())
+        if saved_cfg != cfg_dict:
+            raise ValueError(f"--resume: {out} was trained with another configuration (train_config.json)")
+        model, _ = load_checkpoint(path=ckpt_path)
+        state = torch.load(state_path, weights_only=True)
+    else:
+        if ckpt_path.exists():
+            raise ValueError(f"{out} already holds a run; use --resume or another --out")
+        model, state = build_model(kind=config.model), None
+        (out / "train_config.json").write_text(json.dumps(cfg_dict, indent=1))
+    model.to(device).train()
+    dataset = Dataset(config.data)
+    train_set, val_set = dataset.select(lambda e: not _is_val(e)), dataset.select(_is_val)
+
+    def loader(ds, seed):
+        return BalancedLoader(ds, batch_size=config.batch_size, primitives=config.primitives,
+                              flip_negatives=config.flip_negatives, seed=seed, clouds_per_batch=config.clouds_per_batch,
+                              n_points=config.n_points)
+
+    try:
+        val_loader = loader(val_set, config.seed + 1)
+    except ValueError:  # too small a dataset to hold out both labels: validate on training units
+        val_loader = loader(train_set, config.seed + 1)
+    val_batches = [to_tensors(val_loader.batch(), device) for _ in range(config.val_batches)]
+    step, stage_index = (int(state["step"]), int(state["stage"])) if state else (0, 0)
+    batches = loader(train_set, config.seed + 100 + step)  # a resumed run draws fresh batches
+    total = sum(config.steps)
+    rows = [json.loads(line) for line in metrics_path.read_text().splitlines()] if metrics_path.exists() else []
+    if len(rows) > step:  # steps logged after the last checkpoint of a killed run are redone
+        rows = [r for r in rows if r["step"] <= step]
+        tmp = metrics_path.with_suffix(".tmp")
+        tmp.write_text("".join(json.dumps(r) + "\n" for r in rows))
+        tmp.replace(metrics_path)
+    t_start, t_ckpt, f1 = time.perf_counter(), time.perf_counter(), float("nan")
+    bar = tqdm(total=total, initial=step, disable=not progress, unit="step", dynamic_ncols=True)
+    optimizer = None
+
+    def save(tag: str) -> None:
+        save_checkpoint(path=ckpt_path, model=model, meta={"step": step, "stage": STAGES[stage_index],
+                                                           "val_f1": f1, "train_config": cfg_dict, "tag": tag})
+        tmp = state_path.with_suffix(".tmp")
+        torch.save({"step": step, "stage": stage_index, "optimizer": optimizer.state_dict() if optimizer else {}}, tmp)
+        tmp.replace(state_path)
+        _plot(out, rows)
+
+    adaptive_done = int(state.get("adaptive_done", 0)) if state else 0
+    while stage_index < len(STAGES):
+        stage = STAGES[stage_index]
+        stage_end = sum(config.steps[: stage_index + 1])
+        if step >= stage_end:
+            stage_index += 1
+            optimizer = None
+            continue
+        if optimizer is None:
+            optimizer = torch.optim.Adam(model.stage_parameters(stage), lr=config.lr, weight_decay=config.weight_decay)
+            if state and state.get("stage") == stage_index and state.get("optimizer"):
+                optimizer.load_state_dict(state["optimizer"])
+        b = to_tensors(batches.batch(), device)
+        frozen = stage in ("actor", "affordance")
+        with torch.set_grad_enabled(not frozen):
+            enc = model.encode(b["points"])
+        if frozen:
+            enc = type(enc)(per_point=tuple(t.detach() for t in enc.per_point))
+        terms = ("critic", "actor", "affordance") if stage == "joint" else (stage,)
+        loss = losses(model, enc, cloud=b["cloud"], point=b["point"], R_WG=b["R_WG"], primitive=b["primitive"],
+                      label=b["label"], proposals=config.proposals,
+                      top_k=config.topk if config.affordance_target == "topk" else None, terms=terms)
+        objective = loss[stage] if stage != "joint" else loss["critic"] + loss["actor"] + 100.0 * loss["affordance"]
+        optimizer.zero_grad()
+        objective.backward()
+        optimizer.step()
+        step += 1
+        row = {"step": step, "stage": stage, **{k: float(v.detach()) for k, v in loss.items()},
+               "time": round(time.perf_counter() - t_start, 2)}
+        if step % config.val_every == 0 or step == stage_end:
+            f1 = critic_f1(model, val_batches)
+            row["val_f1"] = f1
+        rows.append(row)
+        with open(metrics_path, "a") as fh:
+            fh.write(json.dumps(row) + "\n")
+        bar.set_postfix(stage=stage, loss=f"{float(objective.detach()):.3f}", f1=f"{f1:.3f}", refresh=False)
+        bar.update(1)
+        if stage == "critic" and adaptive_done < config.adaptive_rounds and \
+                step >= (adaptive_done + 1) * config.steps[0] // (config.adaptive_rounds + 1):
+            _adaptive_round(model=model, config=config, round_index=adaptive_done, device=device)
+            adaptive_done += 1
+            dataset = Dataset(config.data)
+            train_set = dataset.select(lambda e: not _is_val(e))
+            batches = loader(train_set, config.seed + 100 + step)
+        if time.perf_counter() - t_ckpt > config.checkpoint_every_s or step == stage_end:
+            save("periodic" if step != stage_end else f"end of {stage}")
+            t_ckpt = time.perf_counter()
+    bar.close()
+    if optimizer is None and step == 0:
+        save("empty")
+    return TrainSummary(out=str(out), steps=step, final_val_f1=f1, wall_time=time.perf_counter() - t_start)
+
+
+def _adaptive_round(*, model, config: TrainConfig, round_index: int, device) -> None:
+    from eqv_planner.data.adaptive import collect_adaptive
+    from eqv_planner.data.collect import CollectConfig
+
+    @torch.no_grad()
+    def score_fn(obs, idx, R, primitive):
+        model.eval()
+        points = torch.as_tensor(obs.p_W[None], dtype=torch.float32, device=device)
+        enc = model.encode(points)
+        n = len(idx)
+        s = model.score(enc, torch.zeros(n, dtype=torch.long, device=device), torch.as_tensor(idx, device=device),
+                        torch.as_tensor(R, dtype=torch.float32, device=device),
+                        torch.full((n,), PRIMITIVES.index(primitive), dtype=torch.long, device=device))
+        model.train()
+        return s.cpu().numpy()
+
+    for k, primitive in enumerate(config.primitives):
+        collect_adaptive(out=config.data, config=CollectConfig(observations=config.adaptive_observations,
+                                                               seed=10_000 + 97 * round_index + k),
+                         score_fn=score_fn, primitive=primitive)

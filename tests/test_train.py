@@ -1,0 +1,96 @@
+"""Staged training, resume after a kill, evaluation and the report, on a tiny real dataset."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from eqv_planner.data.collect import CollectConfig
+from eqv_planner.data.run import collect
+from eqv_planner.evaluate import evaluate, wilson
+from eqv_planner.learning.checkpoint import load_checkpoint
+from eqv_planner.report import report
+from eqv_planner.train import TrainConfig, train
+
+ROOT = Path(__file__).resolve().parent.parent
+TINY = dict(steps=[4, 2, 2, 1], batch_size=16, clouds_per_batch=2, n_points=256, val_every=2, val_batches=1,
+            proposals=4, primitives=["pushing", "pulling", "pushing-left", "pushing-up", "pulling-up", "pulling-left"])
+
+
+@pytest.fixture(scope="module")
+def dataset(tmp_path_factory):
+    out = tmp_path_factory.mktemp("train") / "ds"
+    collect(config=CollectConfig(observations=6, interactions=16, seed=3), out=out, executor="serial", progress=False)
+    return out
+
+
+@pytest.mark.parametrize("model", ["eqvafford", "where2act"])
+def test_staged_training_writes_metrics_curves_and_a_checkpoint(dataset, tmp_path, model):
+    cfg = TrainConfig(model=model, data=str(dataset), **TINY)
+    summary = train(config=cfg, out=tmp_path / "run", progress=False)
+    assert summary.steps == 9
+    rows = [json.loads(l) for l in (tmp_path / "run/metrics.jsonl").read_text().splitlines()]
+    assert [r["step"] for r in rows] == list(range(1, 10))
+    assert [r["stage"] for r in rows] == ["critic"] * 4 + ["actor"] * 2 + ["affordance"] * 2 + ["joint"]
+    assert all("val_f1" in r for r in rows if r["step"] % 2 == 0)
+    assert (tmp_path / "run/curves.png").stat().st_size > 1000
+    loaded, meta = load_checkpoint(path=tmp_path / "run/checkpoint.pt")
+    assert loaded.kind == model and meta["step"] == 9 and meta["train_config"]["data"] == str(dataset)
+    with pytest.raises(ValueError, match="already holds a run"):
+        train(config=cfg, out=tmp_path / "run", progress=False)
+
+
+def test_resume_after_kill(dataset, tmp_path):
+    out = tmp_path / "run"
+    config = tmp_path / "cfg.yaml"
+    config.write_text(f"data: {dataset}\nsteps: [30, 2, 2, 0]\nbatch_size: 16\nclouds_per_batch: 2\n"
+                      "n_points: 256\nval_every: 5\nval_batches: 1\nproposals: 4\ncheckpoint_every_s: 0.0\n"
+                      "primitives: [pushing, pulling, pushing-left, pushing-up, pulling-up, pulling-left]\n")
+    args = [sys.executable, "-m", "eqv_planner.cli", "train", "--config", str(config), "--out", str(out),
+            "--threads", "1"]
+    proc = subprocess.Popen(args, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.monotonic() + 180
+    while time.monotonic() < deadline:
+        if (out / "metrics.jsonl").exists() and len((out / "metrics.jsonl").read_text().splitlines()) >= 5:
+            break
+        time.sleep(0.1)
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    killed_at = len((out / "metrics.jsonl").read_text().splitlines())
+    assert 5 <= killed_at < 34
+    r = subprocess.run(args + ["--resume"], cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    rows = [json.loads(l) for l in (out / "metrics.jsonl").read_text().splitlines()]
+    assert [row["step"] for row in rows] == list(range(1, 35))  # no step lost, none twice
+    r = subprocess.run(args[:-2] + ["--out", str(out), "--resume", "--seed", "7"], cwd=ROOT, capture_output=True,
+                       text=True)
+    assert r.returncode == 2 and "another configuration" in r.stderr
+
+
+def test_evaluate_and_report(dataset, tmp_path):
+    train(config=TrainConfig(data=str(dataset), **TINY), out=tmp_path / "run", progress=False)
+    results = []
+    for setting in ("z", "so3"):
+        r = evaluate(checkpoint=str(tmp_path / "run/checkpoint.pt"), setting=setting, split="train-cats",
+                     episodes=2, data=str(dataset), out=str(tmp_path / f"eval_{setting}.json"), progress=False)
+        assert set(r.success) == {"push door", "pull door", "push drawer", "pull drawer"}
+        for s in r.success.values():
+            assert s["episodes"] == 2 and 0 <= s["successes"] <= 2 and s["ci95"][0] <= s["rate"] <= s["ci95"][1]
+        results.append(str(tmp_path / f"eval_{setting}.json"))
+    paths = report(results=results, out=str(tmp_path / "RESULTS"))
+    md = paths[0].read_text()
+    assert "| push door |" in md and "EqvAfford SO(3)" in md and "Where2Act z" in md
+    assert paths[2].stat().st_size > 1000
+    with pytest.raises(ValueError, match="--setting"):
+        evaluate(checkpoint=str(tmp_path / "run/checkpoint.pt"), setting="xy", split="train-cats", episodes=1)
+
+
+def test_wilson_interval():
+    low, high = wilson(50, 100)
+    assert low == pytest.approx(0.404, abs=1e-3) and high == pytest.approx(0.596, abs=1e-3)
+    assert wilson(0, 10)[0] == 0.0 and wilson(10, 10)[1] == 1.0
