@@ -193,10 +193,20 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _terminate(signum, frame):
+    raise KeyboardInterrupt  # SIGTERM ends long jobs like Ctrl-C: workers stopped, state logged
+
+
 def main(argv: list[str] | None = None) -> int:
+    import signal
+
     args = build_parser().parse_args(argv)
+    signal.signal(signal.SIGTERM, _terminate)
     try:
         return args.func(args)
+    except KeyboardInterrupt:
+        print("eqv-planner: interrupted; long jobs continue with --resume", file=sys.stderr)
+        return 130
     except (ValueError, KeyError, FileNotFoundError) as err:  # bad input: a message, not a traceback
         msg = err.args[0] if isinstance(err, KeyError) and err.args else err
         print(f"eqv-planner: error: {msg}", file=sys.stderr)
