@@ -20,16 +20,21 @@ def dumps(data) -> str:
     return json.dumps(data, default=_default, indent=2, sort_keys=False)
 
 
-def write_json_atomic(path: str | Path, data) -> None:
+def write_bytes_atomic(path: str | Path, data: bytes) -> None:
+    """Temp file in the same folder, fsync, rename: readers see the old file or the new one."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
-        with os.fdopen(fd, "w") as f:
-            f.write(dumps(data))
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
             f.flush()
             os.fsync(f.fileno())
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
+
+
+def write_json_atomic(path: str | Path, data) -> None:
+    write_bytes_atomic(path, dumps(data).encode())

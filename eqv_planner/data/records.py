@@ -37,10 +37,7 @@ FIELDS = {
 def record(*, point_index: int, action: Action, outcome: Outcome, source: str) -> dict:
     """One interaction as a dict of scalars/small arrays (picklable, sent between processes)."""
     return {
-        "point_index": point_index,
-        "p_W": action.p_W,
-        "R_WG": action.R_WG,
-        "primitive": PRIMITIVES.index(action.primitive),
+        **_action_fields(point_index, action, source),
         "valid": outcome.valid,
         "success": outcome.success,
         "reason": REASONS.index(outcome.reason),
@@ -49,27 +46,21 @@ def record(*, point_index: int, action: Action, outcome: Outcome, source: str) -
         "target_part": -1 if outcome.target_part_id is None else outcome.target_part_id,
         "wall_time": outcome.wall_time,
         "sim_time": outcome.sim_time,
-        "source": SOURCES.index(source),
     }
 
 
 def failed_record(*, point_index: int, action: Action, reason: str, source: str) -> dict:
     """A trial lost to a crashed or hung worker: kept, invalid, with its reason."""
     return {
-        "point_index": point_index,
-        "p_W": action.p_W,
-        "R_WG": action.R_WG,
-        "primitive": PRIMITIVES.index(action.primitive),
-        "valid": False,
-        "success": False,
-        "reason": REASONS.index(reason),
-        "dq": 0.0,
-        "motion_cos": np.nan,
-        "target_part": -1,
-        "wall_time": 0.0,
-        "sim_time": 0.0,
-        "source": SOURCES.index(source),
+        **_action_fields(point_index, action, source),
+        "valid": False, "success": False, "reason": REASONS.index(reason), "dq": 0.0, "motion_cos": np.nan,
+        "target_part": -1, "wall_time": 0.0, "sim_time": 0.0,
     }
+
+
+def _action_fields(point_index: int, action: Action, source: str) -> dict:
+    return {"point_index": point_index, "p_W": action.p_W, "R_WG": action.R_WG,
+            "primitive": PRIMITIVES.index(action.primitive), "source": SOURCES.index(source)}
 
 
 def stack(records: list[dict]) -> dict[str, np.ndarray]:

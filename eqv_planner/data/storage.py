@@ -20,32 +20,19 @@ import hashlib
 import io
 import json
 import os
-import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from eqv_planner.jsonio import write_bytes_atomic
 from eqv_planner.observation import Observation
 
 from . import records as rec
 
 FORMAT = 1
 PART_KIND_CHARS = {-1: "-", 0: "f"}  # filled per object: door -> d, drawer -> r
-
-
-def _fsync_write(path: Path, data: bytes) -> None:
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 def shard_bytes(*, observation: Observation, arrays: dict, unit_meta: dict) -> bytes:
@@ -109,7 +96,7 @@ class DatasetWriter:
             self.run = len(runs)
             runs.append({"run": self.run, "kind": kind, "config": config, "started": time.strftime("%Y-%m-%dT%H:%M:%S")})
         (self.root / "shards" / f"r{self.run:03d}").mkdir(parents=True, exist_ok=True)
-        _fsync_write(meta_path, json.dumps(meta, indent=1).encode())
+        write_bytes_atomic(meta_path, json.dumps(meta, indent=1).encode())
         self.index_path = self.root / "index.jsonl"
         self.entries = read_index(self.index_path, repair=True)
         self.log_path = self.root / "collect.log"
@@ -133,7 +120,7 @@ class DatasetWriter:
                                unit_meta={"run": self.run, "unit": task.index, "family": task.spec.family,
                                           "seed": task.spec.seed, "params": task.spec.params,
                                           "setting": task.setting, "split": split})
-            _fsync_write(self.root / rel, data)
+            write_bytes_atomic(self.root / rel, data)
             digest = hashlib.sha256(data).hexdigest()
         entry = UnitEntry(
             run=self.run, unit=task.index, file=rel, sha256=digest, n=len(records),
