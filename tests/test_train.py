@@ -94,3 +94,19 @@ def test_wilson_interval():
     low, high = wilson(50, 100)
     assert low == pytest.approx(0.404, abs=1e-3) and high == pytest.approx(0.596, abs=1e-3)
     assert wilson(0, 10)[0] == 0.0 and wilson(10, 10)[1] == 1.0
+
+
+def test_adaptive_rounds_append_model_chosen_interactions(dataset, tmp_path):
+    import shutil
+
+    from eqv_planner.data.dataset import Dataset
+
+    data = tmp_path / "ds"
+    shutil.copytree(dataset, data)
+    cfg = TrainConfig(data=str(data), **{**TINY, "primitives": ["pushing", "pulling"], "steps": [4, 0, 0, 0]},
+                      adaptive_rounds=1, adaptive_observations=1)
+    train(config=cfg, out=tmp_path / "run", progress=False)
+    ds = Dataset(data)
+    kinds = [r["kind"] for r in ds.meta["runs"]]
+    assert kinds == ["random", "adaptive", "adaptive"]  # one round, one run per primitive
+    assert len(ds) == 6 + 2
