@@ -25,14 +25,30 @@ class RunResult:
     X_WO: list  # 4x4
     initial_q: dict
     action: dict  # p_W, R_WG, primitive
-    outcome: dict  # Outcome.to_dict()
+    outcome: dict  # Outcome.to_dict() (of the last executed step for learned tasks)
     timings: dict = field(default_factory=dict)  # [s] per stage
+    steps: list = field(default_factory=list)  # learned tasks: every observe/decide/plan/execute step
 
     def to_dict(self) -> dict:
         return asdict(self)
 
     def summary(self) -> str:
         o = self.outcome
+        if self.steps:
+            lines = []
+            for st in self.steps:
+                oc = st.get("outcome")
+                t = st.get("timings", {})
+                tm = " ".join(f"{k}={1e3 * v:.0f}ms" for k, v in t.items())
+                if oc:
+                    lines.append(f"{self.scenario} step {st['step']}: {oc['primitive']} on {oc['target_link']} "
+                                 f"dq={oc['dq']:+.4f} {'moved' if oc['success'] else 'no success'} "
+                                 f"(score {st['plan']['score']:.2f}, {len(st['plan']['rejected'])} rejected) {tm}")
+                else:
+                    lines.append(f"{self.scenario} step {st['step']}: {st['status']} {tm}")
+            lines.append(f"{self.scenario}: {self.status.upper()} after {len(self.steps)} step(s) "
+                         f"({self.timings.get('total', 0.0) * 1e3:.0f} ms)")
+            return "\n".join(lines)
         joint = o["target_joint"] or o["target_link"] or "-"
         return (
             f"{self.scenario}: {self.status.upper()} {self.action['primitive']} on {joint} "
@@ -95,8 +111,9 @@ def run(*, scenario: Scenario, name: str = "scenario") -> RunResult:
     spec = object_spec(scenario.object)
     model = build_object(spec=spec)
     t = lap("build_object", t)
-    # Scene: plant + gripper + trajectory source, built once.
-    scene = Scene(object_model=model, physics=scenario.physics)
+    # Scene: plant + gripper + trajectory source (+ a renderer for learned tasks), built once.
+    learned = scenario.task.mode != "action"
+    scene = Scene(object_model=model, physics=scenario.physics, render=learned)
     t = lap("build_scene", t)
     # State: pose (sampled if random) and initial joints.
     X_WO = scenario.pose.Sample(RandomGenerator(scenario.seed))
@@ -105,7 +122,18 @@ def run(*, scenario: Scenario, name: str = "scenario") -> RunResult:
         q0 = sample_initial_q(model=model, rng=np.random.default_rng(scenario.seed))
     q0.update(scenario.initial_state.q)
     state = ObjectState(X_WO=X_WO, q=q0)
-    # Action: explicit for now (the learned policy replaces this stage).
+    if learned:  # observe -> decide -> plan -> execute (closed loop for goals)
+        loop = run_learned(scenario=scenario, name=name, model=model, scene=scene, state=state, timings=timings)
+        timings["total"] = time.perf_counter() - t_start
+        last = next((s for s in reversed(loop["steps"]) if "outcome" in s), None)
+        status = ("success" if loop["goal_reached"] else "failure") if last else loop["steps"][-1]["status"]
+        return RunResult(
+            scenario=name, success=loop["goal_reached"], status=status,
+            object={"family": spec.family, "seed": spec.seed, "params": model.params, "model_name": model.model_name},
+            X_WO=X_WO.GetAsMatrix4().tolist(), initial_q=q0,
+            action=last["plan"]["action"] if last else {"primitive": loop["primitive"]},
+            outcome=last["outcome"] if last else {}, timings=timings, steps=loop["steps"])
+    # Action: explicit (task.mode action).
     action = resolve_action(scene=scene, config=scenario.action, state=state)
     t = lap("resolve_action", t)
     # Execute in Drake and label with the success rule.
@@ -124,3 +152,87 @@ def run(*, scenario: Scenario, name: str = "scenario") -> RunResult:
         outcome=outcome.to_dict(),
         timings=timings,
     )
+
+
+# ----- learned tasks -----------------------------------------------------------------------
+
+DEFAULT_CHECKPOINT = "eqvafford_pushpull_z/checkpoint.pt"  # under models/
+
+
+def goal_reached(*, goal: str, amount: float, model, q: dict, q0: dict, outcome) -> bool:
+    """Whether the scenario's goal holds for joint values q (q0: at the start of the run)."""
+    from eqv_planner.scenario import GOALS
+
+    kind, _, default = GOALS[goal]
+    if goal == "any":
+        return bool(outcome is not None and outcome.success)
+    amount = amount or default
+    parts = [p for p in model.movable_parts if p.kind == kind]
+    if goal.startswith("open"):
+        return any(q[p.joint_name] - p.lower >= amount for p in parts)
+    # close: every part of the kind that was open at the start is back within `amount`
+    opened = [p for p in parts if q0[p.joint_name] - p.lower > amount] or parts
+    return all(q[p.joint_name] - p.lower <= amount for p in opened)
+
+
+def run_learned(*, scenario: Scenario, name: str, model, scene: Scene, state: ObjectState, timings: dict) -> dict:
+    """observe -> decide -> plan -> execute, once (task.mode primitive) or until the goal holds."""
+    from eqv_planner.assets import models_dir
+    from eqv_planner.observation import observe, sample_camera_pose
+    from eqv_planner.planner import plan
+    from eqv_planner.policy import Policy
+    from eqv_planner.scenario import GOALS
+
+    task = scenario.task
+    t0 = time.perf_counter()
+    policy = Policy.from_checkpoint(scenario.checkpoint or models_dir() / DEFAULT_CHECKPOINT)
+    timings["load_policy"] = time.perf_counter() - t0
+    primitive = (GOALS[task.goal][1] or task.primitive) if task.mode == "goal" else task.primitive
+    rng = np.random.default_rng([scenario.seed, 1])
+    steps, done = [], False
+    q0 = {**{p.joint_name: p.lower for p in model.movable_parts}, **state.q}
+    for k in range(task.max_steps if task.mode == "goal" else 1):
+        stage = {}
+        t = time.perf_counter()
+        obs = None
+        for _ in range(4):
+            X_OC = sample_camera_pose(scene=scene, config=scenario.camera, rng=rng)
+            res = observe(scene=scene, state=state, X_OC=X_OC, config=scenario.camera, rng=rng)
+            if res.ok:
+                obs = res.observation
+                break
+        stage["observe"] = time.perf_counter() - t
+        step = {"step": k, "observation": None if obs is None else {"n_points": len(obs.p_W),
+                                                                     "X_WC": obs.X_WC.tolist()}}
+        if obs is None:
+            step.update(status=res.status, timings=stage)
+            steps.append(step)
+            break
+        t = time.perf_counter()
+        ranked = policy.decide(observation=obs, primitive=primitive, top_points=task.top_points,
+                               proposals=task.proposals, seed=int(rng.integers(1 << 31)))
+        stage["infer"] = time.perf_counter() - t
+        t = time.perf_counter()
+        result = plan(scene=scene, state=state, ranked=ranked, config=scenario.planner)
+        stage["plan"] = time.perf_counter() - t
+        step["top_actions"] = [{"score": r.score, "affordance": r.affordance, "p_W": r.action.p_W.tolist()}
+                               for r in ranked[:5]]
+        step["plan"] = result.summary()
+        if result.status != "ok":
+            step.update(status=result.status, timings=stage)
+            steps.append(step)
+            break
+        t = time.perf_counter()
+        outcome = execute(scene=scene, action=result.action, state=state, config=scenario.rollout)
+        stage["execute"] = time.perf_counter() - t
+        q = {j: state.q.get(j, q0[j]) + outcome.dq_all.get(j, 0.0) for j in q0}
+        state = ObjectState(X_WO=state.X_WO, q=q)
+        step.update(status="executed", outcome=outcome.to_dict(), q_after=q, timings=stage)
+        steps.append(step)
+        if task.mode == "primitive":
+            done = outcome.success
+            break
+        if goal_reached(goal=task.goal, amount=task.amount, model=model, q=q, q0=q0, outcome=outcome):
+            done = True
+            break
+    return {"steps": steps, "goal_reached": done, "primitive": primitive}

@@ -23,7 +23,7 @@ PLAN_STATUSES = ("ok", "no_feasible_proposal", "no_proposals")
 
 @dataclass
 class PlannerConfig:
-    max_candidates: int = 20  # ranked actions tried before giving up
+    max_candidates: int = 100  # ranked actions tried before giving up (a check costs ~2 ms)
     approach_samples: int = 8  # kinematic collision checks along the approach
     clearance: float = 0.01  # [m] the approach is checked up to this far before contact
     stroke_fraction: float = 0.3  # share of the stroke checked against non-target parts

@@ -17,6 +17,8 @@ from pydrake.common.schema import Transform
 from pydrake.common.yaml import yaml_load_typed
 
 from eqv_planner.objects.types import ObjectSpec
+from eqv_planner.observation import CameraConfig
+from eqv_planner.planner import PlannerConfig
 from eqv_planner.primitives import PRIMITIVES
 from eqv_planner.rollout import RolloutConfig
 from eqv_planner.scene import PhysicsConfig
@@ -70,6 +72,31 @@ class ActionConfig:
     closing: List[float] = field(default_factory=list)
 
 
+GOALS = {  # goal -> (part kind, primitive, default amount in the part's joint units)
+    "open_drawer": ("drawer", "pulling", 0.15),  # [m]
+    "open_door": ("door", "pulling", 0.5236),  # [rad] (30°)
+    "close_drawer": ("drawer", "pushing", 0.02),  # within this of closed
+    "close_door": ("door", "pushing", 0.0873),  # [rad] (5°)
+    "any": ("any", "", 0.0),  # any part moves by the success rule
+}
+TASK_MODES = ("action", "primitive", "goal")
+
+
+@dataclass
+class TaskConfig:
+    # action: run `action` as given; primitive: the learned policy chooses one `primitive`
+    # action; goal: observe -> decide -> plan -> execute until `goal` holds or max_steps.
+    mode: str = "action"
+    primitive: str = "pulling"
+    # One of GOALS (mode goal). `any` uses `primitive`.
+    goal: str = ""
+    # Goal threshold in the part's joint units ([m] or [rad]); 0: the goal's default.
+    amount: float = 0.0
+    max_steps: int = 4
+    top_points: int = 10  # m highest-affordance points ...
+    proposals: int = 100  # ... K proposals each, scored in one pass
+
+
 @dataclass
 class Scenario:
     # What to interact with.
@@ -83,8 +110,18 @@ class Scenario:
     # Primitive distances and motion limits (rollout.primitive), success-rule thresholds and
     # validity checks.
     rollout: RolloutConfig = field(default_factory=RolloutConfig)
-    # The explicit action (until a learned policy chooses one).
+    # The explicit action (task.mode action).
     action: ActionConfig = field(default_factory=ActionConfig)
+    # What to achieve, and how (explicit action, one learned action, or a closed-loop goal).
+    task: TaskConfig = field(default_factory=TaskConfig)
+    # Model checkpoint for learned tasks; empty: the released EqvAfford checkpoint. A relative
+    # path is relative to the scenario file.
+    checkpoint: str = ""
+    # The observing camera (learned tasks).
+    camera: CameraConfig = field(default_factory=CameraConfig)
+    # Candidate checks and limits of the planner (learned tasks; its primitive config is
+    # rollout.primitive).
+    planner: PlannerConfig = field(default_factory=PlannerConfig)
     # Seed for everything random in the scenario (pose sampling, initial state).
     seed: int = 0
 
@@ -130,6 +167,8 @@ def load_scenario(*, filename: str | Path, name: str | None = None) -> tuple[str
         scenario = yaml_load_typed(schema=Scenario, filename=str(filename), child_name=name)
     except (RuntimeError, ValueError, TypeError) as err:
         raise ScenarioError(f"{filename}: scenario {name!r}: {err}") from None
+    if scenario.checkpoint and not Path(scenario.checkpoint).is_absolute():
+        scenario.checkpoint = str((Path(filename).resolve().parent / scenario.checkpoint).resolve())
     if scenario.object.file and not Path(scenario.object.file).is_absolute():
         scenario.object.file = str((Path(filename).resolve().parent / scenario.object.file).resolve())
     try:
@@ -153,6 +192,25 @@ def check_scenario(scenario: Scenario) -> Scenario:
     primitive = scenario.rollout.primitive
     primitive = dataclasses.replace(primitive, limits=dataclasses.replace(primitive.limits))
     scenario.rollout = dataclasses.replace(scenario.rollout, primitive=primitive)
+    scenario.camera = dataclasses.replace(scenario.camera)
+    scenario.planner = dataclasses.replace(scenario.planner, primitive=scenario.rollout.primitive)
+    t = scenario.task
+    if t.mode not in TASK_MODES:
+        raise ValueError(f"task.mode={t.mode!r}: allowed {list(TASK_MODES)}")
+    if t.mode != "action":
+        if t.primitive not in PRIMITIVES:
+            raise ValueError(f"task.primitive={t.primitive!r}: allowed {list(PRIMITIVES)}")
+        if t.mode == "goal" and t.goal not in GOALS:
+            raise ValueError(f"task.goal={t.goal!r}: allowed {list(GOALS)}")
+        for name, lo in (("max_steps", 1), ("top_points", 1), ("proposals", 1)):
+            if getattr(t, name) < lo:
+                raise ValueError(f"task.{name}={getattr(t, name)!r}: must be >= {lo}")
+        if not (np.isfinite(t.amount) and t.amount >= 0):
+            raise ValueError(f"task.amount={t.amount!r}: must be >= 0")
+        if scenario.checkpoint and not Path(scenario.checkpoint).is_file():
+            raise ValueError(f"checkpoint={scenario.checkpoint!r}: no such file")
+        _check_object(scenario)
+        return scenario
     a = scenario.action
     if a.primitive not in PRIMITIVES:
         raise ValueError(f"action.primitive={a.primitive!r}: allowed {list(PRIMITIVES)}")
@@ -172,6 +230,11 @@ def check_scenario(scenario: Scenario) -> Scenario:
     closing = _vector3(a.closing, field_name="action.closing", allow_empty=True)
     if closing is not None and np.linalg.norm(np.cross(approach, closing)) < 1e-6 * np.linalg.norm(closing):
         raise ValueError(f"action.closing={list(a.closing)} is parallel to action.approach={list(a.approach)}")
+    _check_object(scenario)
+    return scenario
+
+
+def _check_object(scenario: Scenario) -> None:
     if scenario.initial_state.mode not in ("closed", "where2act"):
         raise ValueError(f"initial_state.mode={scenario.initial_state.mode!r}: allowed ['closed', 'where2act']")
     if bool(scenario.object.family) == bool(scenario.object.file):
@@ -180,7 +243,6 @@ def check_scenario(scenario: Scenario) -> Scenario:
         )
     if not isinstance(scenario.pose, Transform) or scenario.pose.base_frame not in (None, "", "world"):
         raise ValueError(f"pose.base_frame={scenario.pose.base_frame!r}: only the world frame is supported")
-    return scenario
 
 
 def object_spec(config: ObjectConfig) -> ObjectSpec:

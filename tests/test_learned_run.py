@@ -1,0 +1,97 @@
+"""Learned scenario runs with the shipped checkpoint: observe -> decide -> plan -> execute."""
+
+import textwrap
+
+import numpy as np
+import pytest
+
+from eqv_planner.pipeline import run
+from eqv_planner.scenario import ScenarioError, load_scenario
+
+BASE = """
+s:
+  object: {family: drawer_chest, seed: 0, params: {rows: 1, cols: 1, handle: bar_h}}
+  pose: {translation: %s, rotation: !Rpy {deg: %s}}
+  initial_state: {mode: closed}
+  task: {mode: %s, goal: open_drawer, primitive: pulling, max_steps: 2, top_points: 4, proposals: 25}
+  seed: 5
+"""
+
+
+def _untimed(x):
+    """x without wall-clock fields (timings differ run to run; everything else must not)."""
+    if isinstance(x, dict):
+        return {k: _untimed(v) for k, v in x.items() if "time" not in k and k != "timings"}
+    if isinstance(x, list):
+        return [_untimed(v) for v in x]
+    return x
+
+
+def _scenario(tmp_path, *, translation="[0.3, 0.1, 0.0]", rpy="[0, 0, 30]", mode="goal"):
+    path = tmp_path / "s.yaml"
+    path.write_text(textwrap.dedent(BASE % (translation, rpy, mode)))
+    return load_scenario(filename=path)[1]
+
+
+def test_learned_run_reports_every_step_and_is_deterministic(tmp_path):
+    a = run(scenario=_scenario(tmp_path))
+    b = run(scenario=_scenario(tmp_path))
+    assert a.steps and 1 <= len(a.steps) <= 2
+    for step in a.steps:
+        assert {"observe", "infer", "plan"} <= set(step["timings"])
+        assert step["observation"]["n_points"] == 2048
+        assert len(step["top_actions"]) == 5 and step["plan"]["status"] in ("ok", "no_feasible_proposal")
+    assert _untimed(a.steps) == _untimed(b.steps)  # same seed, same run (timings aside)
+    assert a.status in ("success", "failure", "no_feasible_proposal")
+
+
+def test_a_rotated_scenario_gives_the_rotated_plan(tmp_path):
+    """Same scene in two poses related by g (SO(3)): the camera is drawn in the object frame, so
+    the learned decision moves with the object."""
+    from pydrake.math import RigidTransform, RollPitchYaw
+
+    A = run(scenario=_scenario(tmp_path, mode="primitive"))
+    B = run(scenario=_scenario(tmp_path, translation="[-0.5, 0.8, 1.1]", rpy="[70, -40, 155]", mode="primitive"))
+    X_A, X_B = np.array(A.X_WO), np.array(B.X_WO)
+    g = X_B @ np.linalg.inv(X_A)
+    pa, pb = A.steps[0]["top_actions"], B.steps[0]["top_actions"]
+    for x, y in zip(pa, pb):
+        np.testing.assert_allclose(g[:3, :3] @ np.array(x["p_W"]) + g[:3, 3], y["p_W"], atol=1e-5)
+        assert abs(x["score"] - y["score"]) < 1e-3
+    assert A.steps[0]["plan"]["status"] == B.steps[0]["plan"]["status"]
+    if A.steps[0]["plan"]["action"]:
+        Ra, Rb = np.array(A.steps[0]["plan"]["action"]["R_WG"]), np.array(B.steps[0]["plan"]["action"]["R_WG"])
+        # float32 scores of nearby proposals can tie to 1e-6 and swap ranks, so the chosen one may
+        # be a neighbour: same score to 1e-3, rotation within 3°.
+        angle = np.arccos(np.clip((np.trace((g[:3, :3] @ Ra).T @ Rb) - 1) / 2, -1, 1))
+        assert np.rad2deg(angle) < 3.0, np.rad2deg(angle)
+        assert abs(A.steps[0]["plan"]["score"] - B.steps[0]["plan"]["score"]) < 1e-3
+        assert A.success == B.success
+
+
+def test_bad_learned_scenarios(tmp_path):
+    path = tmp_path / "bad.yaml"
+    for body, message in [
+        ("task: {mode: dream}", "task.mode='dream'"),
+        ("task: {mode: goal, goal: fly}", "task.goal='fly'"),
+        ("task: {mode: primitive}\n  checkpoint: nope.pt", "checkpoint="),
+        ("task: {mode: primitive, proposals: 0}", "task.proposals=0"),
+    ]:
+        path.write_text(f"s:\n  object: {{family: safe}}\n  {body}\n")
+        with pytest.raises(ScenarioError, match=message.replace("(", r"\(")):
+            load_scenario(filename=path)
+
+
+@pytest.mark.parametrize("path", sorted((__import__("pathlib").Path(__file__).resolve().parent.parent
+                                         / "scenarios/learned").glob("*.yaml")), ids=lambda p: p.stem)
+def test_learned_example_scenarios_run_through_the_cli(path, tmp_path):
+    import subprocess
+    import sys
+
+    out = tmp_path / "r.json"
+    proc = subprocess.run([sys.executable, "-m", "eqv_planner.cli", "run", str(path), "--out", str(out)],
+                          capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stderr
+    data = __import__("json").loads(out.read_text())
+    assert data["steps"] and isinstance(data["success"], bool)
+    assert "step 0:" in proc.stdout
