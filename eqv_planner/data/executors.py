@@ -145,7 +145,10 @@ def run_pool(config: CollectConfig, tasks: list[UnitTask], *, workers: int, log=
                 if w.job is None:
                     continue
                 dead = not w.process.is_alive()
-                silent = now - w.last_seen > config.trial_timeout
+                # Taking the observation (scene build, first render) gets 4x longer than a trial:
+                # on a loaded machine it is what a silent worker is usually doing.
+                observing = units[w.job[0].index]["unit"] is None
+                silent = now - w.last_seen > config.trial_timeout * (4 if observing else 1)
                 if not (dead or silent):
                     continue
                 for msg in w.messages():  # what it said just before it died
