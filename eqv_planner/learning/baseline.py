@@ -49,17 +49,6 @@ class Where2Act(AffordanceModel):
         check_points(points, k=3)  # 3-NN interpolation needs 3 points
         return Encoding(per_point=(self.backbone(points),))
 
-    def affordance(self, enc, primitive):
-        (f,) = enc.per_point
-        check_primitive_ids(primitive)
-        e = self.primitive_embedding(primitive).unsqueeze(1).expand(-1, f.shape[1], -1)
-        return torch.sigmoid(self.affordance_head(torch.cat([f, e], -1)).squeeze(-1))
-
-    def affordance_at(self, enc, cloud, point, primitive):
-        (f,) = enc.per_point
-        check_primitive_ids(primitive)
-        return torch.sigmoid(self.affordance_head(torch.cat([f[cloud, point], self.primitive_embedding(primitive)], -1)).squeeze(-1))
-
     def propose(self, enc, cloud, point, primitive, z):
         (f,) = enc.per_point
         check_primitive_ids(primitive)

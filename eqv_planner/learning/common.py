@@ -67,6 +67,21 @@ class AffordanceModel(nn.Module):
     def score(self, enc, cloud, point, R_WG, primitive):
         return torch.sigmoid(self.score_logits(enc, cloud, point, R_WG, primitive))
 
+    def invariant_features(self, enc: Encoding) -> torch.Tensor:
+        """(U, N, D) per-point features the affordance head reads (invariant for EqvAfford)."""
+        return enc.per_point[0]
+
+    def affordance(self, enc: Encoding, primitive: torch.Tensor) -> torch.Tensor:
+        f = self.invariant_features(enc)
+        check_primitive_ids(primitive)
+        e = self.primitive_embedding(primitive).unsqueeze(1).expand(-1, f.shape[1], -1)
+        return torch.sigmoid(self.affordance_head(torch.cat([f, e], -1)).squeeze(-1))
+
+    def affordance_at(self, enc: Encoding, cloud, point, primitive) -> torch.Tensor:
+        check_primitive_ids(primitive)
+        x = torch.cat([self.invariant_features(enc)[cloud, point], self.primitive_embedding(primitive)], -1)
+        return torch.sigmoid(self.affordance_head(x).squeeze(-1))
+
 
 def losses(model: AffordanceModel, enc: Encoding, *, cloud, point, R_WG, primitive, label, proposals: int = 16,
            top_k: int | None = None, terms=("critic", "actor", "affordance")) -> dict[str, torch.Tensor]:

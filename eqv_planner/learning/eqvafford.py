@@ -61,18 +61,6 @@ class EqvAfford(AffordanceModel):
         """points (U, N, 3) -> Encoding((f_inv (U, N, 3C), f_eqv (U, N, C, 3)))."""
         return Encoding(per_point=self.encoder(points))
 
-    def affordance(self, enc: Encoding, primitive: torch.Tensor) -> torch.Tensor:
-        f_inv, _ = enc.per_point
-        check_primitive_ids(primitive)
-        e = self.primitive_embedding(primitive).unsqueeze(1).expand(-1, f_inv.shape[1], -1)
-        return torch.sigmoid(self.affordance_head(torch.cat([f_inv, e], -1)).squeeze(-1))
-
-    def affordance_at(self, enc, cloud, point, primitive):
-        f_inv, _ = enc.per_point
-        check_primitive_ids(primitive)
-        x = torch.cat([f_inv[cloud, point], self.primitive_embedding(primitive)], -1)
-        return torch.sigmoid(self.affordance_head(x).squeeze(-1))
-
     def propose(self, enc, cloud, point, primitive, z):
         """z (M, K, latent) -> R (M, K, 3, 3), columns [x_G, y_G, z_G]."""
         f_inv, f_eqv = enc.per_point

@@ -21,7 +21,7 @@ def serial_dataset(tmp_path_factory):
     return Dataset(out)
 
 
-def same_data(a: Dataset, b: Dataset, *, skip_trials: set = frozenset()) -> None:
+def assert_same_data(a: Dataset, b: Dataset, *, skip_trials: set = frozenset()) -> None:
     """Every unit of a equals b's, all fields but wall_time; trials in skip_trials ((unit, j)) skipped."""
     ka, kb = {e.unit: e for e in a.entries}, {e.unit: e for e in b.entries}
     assert set(ka) == set(kb)

@@ -6,7 +6,7 @@ import subprocess
 import sys
 import time
 
-from conftest import ROOT, SMALL, same_data
+from conftest import ROOT, SMALL, assert_same_data
 from eqv_planner.data.collect import CollectConfig
 from eqv_planner.data.dataset import Dataset
 from eqv_planner.data.records import REASONS
@@ -21,12 +21,12 @@ def _reasons(ds, unit):
 
 def test_pool_gives_the_serial_data(serial_dataset, tmp_path):
     collect(config=CollectConfig(**SMALL), out=tmp_path / "pool", workers=2, executor="pool", progress=False)
-    same_data(serial_dataset, Dataset(tmp_path / "pool"))
+    assert_same_data(serial_dataset, Dataset(tmp_path / "pool"))
 
 
 def test_ray_gives_the_serial_data(serial_dataset, tmp_path):
     collect(config=CollectConfig(**SMALL), out=tmp_path / "ray", workers=2, executor="ray", progress=False)
-    same_data(serial_dataset, Dataset(tmp_path / "ray"))
+    assert_same_data(serial_dataset, Dataset(tmp_path / "ray"))
 
 
 def test_a_crashing_worker_loses_only_its_trial(serial_dataset, tmp_path, monkeypatch):
@@ -35,7 +35,7 @@ def test_a_crashing_worker_loses_only_its_trial(serial_dataset, tmp_path, monkey
     ds = Dataset(tmp_path / "crash")
     reasons = _reasons(ds, 1)
     assert reasons[3] == "worker_crashed"
-    same_data(serial_dataset, ds, skip_trials={(1, 3)})
+    assert_same_data(serial_dataset, ds, skip_trials={(1, 3)})
     assert "worker 0" in (tmp_path / "crash" / "collect.log").read_text() or "worker 1" in (
         tmp_path / "crash" / "collect.log").read_text()
 
@@ -46,7 +46,7 @@ def test_a_hanging_worker_is_timed_out(serial_dataset, tmp_path, monkeypatch):
             progress=False)
     ds = Dataset(tmp_path / "hang")
     assert _reasons(ds, 2)[5] == "timeout"
-    same_data(serial_dataset, ds, skip_trials={(2, 5)})
+    assert_same_data(serial_dataset, ds, skip_trials={(2, 5)})
     assert "timeout; replaced" in (tmp_path / "hang" / "collect.log").read_text()
 
 
@@ -80,5 +80,5 @@ def test_killing_a_worker_process_of_the_real_cli(tmp_path):
     lost = {(e.unit, j) for e in ds.entries for j, r in enumerate(ds.load(e).interactions["reason"])
             if REASONS[r] == "worker_crashed"}
     assert len(lost) <= 1  # the trial in flight (none if the worker was between units)
-    same_data(Dataset(tmp_path / "ref"), ds, skip_trials=lost)
+    assert_same_data(Dataset(tmp_path / "ref"), ds, skip_trials=lost)
     assert "(died)" in (out / "collect.log").read_text()

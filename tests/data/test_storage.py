@@ -10,7 +10,7 @@ import time
 import numpy as np
 import pytest
 
-from conftest import ROOT, SMALL, cli, same_data
+from conftest import ROOT, SMALL, assert_same_data, cli
 from eqv_planner.data.collect import CollectConfig
 from eqv_planner.data.dataset import Dataset
 from eqv_planner.data.run import collect
@@ -74,7 +74,7 @@ def test_resume_after_killing_the_whole_run(serial_dataset, tmp_path):
     ds = Dataset(out)
     ds.check()
     assert sorted(e.unit for e in ds.entries) == list(range(SMALL["observations"]))  # no holes, no duplicates
-    same_data(serial_dataset, ds)
+    assert_same_data(serial_dataset, ds)
     log = (out / "collect.log").read_text()
     assert "resume:" in log and "finished:" in log
 
