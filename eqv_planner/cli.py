@@ -78,9 +78,12 @@ def _cmd_evaluate(args) -> int:
     from eqv_planner.evaluate import evaluate
 
     r = evaluate(checkpoint=args.checkpoint, setting=args.setting, split=args.split, episodes=args.episodes,
-                 seed=args.seed, data=args.data, out=args.out)
+                 seed=args.seed, data=args.data, out=args.out, files=args.files)
     for task, s in r.success.items():
         f1 = r.f1.get(task, {}).get("f1")
+        if not s["episodes"]:
+            print(f"{task:<12} no object with such a part")
+            continue
         print(f"{task:<12} success {100 * s['rate']:5.1f} % ({s['successes']}/{s['episodes']}, 95 % CI "
               f"{100 * s['ci95'][0]:.1f}-{100 * s['ci95'][1]:.1f})" + (f"  F1 {f1:.3f}" if f1 is not None else ""))
     return 0
@@ -159,6 +162,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--split", default="train-cats", help="train-cats (test shapes) | test-cats")
     p.add_argument("--episodes", type=int, default=200, help="episodes per task")
     p.add_argument("--data", help="held-out dataset for the critic's F1")
+    p.add_argument("--files", nargs="+", help="evaluate on these URDF/SDFormat/MJCF files instead of the split")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--out", help="write the result JSON here")
     p.set_defaults(func=_cmd_evaluate)

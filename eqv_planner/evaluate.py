@@ -19,7 +19,7 @@ from tqdm import tqdm
 from eqv_planner.data.collect import OBSERVE_ATTEMPTS
 from eqv_planner.data.dataset import Dataset
 from eqv_planner.jsonio import write_json_atomic
-from eqv_planner.objects import build_object, sample_initial_q
+from eqv_planner.objects import ObjectSpec, build_object, sample_initial_q
 from eqv_planner.observation import CameraConfig, observe, sample_camera_pose
 from eqv_planner.policy import Policy
 from eqv_planner.primitives import PRIMITIVES
@@ -57,9 +57,14 @@ class EvalResult:
 
 
 def task_success(*, policy: Policy, split: str, setting: str, task: str, episodes: int, seed: int,
-                 proposals: int = 100, progress: bool = False) -> dict:
+                 proposals: int = 100, progress: bool = False, files: list[str] | None = None) -> dict:
+    """files: evaluate on these model files (bring your own objects) instead of the split."""
     primitive, kind = TASKS[task]
-    specs = [s for s in load_split().specs(split) if any(p.kind == kind for p in build_object(spec=s).parts)]
+    pool = ([ObjectSpec(family="file", seed=0, params={"path": str(Path(f).resolve())}) for f in files]
+            if files else load_split().specs(split))
+    specs = [s for s in pool if any(p.kind == kind for p in build_object(spec=s).parts)]
+    if not specs:
+        return {"successes": 0, "episodes": 0, "rate": 0.0, "ci95": [0.0, 1.0]}
     camera = CameraConfig()
     scenes: dict = {}
     successes = 0
@@ -130,7 +135,7 @@ def critic_f1_per_task(*, policy: Policy, data: str | Path, max_units: int = 400
 
 
 def evaluate(*, checkpoint: str, setting: str, split: str, episodes: int, seed: int = 0, data: str | None = None,
-             out: str | None = None, progress: bool = True) -> EvalResult:
+             out: str | None = None, progress: bool = True, files: list[str] | None = None) -> EvalResult:
     if setting not in SETTINGS:
         raise ValueError(f"--setting={setting!r}: allowed {list(SETTINGS)}")
     split_name = {"train-cats": "test_shapes", "test-cats": "test_cats"}.get(split, split)
@@ -144,7 +149,7 @@ def evaluate(*, checkpoint: str, setting: str, split: str, episodes: int, seed: 
                         episodes=episodes, seed=seed)
     for task in TASKS:
         result.success[task] = task_success(policy=policy, split=split_name, setting=setting, task=task,
-                                            episodes=episodes, seed=seed, progress=progress)
+                                            episodes=episodes, seed=seed, progress=progress, files=files)
     if data:
         result.f1 = critic_f1_per_task(policy=policy, data=data, seed=seed)
     result.wall_time = time.perf_counter() - t0

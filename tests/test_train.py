@@ -110,3 +110,10 @@ def test_adaptive_rounds_append_model_chosen_interactions(dataset, tmp_path):
     kinds = [r["kind"] for r in ds.meta["runs"]]
     assert kinds == ["random", "adaptive", "adaptive"]  # one round, one run per primitive
     assert len(ds) == 6 + 2
+
+
+def test_evaluate_on_a_model_file():
+    r = evaluate(checkpoint=str(ROOT / "models/eqvafford_pushpull_z/checkpoint.pt"), setting="so3",
+                 split="train-cats", episodes=2, files=[str(ROOT / "models/examples/drawer_cabinet.urdf")],
+                 progress=False)
+    assert r.success["pull drawer"]["episodes"] == 2 and r.success["push door"]["episodes"] == 0
