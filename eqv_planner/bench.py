@@ -254,7 +254,48 @@ def bench_model(*, repeats: int, seed: int, proposals: int = 16) -> list[dict]:
     return lines
 
 
+def bench_decide(*, repeats: int, seed: int, checkpoint: str | None = None) -> list[dict]:
+    """Decision latency: observe + infer (affordance, m x K proposals, scores) + plan, without
+    execution, with the shipped checkpoint on the benchmark drawer chest in random SO(3) poses."""
+    from eqv_planner.assets import models_dir
+    from eqv_planner.observation import CameraConfig, observe, sample_camera_pose
+    from eqv_planner.pipeline import DEFAULT_CHECKPOINT
+    from eqv_planner.planner import plan
+    from eqv_planner.policy import Policy
+
+    policy = Policy.from_checkpoint(checkpoint or models_dir() / DEFAULT_CHECKPOINT)
+    scene = Scene(object_model=build_object(spec=BENCH_OBJECT), render=True)
+    rng = np.random.default_rng(seed)
+    lines = []
+    for n in (1024, 2048):
+        camera = CameraConfig(n_points=n)
+        for m, k in ((1, 100), (10, 100)):
+            stages = {"observe": [], "infer": [], "plan": [], "total": []}
+            for r in range(repeats + 1):  # the first one warms VTK and torch up
+                state = ObjectState(X_WO=RigidTransform(RotationMatrix(random_rotation(rng)), rng.uniform(-1, 1, 3)))
+                t0 = time.perf_counter()
+                obs = observe(scene=scene, state=state, X_OC=sample_camera_pose(scene=scene, config=camera, rng=rng),
+                              config=camera, rng=rng).observation
+                t1 = time.perf_counter()
+                ranked = policy.decide(observation=obs, primitive="pulling", top_points=m, proposals=k, seed=r)
+                t2 = time.perf_counter()
+                plan(scene=scene, state=state, ranked=ranked)
+                t3 = time.perf_counter()
+                if r:
+                    for key, v in (("observe", t1 - t0), ("infer", t2 - t1), ("plan", t3 - t2), ("total", t3 - t0)):
+                        stages[key].append(v)
+            med = {key: round(float(np.median(v)) * 1e3, 1) for key, v in stages.items()}
+            lines.append(dict(bench="decide", metric="decision_ms", value=med["total"], unit="ms", n_points=n, m=m,
+                              k=k, observe_ms=med["observe"], infer_ms=med["infer"], plan_ms=med["plan"],
+                              repeats=repeats, seed=seed))
+    return lines
+
+
 def main(args) -> int:
+    if args.bench == "decide":
+        for line in bench_decide(repeats=args.repeats, seed=args.seed, checkpoint=args.checkpoint):
+            emit(**line)
+        return 0
     if args.bench == "model":
         for line in bench_model(repeats=args.repeats, seed=args.seed):
             emit(**line)

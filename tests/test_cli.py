@@ -161,3 +161,12 @@ def test_bench_model_prints_the_side_by_side_figures():
     assert fwd == {(m, n) for m in ("eqvafford", "baseline", "published_layout") for n in (1024, 2048)}
     assert {r["model"] for r in rows if r["metric"] == "train_step_s"} == {"eqvafford", "baseline"}
     assert all(r["value"] > 0 for r in rows)
+
+
+def test_bench_decide_prints_latencies():
+    proc = cli("bench", "decide", "--repeats", "1")
+    assert proc.returncode == 0, proc.stderr
+    rows = [json.loads(line) for line in proc.stdout.splitlines()]
+    assert {(r["n_points"], r["m"], r["k"]) for r in rows} == {(n, m, 100) for n in (1024, 2048) for m in (1, 10)}
+    for r in rows:
+        assert r["metric"] == "decision_ms" and r["value"] >= r["infer_ms"] > 0
