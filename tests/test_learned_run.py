@@ -95,3 +95,14 @@ def test_learned_example_scenarios_run_through_the_cli(path, tmp_path):
     data = __import__("json").loads(out.read_text())
     assert data["steps"] and isinstance(data["success"], bool)
     assert "step 0:" in proc.stdout
+
+
+def test_the_readme_main_job_reaches_its_goal(tmp_path):
+    """scenarios/learned/open_drawer_so3.yaml (the README's main command) is deterministic and,
+    with the shipped checkpoint, opens the drawer by 15 cm (measured: 5 steps)."""
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parent.parent / "scenarios/learned/open_drawer_so3.yaml"
+    result = run(scenario=load_scenario(filename=path)[1], name="so3")
+    assert result.success and result.status == "success"
+    assert max(result.steps[-1]["q_after"].values()) >= 0.15
