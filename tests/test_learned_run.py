@@ -93,8 +93,11 @@ def test_learned_example_scenarios_run_through_the_cli(path, tmp_path):
                           capture_output=True, text=True, timeout=600)
     assert proc.returncode == 0, proc.stderr
     data = __import__("json").loads(out.read_text())
-    assert data["steps"] and isinstance(data["success"], bool)
-    assert "step 0:" in proc.stdout
+    runs = data.get("runs", [data])
+    assert isinstance(data["success"], bool) and data["success"] == all(r["success"] for r in runs)
+    for r in runs:
+        assert r["steps"] and r["status"] in ("success", "failure", "no_feasible_proposal", "object_not_in_view")
+        assert f"{r['scenario']} step 0:" in proc.stdout
 
 
 def test_the_readme_main_job_reaches_its_goal(tmp_path):
