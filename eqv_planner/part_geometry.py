@@ -109,11 +109,10 @@ def body_pose(*, scene: Scene, state: ObjectState, link_name: str) -> RigidTrans
     plant = scene.plant
     context = plant.CreateDefaultContext()
     scene.frame_O.SetPoseInParentFrame(context, state.X_WO)
+    q = plant.GetPositions(context)
     for name, value in state.q.items():
-        joint = scene.joints[name]
-        q = plant.GetPositions(context)
-        q[joint.position_start()] = value
-        plant.SetPositions(context, q)
+        q[scene.joints[name].position_start()] = value
+    plant.SetPositions(context, q)
     return plant.EvalBodyPoseInWorld(context, plant.GetBodyByName(link_name, scene.object_instance))
 
 

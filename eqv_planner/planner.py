@@ -14,7 +14,7 @@ import numpy as np
 from pydrake.math import RigidTransform, RotationMatrix
 
 from eqv_planner.primitives import PrimitiveConfig, primitive_waypoints
-from eqv_planner.rollout import Action, _nearest_part
+from eqv_planner.rollout import Action, gripper_contacts, nearest_part
 from eqv_planner.scene import ObjectState, Scene
 from eqv_planner.timing import TimedPath, time_polyline
 
@@ -68,24 +68,12 @@ class PlanResult:
                 "rejected": [{"score": r.score, "reason": r.reason, "p_W": r.action.p_W.tolist()} for r in self.rejected]}
 
 
-def _contacts(scene: Scene) -> set[int]:
-    """Part ids the gripper's geometry penetrates at the current kinematic state."""
-    query = scene.scene_graph.get_query_output_port().Eval(scene.sg_context)
-    inspector = query.inspector()
-    touched = set()
-    for pair in query.ComputePointPairPenetration():
-        bodies = [int(scene.plant.GetBodyFromFrameId(inspector.GetFrameId(g)).index()) for g in (pair.id_A, pair.id_B)]
-        if any(b in scene.gripper_bodies for b in bodies):
-            touched |= {scene.part_by_body[b] for b in bodies if b in scene.part_by_body}
-    return touched
-
-
 def check_action(*, scene: Scene, state: ObjectState, action: Action, config: PlannerConfig) -> str:
     """'ok' or why the action cannot be executed from `state` (kinematic checks only)."""
     waypoints = primitive_waypoints(primitive=action.primitive, config=config.primitive)
     X_WF = RigidTransform(RotationMatrix(action.R_WG), action.p_W)
     scene.reset(state=state, X_WF=X_WF, q_gripper=waypoints.start)
-    distance, body = _nearest_part(scene, action.p_W)
+    distance, body = nearest_part(scene, action.p_W)
     if distance > 0.01 or body is None:
         return "point_not_on_object"
     target = scene.part_by_body[body]
@@ -94,12 +82,12 @@ def check_action(*, scene: Scene, state: ObjectState, action: Action, config: Pl
     stop = max(0.0, 1.0 - config.clearance / approach_len) if approach_len > 0 else 1.0
     for s in np.linspace(0.0, stop, config.approach_samples):
         scene.set_gripper_positions(q_gripper=start + s * (contact - start))
-        if _contacts(scene):
+        if gripper_contacts(scene):
             return "approach_in_collision" if s > 0 else "start_pose_in_collision"
     before, end = waypoints.q[-2], waypoints.q[-1]
     for s in np.linspace(0.0, config.stroke_fraction, config.stroke_samples + 1)[1:]:
         scene.set_gripper_positions(q_gripper=before + s * (end - before))
-        if _contacts(scene) - {target}:
+        if gripper_contacts(scene) - {target}:
             return "stroke_hits_another_part"
     return "ok"
 

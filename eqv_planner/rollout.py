@@ -186,7 +186,7 @@ class _ContactMonitor:
         )
 
 
-def _nearest_part(scene: Scene, p_W: np.ndarray) -> tuple[float, int | None]:
+def nearest_part(scene: Scene, p_W: np.ndarray) -> tuple[float, int | None]:
     """Distance from p_W to the nearest object geometry and that geometry's body index."""
     query = scene.scene_graph.get_query_output_port().Eval(scene.sg_context)
     inspector = query.inspector()
@@ -200,16 +200,16 @@ def _nearest_part(scene: Scene, p_W: np.ndarray) -> tuple[float, int | None]:
     return best, body
 
 
-def _start_pose_collides(scene: Scene) -> bool:
+def gripper_contacts(scene: Scene) -> set[int]:
+    """Part ids the gripper's geometry penetrates at the current kinematic state."""
     query = scene.scene_graph.get_query_output_port().Eval(scene.sg_context)
     inspector = query.inspector()
+    touched = set()
     for pair in query.ComputePointPairPenetration():
-        bodies = {
-            int(scene.plant.GetBodyFromFrameId(inspector.GetFrameId(g)).index()) for g in (pair.id_A, pair.id_B)
-        }
-        if bodies & set(scene.gripper_bodies) and bodies & set(scene.part_by_body):
-            return True
-    return False
+        bodies = [int(scene.plant.GetBodyFromFrameId(inspector.GetFrameId(g)).index()) for g in (pair.id_A, pair.id_B)]
+        if any(b in scene.gripper_bodies for b in bodies):
+            touched |= {scene.part_by_body[b] for b in bodies if b in scene.part_by_body}
+    return touched
 
 
 def execute(
@@ -230,7 +230,7 @@ def execute(
     part_of = scene.part_by_body
     parts = scene.object_model.parts
 
-    distance, body = _nearest_part(scene, action.p_W)
+    distance, body = nearest_part(scene, action.p_W)
     if distance > config.far_distance:
         raise ValueError(
             f"action.p_W={action.p_W.tolist()} is {distance:.3f} m from the object "
@@ -262,7 +262,7 @@ def execute(
 
     if distance > config.on_surface_tolerance:
         return outcome(valid=False, reason="point_not_on_object")
-    if _start_pose_collides(scene):
+    if gripper_contacts(scene):
         return outcome(valid=False, reason="start_pose_in_collision")
 
     target = parts[part_of[body]]

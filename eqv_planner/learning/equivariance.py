@@ -79,20 +79,15 @@ def check_equivariance(model, points: torch.Tensor, *, generator: torch.Generato
                                                 model.score(a, cloud, point, R_query, primitive))
         Pa = model.propose(a, cloud, point, primitive, z)
         Pb = model.propose(b, cloud, point, primitive, z)
-        if hasattr(model, "actor_vn"):  # the raw vectors tell when Gram–Schmidt is ill-posed
-            _, f_eqv = a.per_point
-            gates = torch.sigmoid(model.gates(torch.cat([
-                torch.cat([a.per_point[0][cloud, point], model.primitive_embedding(primitive)], -1)
-                .unsqueeze(1).expand(-1, n_proposals, -1), z], -1)))
-            out = model.actor_vn(f_eqv[cloud, point].unsqueeze(1) * gates.unsqueeze(-1))
+        keep = torch.ones(Pa.shape[:2], dtype=torch.bool)
+        if hasattr(model, "proposal_vectors"):  # the raw vectors tell when Gram–Schmidt is ill-posed
+            out = model.proposal_vectors(a, cloud, point, primitive, z)
             u, v = out[..., 0, :], out[..., 1, :]
-            cos = (u * v).sum(-1).abs() / (u.norm(dim=-1) * v.norm(dim=-1)).clamp_min(1e-30)
-            # Only float32 gets the exemption; float64 must hold for every proposal.
-            keep = (cos < parallel_cos) | (dtype == torch.float64)
-        else:
-            keep = torch.ones(Pa.shape[:2], dtype=torch.bool)
+            parallel = (u * v).sum(-1).abs() / (u.norm(dim=-1) * v.norm(dim=-1)).clamp_min(1e-30) >= parallel_cos
+            report.near_parallel = int(parallel.sum())
+            if dtype == torch.float32:  # only float32 gets the exemption; float64 holds for every proposal
+                keep = ~parallel
         report.proposals = int(keep.numel())
-        report.near_parallel = int((cos >= parallel_cos).sum()) if hasattr(model, "actor_vn") else 0
         diff = (Pb - R @ Pa).abs().amax((-1, -2))
         report.errors["rotation:proposal"] = float(diff[keep].max()) if keep.any() else 0.0
     return report

@@ -61,15 +61,18 @@ class EqvAfford(AffordanceModel):
         """points (U, N, 3) -> Encoding((f_inv (U, N, 3C), f_eqv (U, N, C, 3)))."""
         return Encoding(per_point=self.encoder(points))
 
-    def propose(self, enc, cloud, point, primitive, z):
-        """z (M, K, latent) -> R (M, K, 3, 3), columns [x_G, y_G, z_G]."""
+    def proposal_vectors(self, enc, cloud, point, primitive, z):
+        """z (M, K, latent) -> the two raw equivariant vectors (M, K, 2, 3) behind each proposal."""
         f_inv, f_eqv = enc.per_point
         check_primitive_ids(primitive)
-        M, K = z.shape[:2]
+        K = z.shape[1]
         inv = torch.cat([f_inv[cloud, point], self.primitive_embedding(primitive)], -1)  # (M, D+P)
         gates = torch.sigmoid(self.gates(torch.cat([inv.unsqueeze(1).expand(-1, K, -1), z], -1)))  # (M, K, C)
-        v = f_eqv[cloud, point].unsqueeze(1) * gates.unsqueeze(-1)  # (M, K, C, 3)
-        out = self.actor_vn(v)  # (M, K, 2, 3)
+        return self.actor_vn(f_eqv[cloud, point].unsqueeze(1) * gates.unsqueeze(-1))
+
+    def propose(self, enc, cloud, point, primitive, z):
+        """z (M, K, latent) -> R (M, K, 3, 3), columns [x_G, y_G, z_G]."""
+        out = self.proposal_vectors(enc, cloud, point, primitive, z)
         return gram_schmidt(out[..., 0, :], out[..., 1, :])
 
     def score_logits(self, enc, cloud, point, R_WG, primitive):
