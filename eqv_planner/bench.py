@@ -291,7 +291,44 @@ def bench_decide(*, repeats: int, seed: int, checkpoint: str | None = None) -> l
     return lines
 
 
+def bench_viz(*, trials: int, seed: int) -> list[dict]:
+    """Rollout cost with visualisation off (what collection runs) and on (MeshcatVisualizer in the
+    diagram + pose recording at 30 fps), same trials, alternated so drift hits both alike."""
+    from eqv_planner.viz import open_meshcat
+    from eqv_planner.viz.recording import Recorder
+
+    model = build_object(spec=BENCH_OBJECT)
+    off = Scene(object_model=model)
+    on = Scene(object_model=model, meshcat=open_meshcat())
+    recorder = Recorder(scene=on)
+    work = pull_handle_trials(scene=off, n=trials, seed=seed)
+    times = {"off": [], "on": []}
+    for k, (state, action) in enumerate(work[:2] + work):  # two warm-up trials
+        for mode in (("off", "on") if k % 2 else ("on", "off")):
+            t0 = time.perf_counter()
+            if mode == "off":
+                execute(scene=off, action=action, state=state)
+            else:
+                recorder.begin(step=k)
+                execute(scene=on, action=action, state=state, recorder=recorder)
+                recorder.end()
+            if k >= 2:
+                times[mode].append(time.perf_counter() - t0)
+    common = dict(bench="viz", workload="pull_handle", trials=trials, seed=seed)
+    off_ms, on_ms = (1e3 * float(np.median(times[m])) for m in ("off", "on"))
+    return [dict(metric="trial_time_viz_off", value=round(off_ms, 2), unit="ms", stat="median", **common),
+            dict(metric="trial_time_viz_on", value=round(on_ms, 2), unit="ms", stat="median",
+                 frames_recorded=len(recorder.frames), **common),
+            dict(metric="viz_on_over_off", value=round(on_ms / off_ms, 3), unit="ratio", **common)]
+
+
 def main(args) -> int:
+    if args.bench == "viz":
+        if args.trials < 2:
+            raise ValueError(f"--trials={args.trials}: must be >= 2")
+        for line in bench_viz(trials=args.trials, seed=args.seed):
+            emit(**line)
+        return 0
     if args.bench == "decide":
         for line in bench_decide(repeats=args.repeats, seed=args.seed, checkpoint=args.checkpoint):
             emit(**line)

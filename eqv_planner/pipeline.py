@@ -1,6 +1,7 @@
 """A scenario run, as one function that reads as the data flow."""
 
 import time
+from contextlib import nullcontext
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
@@ -57,6 +58,11 @@ class RunResult:
         )
 
 
+def _recording(viz, *, step: int):
+    """viz.recording(step) or, without a view, a context that yields no recorder."""
+    return nullcontext() if viz is None else viz.recording(step=step)
+
+
 def _unit(v) -> np.ndarray:
     v = np.asarray(v, dtype=float)
     return v / np.linalg.norm(v)
@@ -97,8 +103,10 @@ def resolve_action(*, scene: Scene, config: ActionConfig, state: ObjectState) ->
     return Action(p_W=p_F, R_WG=R_FG, primitive=config.primitive)
 
 
-def run(*, scenario: Scenario, name: str = "scenario") -> RunResult:
-    """Build the object and scene, place them, resolve the action, execute it, label it."""
+def run(*, scenario: Scenario, name: str = "scenario", viz=None) -> RunResult:
+    """Build the object and scene, place them, resolve the action, execute it, label it.
+
+    viz: an `eqv_planner.viz.RunViz` to show the run in Meshcat (None: no visualisation)."""
     timings, t_start = {}, time.perf_counter()
 
     def lap(stage: str, t0: float) -> float:
@@ -113,7 +121,10 @@ def run(*, scenario: Scenario, name: str = "scenario") -> RunResult:
     t = lap("build_object", t)
     # Scene: plant + gripper + trajectory source (+ a renderer for learned tasks), built once.
     learned = scenario.task.mode != "action"
-    scene = Scene(object_model=model, physics=scenario.physics, render=learned)
+    scene = Scene(object_model=model, physics=scenario.physics, render=learned,
+                  meshcat=None if viz is None else viz.meshcat)
+    if viz is not None:
+        viz.attach(scene=scene)
     t = lap("build_scene", t)
     # State: pose (sampled if random) and initial joints.
     X_WO = scenario.pose.Sample(RandomGenerator(scenario.seed))
@@ -123,7 +134,8 @@ def run(*, scenario: Scenario, name: str = "scenario") -> RunResult:
     q0.update(scenario.initial_state.q)
     state = ObjectState(X_WO=X_WO, q=q0)
     if learned:  # observe -> decide -> plan -> execute (closed loop for goals)
-        loop = run_learned(scenario=scenario, name=name, model=model, scene=scene, state=state, timings=timings)
+        loop = run_learned(scenario=scenario, name=name, model=model, scene=scene, state=state, timings=timings,
+                           viz=viz)
         timings["total"] = time.perf_counter() - t_start
         last = next((s for s in reversed(loop["steps"]) if "outcome" in s), None)
         status = ("success" if loop["goal_reached"] else "failure") if last else loop["steps"][-1]["status"]
@@ -137,7 +149,12 @@ def run(*, scenario: Scenario, name: str = "scenario") -> RunResult:
     action = resolve_action(scene=scene, config=scenario.action, state=state)
     t = lap("resolve_action", t)
     # Execute in Drake and label with the success rule.
-    outcome: Outcome = execute(scene=scene, action=action, state=state, config=scenario.rollout)
+    if viz is not None:
+        viz.begin_step(step=0)
+        viz.show_action(step=0, action=action)
+    with _recording(viz, step=0) as recorder:
+        outcome: Outcome = execute(scene=scene, action=action, state=state, config=scenario.rollout,
+                                   recorder=recorder)
     t = lap("execute", t)
     timings["total"] = t - t_start
     status = outcome.reason if not outcome.valid else ("success" if outcome.success else "failure")
@@ -175,7 +192,8 @@ def goal_reached(*, goal: str, amount: float, model, q: dict, q0: dict, outcome)
     return all(q[p.joint_name] - p.lower <= amount for p in opened)
 
 
-def run_learned(*, scenario: Scenario, name: str, model, scene: Scene, state: ObjectState, timings: dict) -> dict:
+def run_learned(*, scenario: Scenario, name: str, model, scene: Scene, state: ObjectState, timings: dict,
+                viz=None) -> dict:
     """observe -> decide -> plan -> execute, once (task.mode primitive) or until the goal holds."""
     from eqv_planner.assets import models_dir
     from eqv_planner.observation import observe, sample_camera_pose
@@ -202,6 +220,8 @@ def run_learned(*, scenario: Scenario, name: str, model, scene: Scene, state: Ob
                 obs = res.observation
                 break
         stage["observe"] = time.perf_counter() - t
+        if viz is not None:
+            viz.begin_step(step=k)
         step = {"step": k, "observation": None if obs is None else {"n_points": len(obs.p_W),
                                                                      "X_WC": obs.X_WC.tolist()}}
         if obs is None:
@@ -209,12 +229,16 @@ def run_learned(*, scenario: Scenario, name: str, model, scene: Scene, state: Ob
             steps.append(step)
             break
         t = time.perf_counter()
-        ranked = policy.decide(observation=obs, primitive=primitive, top_points=task.top_points,
-                               proposals=task.proposals, seed=int(rng.integers(1 << 31)))
+        decision = policy.decide_with_affordance(observation=obs, primitive=primitive, top_points=task.top_points,
+                                                 proposals=task.proposals, seed=int(rng.integers(1 << 31)))
+        ranked = decision.ranked
         stage["infer"] = time.perf_counter() - t
         t = time.perf_counter()
         result = plan(scene=scene, state=state, ranked=ranked, config=scenario.planner)
         stage["plan"] = time.perf_counter() - t
+        if viz is not None:
+            viz.show_observation(step=k, observation=obs, affordance=decision.affordance)
+            viz.show_decision(step=k, ranked=ranked, plan=result)
         step["top_actions"] = [{"score": r.score, "affordance": r.affordance, "p_W": r.action.p_W.tolist()}
                                for r in ranked[:5]]
         step["plan"] = result.summary()
@@ -223,7 +247,9 @@ def run_learned(*, scenario: Scenario, name: str, model, scene: Scene, state: Ob
             steps.append(step)
             break
         t = time.perf_counter()
-        outcome = execute(scene=scene, action=result.action, state=state, config=scenario.rollout)
+        with _recording(viz, step=k) as recorder:
+            outcome = execute(scene=scene, action=result.action, state=state, config=scenario.rollout,
+                              recorder=recorder)
         stage["execute"] = time.perf_counter() - t
         q = {j: state.q.get(j, q0[j]) + outcome.dq_all.get(j, 0.0) for j in q0}
         state = ObjectState(X_WO=state.X_WO, q=q)

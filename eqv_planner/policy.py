@@ -19,6 +19,14 @@ class RankedAction:
     score: float
 
 
+@dataclass(frozen=True)
+class Decision:
+    """affordance (N,) over the observed points; ranked: best first."""
+
+    affordance: np.ndarray
+    ranked: list
+
+
 class Policy:
     """affordance over all points -> top-m points -> K proposals each -> scores, one batched pass."""
 
@@ -30,10 +38,16 @@ class Policy:
         model, _ = load_checkpoint(path=path)
         return cls(model)
 
-    @torch.no_grad()
     def decide(self, *, observation: Observation, primitive: str, top_points: int = 1, proposals: int = 100,
                seed: int = 0) -> list[RankedAction]:
         """Ranked actions (best first) at the top_points highest-affordance points."""
+        return self.decide_with_affordance(observation=observation, primitive=primitive, top_points=top_points,
+                                           proposals=proposals, seed=seed).ranked
+
+    @torch.no_grad()
+    def decide_with_affordance(self, *, observation: Observation, primitive: str, top_points: int = 1,
+                               proposals: int = 100, seed: int = 0) -> Decision:
+        """`decide`, with the affordance map it ranked the points by (for views and diagnostics)."""
         check_primitive(primitive)
         model = self.model
         points = torch.as_tensor(observation.p_W[None], dtype=torch.float32)
@@ -61,4 +75,4 @@ class Policy:
             R_WG = U @ np.diag([1, 1, np.linalg.det(U @ Vt)]) @ Vt
             out.append(RankedAction(action=Action(p_W=observation.p_W[k], R_WG=R_WG, primitive=primitive),
                                     point_index=k, affordance=float(aff[k]), score=score))
-        return out
+        return Decision(affordance=aff, ranked=out)

@@ -218,8 +218,12 @@ def execute(
     action: Action,
     state: ObjectState | None = None,
     config: RolloutConfig | None = None,
+    recorder=None,
 ) -> Outcome:
-    """Reset the scene to `state`, run `action`, label the result."""
+    """Reset the scene to `state`, run `action`, label the result.
+
+    recorder: an `eqv_planner.viz.recording.Recorder` sampling body poses for playback (None:
+    nothing is added to the simulation loop)."""
     t_wall = time.perf_counter()
     config = config or RolloutConfig()
     state = state or ObjectState()
@@ -276,7 +280,14 @@ def execute(
     every = max(1, int(round(config.contact_check_period / dt)))
     monitor = _ContactMonitor(scene, target.part_id, every)
     sim = scene.simulator
-    sim.set_monitor(monitor)
+    if recorder is None:
+        sim.set_monitor(monitor)
+    else:
+        def record_and_monitor(root_context):
+            recorder.on_step(root_context.get_time())
+            return monitor(root_context)
+
+        sim.set_monitor(record_and_monitor)
     t_end = path.duration + config.primitive.settle_time
     try:
         sim.Initialize()

@@ -64,9 +64,13 @@ class Scene:
     """
 
     def __init__(
-        self, *, object_model: ObjectModel, physics: PhysicsConfig | None = None, render: bool = False
+        self, *, object_model: ObjectModel, physics: PhysicsConfig | None = None, render: bool = False,
+        meshcat=None,
     ) -> None:
-        """render: add a VTK render engine (headless) so `observation.observe` can take pictures."""
+        """render: add a VTK render engine (headless) so `observation.observe` can take pictures.
+
+        meshcat: a pydrake Meshcat to show the scene's illustration geometry under /drake/scene
+        (see eqv_planner.viz); None adds nothing to the diagram, so it costs nothing."""
         self.object_model = object_model
         self.physics = physics or PhysicsConfig()
         builder = DiagramBuilder()
@@ -114,6 +118,11 @@ class Scene:
         if actuators and all(a.has_controller() for a in actuators):
             zero = builder.AddSystem(ConstantVectorSource(np.zeros(2 * len(actuators))))
             builder.Connect(zero.get_output_port(), plant.get_desired_state_input_port(self.object_instance))
+        self.meshcat = meshcat
+        if meshcat is not None:
+            from eqv_planner.viz.recording import add_scene_visualizer
+
+            add_scene_visualizer(builder=builder, scene_graph=self.scene_graph, meshcat=meshcat)
         self.diagram = builder.Build()
         self.simulator = Simulator(self.diagram)
         self.context = self.simulator.get_mutable_context()

@@ -1,12 +1,20 @@
 #!/usr/bin/env bash
 # Fresh-machine setup: system packages for headless rendering, a venv in .venv, the CPU build of
 # torch, and eqv_planner itself (editable, with the test extra). Safe to run again.
+#   scripts/setup.sh          what the main job needs
+#   scripts/setup.sh --test   also Debian's chromium (the browser check of the Meshcat HTML export)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-# Headless rendering (Drake RenderEngineVtk through EGL + Mesa software rendering).
+packages=(libegl1 libegl-mesa0 libgl1-mesa-dri)  # Drake RenderEngineVtk through EGL + Mesa (headless)
+for arg in "$@"; do
+  case "$arg" in
+    --test) packages+=(chromium) ;;
+    *) echo "setup: unknown option $arg (allowed: --test)" >&2; exit 2 ;;
+  esac
+done
 missing=()
-for pkg in libegl1 libegl-mesa0 libgl1-mesa-dri; do
+for pkg in "${packages[@]}"; do
   dpkg -s "$pkg" >/dev/null 2>&1 || missing+=("$pkg")
 done
 if ((${#missing[@]})); then

@@ -1,0 +1,43 @@
+"""A Meshcat server bound to localhost only, and standalone HTML written atomically."""
+
+import os
+import tempfile
+from pathlib import Path
+
+from pydrake.geometry import Meshcat, MeshcatParams
+
+HOST = "localhost"  # Meshcat's default host listens on every interface; a debug view must not
+
+
+def open_meshcat(*, port: int | None = None) -> Meshcat:
+    """A live Meshcat on localhost (port None: the first free one in 7000-7099)."""
+    if port is not None and not (isinstance(port, int) and 1024 <= port <= 65535):
+        raise ValueError(f"meshcat port={port!r}: an integer in [1024, 65535], or None for the first free one")
+    return Meshcat(MeshcatParams(host=HOST, port=port))
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+def write_html(*, meshcat: Meshcat, path: str | Path) -> Path:
+    """meshcat.StaticHtml() (the scene tree and its animation, viewer code inlined) to `path`."""
+    path = Path(path)
+    if path.suffix.lower() not in (".html", ".htm"):
+        raise ValueError(f"html={str(path)!r}: the file name must end in .html")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    html = meshcat.StaticHtml()
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as f:
+            f.write(html)
+            f.flush()
+            os.fsync(f.fileno())
+        os.chmod(tmp, 0o644 & ~_umask())
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path

@@ -1,0 +1,73 @@
+"""Read what a Meshcat HTML export holds; take a headless-Chromium screenshot of a page."""
+
+import base64
+import re
+import shutil
+import subprocess
+from pathlib import Path
+
+import msgpack
+import numpy as np
+import pytest
+
+CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
+_COMMAND = re.compile(r'fetch\("data:application/octet-binary;base64,([A-Za-z0-9+/=]+)"\)')
+
+
+def html_commands(html: str) -> list[dict]:
+    """The Meshcat commands (set_object, set_transform, set_property, set_animation, ...) that a
+    StaticHtml export replays, decoded from its embedded msgpack messages."""
+    out = []
+    for m in _COMMAND.finditer(html):
+        out.append(msgpack.unpackb(base64.b64decode(m.group(1)), raw=False, strict_map_key=False,
+                                   ext_hook=lambda code, data: (code, data)))
+    return out
+
+
+def commands_by_path(commands: list[dict], kind: str) -> dict[str, dict]:
+    return {c["path"]: c for c in commands if c.get("type") == kind}
+
+
+def animation_tracks(commands: list[dict]) -> dict[tuple[str, str], list]:
+    """(path, property) -> keyframes [{'time': frame, 'value': ...}] of the exported animation."""
+    tracks = {}
+    for c in commands:
+        if c.get("type") != "set_animation":
+            continue
+        for clip in c["animations"]:
+            for track in clip["clip"]["tracks"]:
+                tracks[(clip["path"], track["name"])] = track["keys"]
+    return tracks
+
+
+def screenshot(url: str, out: Path, *, size=(800, 600), budget_ms: int = 6000) -> np.ndarray:
+    """Headless Chromium (software WebGL) renders `url`; returns the screenshot as (H, W, 3) uint8."""
+    if CHROMIUM is None:
+        pytest.fail("chromium is not installed: run scripts/setup.sh --test (installs Debian's chromium)")
+    args = [CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--use-angle=swiftshader",
+            "--enable-unsafe-swiftshader", "--disable-quic", "--no-first-run", "--disable-background-networking",
+            "--disable-component-update", "--disable-sync", f"--user-data-dir={out.parent / 'chromium-profile'}",
+            f"--window-size={size[0]},{size[1]}", f"--virtual-time-budget={budget_ms}", f"--screenshot={out}", url]
+    proc = subprocess.run(args, capture_output=True, text=True, timeout=180)
+    assert out.exists(), f"chromium wrote no screenshot (rc {proc.returncode}): {proc.stderr[-2000:]}"
+    import matplotlib.image
+
+    img = matplotlib.image.imread(str(out))
+    return np.round(img[..., :3] * 255).astype(np.uint8) if img.dtype != np.uint8 else img[..., :3]
+
+
+def attribute(value: dict) -> np.ndarray:
+    """A geometry attribute (position, color) of a decoded set_object -> (n, itemSize) float32."""
+    code, data = value["array"]
+    assert value["type"] == "Float32Array" and code == 23, value["type"]
+    return np.frombuffer(data, dtype="<f4").reshape(-1, value["itemSize"])
+
+
+def geometry_attributes(command: dict) -> dict[str, np.ndarray]:
+    return {k: attribute(v) for k, v in command["object"]["geometries"][0]["data"]["attributes"].items()}
+
+
+def material_rgb(command: dict) -> np.ndarray:
+    """The material colour (three.js packs it as 0xRRGGBB) as RGB in [0, 1]."""
+    c = int(command["object"]["materials"][0]["color"])
+    return np.array([(c >> 16) & 255, (c >> 8) & 255, c & 255]) / 255.0
