@@ -12,10 +12,20 @@ def _cmd_run(args) -> int:
 
     names = [args.scenario] if args.scenario else scenario_names(filename=args.scenario_file)
     loaded = [load_scenario(filename=args.scenario_file, name=n) for n in names]  # check all first
+    if args.meshcat and len(names) > 1:
+        raise ValueError(f"--meshcat shows one scenario: pass --scenario NAME (the file has {names})")
+    if args.hold is not None and not args.meshcat:
+        raise ValueError("--hold applies to --meshcat only")
+    views = _run_views(args=args, names=names)
     results = []
     for name, scenario in loaded:
-        result = run(scenario=scenario, name=name)
+        viz = views.get(name)
+        result = run(scenario=scenario, name=name, viz=viz)
         print(result.summary(), flush=True)
+        if viz is not None:
+            html = viz.finish()
+            if html:
+                print(f"wrote {html}")
         results.append(result.to_dict())
     if args.out:
         if len(results) == 1:
@@ -25,7 +35,52 @@ def _cmd_run(args) -> int:
             data = {"success": ok, "status": "success" if ok else "failure", "runs": results}
         write_json_atomic(args.out, data)
         print(f"wrote {args.out}")
+    if args.meshcat:
+        _hold(meshcat=views[names[0]].meshcat, seconds=args.hold)
     return 0
+
+
+def _run_views(*, args, names: list[str]) -> dict:
+    """scenario name -> RunViz for --meshcat / --html (one HTML file per scenario)."""
+    if not (args.meshcat or args.html):
+        return {}
+    from pathlib import Path
+
+    from eqv_planner.viz import RunViz, open_meshcat
+
+    if args.html and Path(args.html).suffix.lower() not in (".html", ".htm"):
+        raise ValueError(f"--html {args.html!r}: the file name must end in .html")
+    views = {}
+    for name in names:
+        html = None
+        if args.html:
+            html = Path(args.html) if len(names) == 1 else Path(args.html).with_suffix(f".{name}.html")
+        # HTML only: Meshcat has no offline mode, so a localhost server runs unadvertised.
+        meshcat = open_meshcat(port=args.port if args.meshcat else None)
+        if args.meshcat:
+            print(f"Meshcat: {meshcat.web_url()} (localhost only)", flush=True)
+        views[name] = RunViz(meshcat=meshcat, html=html)
+    return views
+
+
+def _hold(*, meshcat, seconds: float | None) -> None:
+    """Keep serving the live view (seconds None: until Ctrl+C)."""
+    import time
+
+    if seconds is None:
+        print(f"serving {meshcat.web_url()}; Ctrl+C to quit", flush=True)
+        try:
+            while True:
+                time.sleep(1.0)
+        except KeyboardInterrupt:
+            return
+    time.sleep(max(0.0, seconds))
+
+
+def _cmd_show(args) -> int:
+    from eqv_planner.viz.show import main
+
+    return main(args)
 
 
 def _cmd_dataset(args) -> int:
@@ -111,7 +166,30 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("scenario_file", help="scenario YAML file")
     p.add_argument("--scenario", help="name of one scenario in the file (default: all of them)")
     p.add_argument("--out", help="write the JSON result here")
+    p.add_argument("--meshcat", action="store_true",
+                   help="live Meshcat view on localhost (the URL is printed); one scenario")
+    p.add_argument("--port", type=int, help="with --meshcat: port (default: first free in 7000-7099)")
+    p.add_argument("--hold", type=float,
+                   help="with --meshcat: seconds to keep serving after the run (default: until Ctrl+C)")
+    p.add_argument("--html", help="write a standalone HTML recording (one file per scenario)")
     p.set_defaults(func=_cmd_run)
+
+    p = sub.add_parser("show", help="Meshcat view of a dataset observation or of a family's shapes")
+    sh = p.add_subparsers(dest="show_command", required=True)
+    d = sh.add_parser("dataset", help="one observation with its interactions (success green, failure red)")
+    d.add_argument("path", help="dataset directory")
+    d.add_argument("--index", type=int, default=0, help="unit (observation) index in the dataset's index")
+    d = sh.add_parser("family", help="a grid of shapes of one procedural family")
+    d.add_argument("family", help="family name (eqv_planner.objects.FAMILIES)")
+    d.add_argument("--rows", type=int, default=3)
+    d.add_argument("--cols", type=int, default=3)
+    d.add_argument("--seed", type=int, default=0, help="shape seeds are seed, seed+1, ...")
+    for d in sh.choices.values():
+        d.add_argument("--html", help="write a standalone HTML file (then no live view unless --meshcat)")
+        d.add_argument("--meshcat", action="store_true", help="serve the live view on localhost (default without --html)")
+        d.add_argument("--port", type=int, help="live view port (default: first free in 7000-7099)")
+        d.add_argument("--hold", type=float, help="seconds to keep serving (default: until Ctrl+C)")
+        d.set_defaults(func=_cmd_show)
 
     p = sub.add_parser("dataset", help="the benchmark split: shapes per split, one shape in detail")
     ds = p.add_subparsers(dest="dataset_command", required=True)
@@ -179,6 +257,10 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--seed", type=int, default=0)
     b.add_argument("--configs", nargs="+", default=["default", "fine", "slow"],
                    help="default (dt 5 ms), fine (dt 1 ms), slow (Where2Act-like pace)")
+    b.set_defaults(func=_cmd_bench)
+    b = bench_sub.add_parser("viz", help="rollout cost with the Meshcat view off (collection) and on (recording)")
+    b.add_argument("--trials", type=int, default=40)
+    b.add_argument("--seed", type=int, default=0)
     b.set_defaults(func=_cmd_bench)
     b = bench_sub.add_parser("collect", help="labelled interactions per hour with 1 and 2 workers")
     b.add_argument("--observations", type=int, default=16, help="units (observations) per measurement")
