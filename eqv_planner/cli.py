@@ -36,7 +36,9 @@ def _cmd_run(args) -> int:
         write_json_atomic(args.out, data)
         print(f"wrote {args.out}")
     if args.meshcat:
-        _hold(meshcat=views[names[0]].meshcat, seconds=args.hold)
+        from eqv_planner.viz.meshcat_io import hold
+
+        hold(meshcat=views[names[0]].meshcat, seconds=args.hold)
     return 0
 
 
@@ -47,9 +49,10 @@ def _run_views(*, args, names: list[str]) -> dict:
     from pathlib import Path
 
     from eqv_planner.viz import RunViz, open_meshcat
+    from eqv_planner.viz.meshcat_io import check_html_path
 
-    if args.html and Path(args.html).suffix.lower() not in (".html", ".htm"):
-        raise ValueError(f"--html {args.html!r}: the file name must end in .html")
+    if args.html:
+        check_html_path(args.html, field_name="--html")
     views = {}
     for name in names:
         html = None
@@ -61,20 +64,6 @@ def _run_views(*, args, names: list[str]) -> dict:
             print(f"Meshcat: {meshcat.web_url()} (localhost only)", flush=True)
         views[name] = RunViz(meshcat=meshcat, html=html)
     return views
-
-
-def _hold(*, meshcat, seconds: float | None) -> None:
-    """Keep serving the live view (seconds None: until Ctrl+C)."""
-    import time
-
-    if seconds is None:
-        print(f"serving {meshcat.web_url()}; Ctrl+C to quit", flush=True)
-        try:
-            while True:
-                time.sleep(1.0)
-        except KeyboardInterrupt:
-            return
-    time.sleep(max(0.0, seconds))
 
 
 def _cmd_show(args) -> int:

@@ -2,6 +2,7 @@
 
 import os
 import tempfile
+import time
 from pathlib import Path
 
 from pydrake.geometry import Meshcat, MeshcatParams
@@ -22,11 +23,29 @@ def _umask() -> int:
     return mask
 
 
-def write_html(*, meshcat: Meshcat, path: str | Path) -> Path:
-    """meshcat.StaticHtml() (the scene tree and its animation, viewer code inlined) to `path`."""
+def check_html_path(path: str | Path, *, field_name: str = "html") -> Path:
+    """Fails before any drawing when the export's file name is wrong."""
     path = Path(path)
     if path.suffix.lower() not in (".html", ".htm"):
-        raise ValueError(f"html={str(path)!r}: the file name must end in .html")
+        raise ValueError(f"{field_name}={str(path)!r}: the file name must end in .html")
+    return path
+
+
+def hold(*, meshcat: Meshcat, seconds: float | None) -> None:
+    """Keep serving the live view (seconds None: until Ctrl+C)."""
+    if seconds is None:
+        print(f"serving {meshcat.web_url()}; Ctrl+C to quit", flush=True)
+        try:
+            while True:
+                time.sleep(1.0)
+        except KeyboardInterrupt:
+            return
+    time.sleep(max(0.0, seconds))
+
+
+def write_html(*, meshcat: Meshcat, path: str | Path) -> Path:
+    """meshcat.StaticHtml() (the scene tree and its animation, viewer code inlined) to `path`."""
+    path = check_html_path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     html = meshcat.StaticHtml()
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
