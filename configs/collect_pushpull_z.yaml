@@ -3,5 +3,5 @@ split: train
 settings: [z]
 primitives: [pushing, pulling]
 interactions: 32
-observations: 3000
+observations: 2200
 seed: 1

@@ -2,10 +2,13 @@
 model: where2act
 data: data/pushpull_z
 primitives: [pushing, pulling]
-steps: [1500, 500, 500, 0]
+steps: [2400, 700, 700, 0]
 batch_size: 256
 clouds_per_batch: 8
 n_points: 1024
 checkpoint_every_s: 120
 val_every: 100
+invalid_as_negative: true
+adaptive_rounds: 2
+adaptive_observations: 40
 seed: 0

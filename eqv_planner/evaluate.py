@@ -67,7 +67,11 @@ def task_success(*, policy: Policy, split: str, setting: str, task: str, episode
         return {"successes": 0, "episodes": 0, "rate": 0.0, "ci95": [0.0, 1.0]}
     camera = CameraConfig()
     scenes: dict = {}
-    successes = 0
+    successes, outcomes = 0, {}  # outcomes: why episodes end as they do (diagnostics)
+
+    def count(reason: str) -> None:
+        outcomes[reason] = outcomes.get(reason, 0) + 1
+
     for i in tqdm(range(episodes), disable=not progress, desc=task, unit="ep"):
         rng = np.random.default_rng([seed, list(TASKS).index(task), i])
         spec = specs[int(rng.integers(len(specs)))]
@@ -89,13 +93,18 @@ def task_success(*, policy: Policy, split: str, setting: str, task: str, episode
             if result.ok:
                 break
         if not result.ok:
+            count(f"observation_{result.status}")
             continue  # counted as a failure: the policy had nothing to act on
         best = policy.decide(observation=result.observation, primitive=primitive, proposals=proposals,
                              seed=int(rng.integers(1 << 31)))[0]
         outcome = execute(scene=scene, action=best.action, state=state)
-        successes += int(outcome.success and outcome.target_kind == kind)
+        ok = outcome.success and outcome.target_kind == kind
+        successes += int(ok)
+        count("success" if ok else (outcome.reason if not outcome.valid else
+                                   ("moved_wrong_kind" if outcome.success else "no_motion")))
     low, high = wilson(successes, episodes)
-    return {"successes": successes, "episodes": episodes, "rate": successes / max(episodes, 1), "ci95": [low, high]}
+    return {"successes": successes, "episodes": episodes, "rate": successes / max(episodes, 1), "ci95": [low, high],
+            "outcomes": dict(sorted(outcomes.items()))}
 
 
 @torch.no_grad()

@@ -48,6 +48,7 @@ def results_bars(*, table: dict, path: str | Path, title: str) -> None:
         err = np.array([[v[0] - v[1], v[2] - v[0]] for v in vals]).T * 100
         ax.bar(np.arange(len(tasks)) + i * width, rate, width, yerr=err, capsize=3, label=col)
     ax.set_xticks(np.arange(len(tasks)) + width * (len(columns) - 1) / 2, tasks)
+    ax.set_xlabel("task (primitive, part kind)")
     ax.set_ylabel("success rate [%]")
     ax.set_ylim(0, 100)
     ax.set_title(title)

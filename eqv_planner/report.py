@@ -16,6 +16,23 @@ COLUMNS = [("where2act", "z"), ("where2act", "so3"), ("eqvafford", "z"), ("eqvaf
 NAMES = {"where2act": "Where2Act", "eqvafford": "EqvAfford", "z": "z", "so3": "SO(3)"}
 
 
+def _outcome_lines(cells: dict) -> list[str]:
+    """Why episodes end as they do (evaluations that recorded it): one row per cell and task."""
+    rows = [(key, task, r["success"][task]["outcomes"]) for key, r in sorted(cells.items())
+            for task in TASKS if "outcomes" in r["success"].get(task, {})]
+    if not rows:
+        return []
+    reasons = sorted({k for *_, o in rows for k in o}, key=lambda k: (k != "success", k))
+    lines = ["", "## Episode outcomes (counts)", "",
+             "`no_motion`: valid, the part did not move as the rule asks; other columns: why a trial was invalid.",
+             "", "| model | setting | split | task | " + " | ".join(reasons) + " |",
+             "|" + "---|" * (len(reasons) + 4)]
+    for (model, setting, split), task, o in rows:
+        lines.append(f"| {NAMES[model]} | {NAMES[setting]} | {split} | {task} | "
+                     + " | ".join(str(o.get(k, 0)) for k in reasons) + " |")
+    return lines
+
+
 def report(*, results: list[str], out: str) -> list[Path]:
     cells: dict = {}
     for path in results:
@@ -49,6 +66,7 @@ def report(*, results: list[str], out: str) -> list[Path]:
               "|" + "---|" * (len(COLUMNS) + 1)]
     for task in TASKS:
         lines.append(f"| {task} | " + " | ".join(cell(m, s, task, "f1") for m, s in COLUMNS) + " |")
+    lines += _outcome_lines(cells)
     lines += ["", "## Runs", ""]
     for (model, setting, split), r in sorted(cells.items()):
         n = sum(s["episodes"] for s in r["success"].values())

@@ -44,6 +44,9 @@ class TrainConfig:
     affordance_target: str = "mean"  # mean | topk (VAT-Mart's top-k mean, k = topk)
     topk: int = 5
     flip_negatives: bool = True
+    # Invalid trials (start pose in collision, strict-push contact errors, ...) as critic negatives,
+    # as Where2Act keeps contact errors: the executed best action must not be one that collides.
+    invalid_as_negative: bool = False
     val_every: int = 200  # steps
     val_batches: int = 8
     checkpoint_every_s: float = 300.0
@@ -134,18 +137,20 @@ def train(*, config: TrainConfig, out: str | Path, resume: bool = False, progres
     dataset = Dataset(config.data)
     train_set, val_set = dataset.select(lambda e: not _is_val(e)), dataset.select(_is_val)
 
-    def loader(ds, seed):
+    def loader(ds, seed, invalid_as_negative=False):
         return BalancedLoader(ds, batch_size=config.batch_size, primitives=config.primitives,
                               flip_negatives=config.flip_negatives, seed=seed, clouds_per_batch=config.clouds_per_batch,
-                              n_points=config.n_points)
+                              n_points=config.n_points, invalid_as_negative=invalid_as_negative)
 
+    # Validation F1 on valid trials only, whatever the training negatives: comparable across runs.
     try:
         val_loader = loader(val_set, config.seed + 1)
     except ValueError:  # too small a dataset to hold out both labels: validate on training units
         val_loader = loader(train_set, config.seed + 1)
     val_batches = [to_tensors(val_loader.batch(), device) for _ in range(config.val_batches)]
     step, stage_index = (int(state["step"]), int(state["stage"])) if state else (0, 0)
-    batches = loader(train_set, config.seed + 100 + step)  # a resumed run draws fresh batches
+    # A resumed run draws fresh batches.
+    batches = loader(train_set, config.seed + 100 + step, config.invalid_as_negative)
     total = sum(config.steps)
     rows = [json.loads(line) for line in metrics_path.read_text().splitlines()] if metrics_path.exists() else []
     if len(rows) > step:  # steps logged after the last checkpoint of a killed run are redone
@@ -208,7 +213,7 @@ def train(*, config: TrainConfig, out: str | Path, resume: bool = False, progres
             adaptive_done += 1
             dataset = Dataset(config.data)
             train_set = dataset.select(lambda e: not _is_val(e))
-            batches = loader(train_set, config.seed + 100 + step)
+            batches = loader(train_set, config.seed + 100 + step, config.invalid_as_negative)
         if time.perf_counter() - t_ckpt > config.checkpoint_every_s or step == stage_end:
             save("periodic" if step != stage_end else f"end of {stage}")
             t_ckpt = time.perf_counter()

@@ -81,10 +81,12 @@ def test_evaluate_and_report(dataset, tmp_path):
         assert set(r.success) == {"push door", "pull door", "push drawer", "pull drawer"}
         for s in r.success.values():
             assert s["episodes"] == 2 and 0 <= s["successes"] <= 2 and s["ci95"][0] <= s["rate"] <= s["ci95"][1]
+            assert sum(s["outcomes"].values()) == 2 and s["outcomes"].get("success", 0) == s["successes"]
         results.append(str(tmp_path / f"eval_{setting}.json"))
     paths = report(results=results, out=str(tmp_path / "RESULTS"))
     md = paths[0].read_text()
     assert "| push door |" in md and "EqvAfford SO(3)" in md and "Where2Act z" in md
+    assert "## Episode outcomes" in md and md.count("| EqvAfford | ") == 8  # 2 settings x 4 tasks
     assert paths[2].stat().st_size > 1000
     with pytest.raises(ValueError, match="--setting"):
         evaluate(checkpoint=str(tmp_path / "run/checkpoint.pt"), setting="xy", split="train-cats", episodes=1)
@@ -117,3 +119,29 @@ def test_evaluate_on_a_model_file():
                  split="train-cats", episodes=2, files=[str(ROOT / "models/examples/drawer_cabinet.urdf")],
                  progress=False)
     assert r.success["pull drawer"]["episodes"] == 2 and r.success["push door"]["episodes"] == 0
+
+
+def test_invalid_trials_are_critic_negatives_only_when_asked(dataset, tmp_path, monkeypatch):
+    """Training batches take invalid trials as negatives with invalid_as_negative; validation
+    never does (its F1 stays comparable between runs)."""
+    import eqv_planner.train as train_module
+    from eqv_planner.data.loader import BalancedLoader
+
+    made = []
+
+    class Recording(BalancedLoader):
+        def __init__(self, *args, **kwargs):
+            super().__init__(*args, **kwargs)
+            made.append((kwargs["invalid_as_negative"], len(self.negatives)))
+
+    monkeypatch.setattr(train_module, "BalancedLoader", Recording)
+    for flag in (False, True):
+        made.clear()
+        train(config=TrainConfig(data=str(dataset), **{**TINY, "steps": [2, 0, 0, 0]}, invalid_as_negative=flag),
+              out=tmp_path / f"run_{flag}", progress=False)
+        (val_flag, _), (train_flag, n_neg) = made[0], made[1]
+        assert val_flag is False and train_flag is flag
+        if flag:
+            assert n_neg > without  # the invalid trials joined the negatives
+        else:
+            without = n_neg
