@@ -1,9 +1,14 @@
-"""Read what a Meshcat HTML export holds; take a headless-Chromium screenshot of a page."""
+"""Read what a Meshcat HTML export holds; serve a folder on localhost; take a headless-Chromium
+screenshot of a page. (Not a conftest.py: tests/data imports its own conftest by name.)"""
 
 import base64
 import re
 import shutil
+import socket
 import subprocess
+import sys
+import time
+import urllib.request
 from pathlib import Path
 
 import msgpack
@@ -48,7 +53,7 @@ def screenshot(url: str, out: Path, *, size=(800, 600), budget_ms: int = 6000) -
             "--enable-unsafe-swiftshader", "--disable-quic", "--no-first-run", "--disable-background-networking",
             "--disable-component-update", "--disable-sync", f"--user-data-dir={out.parent / 'chromium-profile'}",
             f"--window-size={size[0]},{size[1]}", f"--virtual-time-budget={budget_ms}", f"--screenshot={out}", url]
-    proc = subprocess.run(args, capture_output=True, text=True, timeout=180)
+    proc = subprocess.run(args, capture_output=True, text=True, timeout=300)  # generous: software WebGL on a loaded 2-core machine
     assert out.exists(), f"chromium wrote no screenshot (rc {proc.returncode}): {proc.stderr[-2000:]}"
     import matplotlib.image
 
@@ -71,3 +76,33 @@ def material_rgb(command: dict) -> np.ndarray:
     """The material colour (three.js packs it as 0xRRGGBB) as RGB in [0, 1]."""
     c = int(command["object"]["materials"][0]["color"])
     return np.array([(c >> 16) & 255, (c >> 8) & 255, c & 255]) / 255.0
+
+
+@pytest.fixture
+def serve_dir():
+    """serve_dir(folder) -> base URL of an HTTP server on 127.0.0.1 for that folder.
+
+    A separate process, not a thread: Drake's Meshcat must be destroyed on the thread that made
+    it, and a garbage collection that happens to run on a server thread would abort the tests."""
+    procs = []
+
+    def start(folder: Path) -> str:
+        with socket.socket() as s:
+            s.bind(("127.0.0.1", 0))
+            port = s.getsockname()[1]
+        procs.append(subprocess.Popen([sys.executable, "-m", "http.server", str(port), "--bind", "127.0.0.1",
+                                       "--directory", str(folder)], stdout=subprocess.DEVNULL,
+                                      stderr=subprocess.DEVNULL))
+        url = f"http://127.0.0.1:{port}"
+        for _ in range(100):
+            try:
+                urllib.request.urlopen(url + "/", timeout=1).close()
+                return url
+            except OSError:
+                time.sleep(0.05)
+        raise RuntimeError(f"http.server on port {port} did not start")
+
+    yield start
+    for proc in procs:
+        proc.terminate()
+        proc.wait(timeout=10)

@@ -9,8 +9,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from meshcat_html import (animation_tracks, commands_by_path, geometry_attributes, html_commands, material_rgb,
-                          screenshot)
+from meshcat_html import (animation_tracks, commands_by_path, geometry_attributes, html_commands, material_rgb,  # noqa: F401
+                          screenshot, serve_dir)
 
 from eqv_planner.cli import main
 from eqv_planner.pipeline import run
