@@ -53,7 +53,8 @@ def screenshot(url: str, out: Path, *, size=(800, 600), budget_ms: int = 6000) -
             "--enable-unsafe-swiftshader", "--disable-quic", "--no-first-run", "--disable-background-networking",
             "--disable-component-update", "--disable-sync", f"--user-data-dir={out.parent / 'chromium-profile'}",
             f"--window-size={size[0]},{size[1]}", f"--virtual-time-budget={budget_ms}", f"--screenshot={out}", url]
-    proc = subprocess.run(args, capture_output=True, text=True, timeout=300)  # generous: software WebGL on a loaded 2-core machine
+    # Generous: software WebGL on a loaded 2-core machine takes its time.
+    proc = subprocess.run(args, capture_output=True, text=True, timeout=300)
     assert out.exists(), f"chromium wrote no screenshot (rc {proc.returncode}): {proc.stderr[-2000:]}"
     import matplotlib.image
 
