@@ -27,8 +27,9 @@ for split in test_shapes test_cats; do
   done
 done
 
-# 2. Training (z setting only, as in the paper), both models at once, one core each. Adaptive
-#    rounds append to the training data, so the baseline gets its own copy of the offline data.
+# 2. Training (z setting only, as in the paper) and 3. evaluation (z and SO(3), train-category
+#    test shapes and test categories), one pipeline per model, both at once on one core each.
+#    Adaptive rounds append to the training data, so the baseline gets its own copy of it.
 [[ -d data/pushpull_z_where2act ]] || cp -r data/pushpull_z data/pushpull_z_where2act
 train() {  # train MODEL DATA
   local args=(--config "configs/train_$1_pushpull_z.yaml" --data "$2" --out "runs/$1_z" --threads 1)
@@ -38,24 +39,24 @@ train() {  # train MODEL DATA
     $bin train "${args[@]}"
   fi
 }
-train eqvafford data/pushpull_z > logs/train_eqvafford.log 2>&1 &
-train where2act data/pushpull_z_where2act > logs/train_where2act.log 2>&1 &
-wait
-
-# 3. Evaluation: both models, z and SO(3), train-category test shapes and test categories, two
-#    cells at a time.
-for setting in z so3; do
-  for split in train-cats test-cats; do
-    data=data/$([[ $split == train-cats ]] && echo test_shapes || echo test_cats)_${setting}
-    for model in eqvafford where2act; do
-      out="runs/eval/${model}_${setting}_${split}.json"
+evaluate() {  # evaluate MODEL: its four cells, one after the other
+  for setting in z so3; do
+    for split in train-cats test-cats; do
+      local data=data/$([[ $split == train-cats ]] && echo test_shapes || echo test_cats)_${setting}
+      local out="runs/eval/$1_${setting}_${split}.json"
       [[ -f "$out" ]] && continue
-      OMP_NUM_THREADS=1 $bin evaluate --checkpoint "runs/${model}_z/checkpoint.pt" --setting "$setting" \
-        --split "$split" --episodes "$episodes" --data "$data" --out "$out" > "logs/eval_${model}_${setting}_${split}.log" 2>&1 &
+      OMP_NUM_THREADS=1 $bin evaluate --checkpoint "runs/$1_z/checkpoint.pt" --setting "$setting" \
+        --split "$split" --episodes "$episodes" --data "$data" --out "$out"
     done
-    wait
   done
-done
+}
+pipeline() {  # pipeline MODEL DATA
+  [[ -f "runs/.trained_$1" ]] || { train "$1" "$2" && touch "runs/.trained_$1"; }
+  evaluate "$1"
+}
+pipeline eqvafford data/pushpull_z > logs/eqvafford.log 2>&1 &
+pipeline where2act data/pushpull_z_where2act > logs/where2act.log 2>&1 &
+wait
 $bin report runs/eval/*.json --out models/RESULTS
 
 # 4. Ship: checkpoints with their config, curves, metrics and data summary.
