@@ -118,6 +118,10 @@ def train(*, config: TrainConfig, out: str | Path, resume: bool = False, progres
     out.mkdir(parents=True, exist_ok=True)
     device = torch.device("cuda" if torch.cuda.is_available() else "cpu")
     torch.manual_seed(config.seed)
+    # Gradients decay into subnormal floats after a few hundred steps; on the CPU those made the
+    # baseline's backward pass 4-6x slower (2 s instead of 0.4-0.6 s a step). Flushing them to
+    # zero changes nothing a float32 model can resolve.
+    torch.set_flush_denormal(True)
     state_path, ckpt_path, metrics_path = out / "train_state.pt", out / "checkpoint.pt", out / "metrics.jsonl"
     cfg_dict = dataclasses.asdict(config)
     if resume:
@@ -166,7 +170,8 @@ def train(*, config: TrainConfig, out: str | Path, resume: bool = False, progres
         save_checkpoint(path=ckpt_path, model=model, meta={"step": step, "stage": STAGES[stage_index],
                                                            "val_f1": f1, "train_config": cfg_dict, "tag": tag})
         tmp = state_path.with_suffix(".tmp")
-        torch.save({"step": step, "stage": stage_index, "optimizer": optimizer.state_dict() if optimizer else {}}, tmp)
+        torch.save({"step": step, "stage": stage_index, "adaptive_done": adaptive_done,
+                    "optimizer": optimizer.state_dict() if optimizer else {}}, tmp)
         tmp.replace(state_path)
         _plot(out, rows)
 

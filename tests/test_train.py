@@ -8,7 +8,9 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
+import torch
 
 from eqv_planner.data.collect import CollectConfig
 from eqv_planner.data.run import collect
@@ -112,6 +114,15 @@ def test_adaptive_rounds_append_model_chosen_interactions(dataset, tmp_path):
     kinds = [r["kind"] for r in ds.meta["runs"]]
     assert kinds == ["random", "adaptive", "adaptive"]  # one round, one run per primitive
     assert len(ds) == 6 + 2
+    # A resumed training knows the round is done, and a repeated round collects nothing twice.
+    assert torch.load(tmp_path / "run/train_state.pt", weights_only=True)["adaptive_done"] == 1
+    from eqv_planner.data.adaptive import collect_adaptive
+    from eqv_planner.data.collect import CollectConfig
+
+    again = collect_adaptive(out=data, config=CollectConfig(observations=1, seed=10_000), primitive="pushing",
+                             score_fn=lambda obs, idx, R, primitive: np.ones(len(idx)))
+    assert again.units_written == 0 and again.units_skipped == 1 and again.run == 1
+    assert len(Dataset(data)) == 8 and len(Dataset(data).meta["runs"]) == 3
 
 
 def test_evaluate_on_a_model_file():

@@ -48,6 +48,20 @@ def propose_adaptive(*, observation: Observation, score_fn: ScoreFn, primitive: 
     return out
 
 
+def _existing_run(*, out, config: dict) -> int | None:
+    """The run of dataset `out` made with exactly this adaptive config, if there is one."""
+    import json
+    from pathlib import Path
+
+    meta = Path(out) / "dataset.json"
+    if not meta.is_file():
+        return None
+    for run in json.loads(meta.read_text())["runs"]:
+        if run["kind"] == "adaptive" and run["config"] == config:
+            return int(run["run"])
+    return None
+
+
 def collect_adaptive(*, out, config: CollectConfig, score_fn: ScoreFn, primitive: str,
                      progress: bool = False) -> CollectSummary:
     """Append one adaptive run (config.observations units, K proposals each) to dataset `out`.
@@ -58,6 +72,10 @@ def collect_adaptive(*, out, config: CollectConfig, score_fn: ScoreFn, primitive
     from tqdm import tqdm
 
     run_config = {**config_dict(config), "adaptive_primitive": primitive}
+    done = _existing_run(out=out, config=run_config)
+    if done is not None:  # a resumed training repeats its round: never collect the same units twice
+        return CollectSummary(out=str(out), run=done, units_written=0, units_skipped=config.observations,
+                              units_failed=0, interactions=0, positives=0, invalid=0, wall_time=0.0)
     writer = DatasetWriter(root=out, kind="adaptive", config=run_config, resume=False)
     runner = UnitRunner(config)
     tasks = unit_tasks(config)
