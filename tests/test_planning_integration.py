@@ -1,16 +1,15 @@
 """Planning integration: seeded closed-loop goal scenarios with the shipped checkpoint.
 
 Stated fraction: the learned planner reaches the goal in at least 3 of these 8 scenarios
-(measured 3/8 with models/eqvafford_pushpull_z on 2026-12-14; the runs are deterministic, so
-this is the measured figure, not a loosened bound). Raise it when a better checkpoint ships.
+(measured 3/8 with models/eqvafford_pushpull_z of 2026-12-14 and 3/8 — other cases — with the
+checkpoint of 2026-12-16; the runs are deterministic, so this is the measured figure, not a
+loosened bound). Raise it when a better checkpoint ships.
 """
 
 import textwrap
 
-import pytest
-
 from eqv_planner.pipeline import run
-from eqv_planner.scenario import load_scenario
+from eqv_planner.scenario import GOALS, load_scenario
 
 CASES = [
     ("drawer_chest", 0, "{rows: 1, cols: 1, handle: bar_h}", "open_drawer", "!Rpy {deg: [0, 0, 30]}"),
@@ -42,17 +41,11 @@ def test_learned_planner_reaches_the_goal_in_the_stated_fraction(tmp_path):
     results = [_run(tmp_path, i, *case) for i, case in enumerate(CASES)]
     reached = sum(r.success for r in results)
     assert reached >= REQUIRED, [(c[0], c[3], r.status) for c, r in zip(CASES, results)]
-    for r in results:
+    for case, r in zip(CASES, results):
         executed = [s for s in r.steps if "outcome" in s]
         if r.success:  # a reached goal is backed by the joint values after the last step
             assert executed and executed[-1]["outcome"]["valid"]
+            amount = GOALS[case[3]][2]  # default amount: 15 cm for a drawer, 30° for a door
+            assert max(executed[-1]["q_after"].values()) >= amount
         for s in executed:  # every executed step ran a planned, feasible action
             assert s["plan"]["status"] == "ok" and s["plan"]["action"] is not None
-
-
-@pytest.mark.parametrize("goal", ["open_drawer"])
-def test_goal_amount_is_checked_on_the_joint(tmp_path, goal):
-    r = _run(tmp_path, 0, *CASES[0])
-    assert r.success
-    q = r.steps[-1]["q_after"]
-    assert max(q.values()) >= 0.15  # open_drawer: 15 cm by default
