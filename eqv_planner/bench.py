@@ -309,7 +309,7 @@ def bench_viz(*, trials: int, seed: int) -> list[dict]:
             if mode == "off":
                 execute(scene=off, action=action, state=state)
             else:
-                recorder.begin(step=k)
+                recorder.begin()
                 execute(scene=on, action=action, state=state, recorder=recorder)
                 recorder.end()
             if k >= 2:

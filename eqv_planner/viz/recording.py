@@ -10,6 +10,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from pydrake.geometry import MeshcatAnimation, MeshcatVisualizer, MeshcatVisualizerParams, Role
 from pydrake.math import RigidTransform
+from pydrake.multibody.tree import BodyIndex
 
 SCENE_PREFIX = "scene"  # MeshcatVisualizer prefix: geometry under /drake/scene/<model>/<body>
 FPS = 30.0
@@ -31,7 +32,7 @@ def body_paths(scene) -> dict[int, str]:
     plant, inspector = scene.plant, scene.scene_graph.model_inspector()
     paths = {}
     for i in range(plant.num_bodies()):
-        frame_id = plant.GetBodyFrameIdIfExists(_body_index(i))
+        frame_id = plant.GetBodyFrameIdIfExists(BodyIndex(i))
         if frame_id is None or not inspector.NumGeometriesForFrameWithRole(frame_id, Role.kIllustration):
             continue
         name = inspector.GetName(frame_id).replace("::", "/")
@@ -39,37 +40,20 @@ def body_paths(scene) -> dict[int, str]:
     return paths
 
 
-def _body_index(i: int):
-    from pydrake.multibody.tree import BodyIndex
-
-    return BodyIndex(i)
-
-
-@dataclass
-class Segment:
-    """One executed step on the run's clock."""
-
-    step: int
-    t_start: float  # [s] on the run's clock
-    t_end: float
-    label: str = ""
-
-
 @dataclass
 class Recorder:
     """Samples the scene's body poses at FPS while a trial runs; `animation()` plays them all.
 
-    Use `sample_now()` for a still frame (e.g. the observed state) and `begin(step)` / `end()`
+    Use `sample_now()` for a still frame (e.g. the observed state) and `begin()` / `end()`
     around a trial; `rollout.execute(..., recorder=r)` calls `on_step` from its monitor.
     """
 
     scene: object
     fps: float = FPS
     frames: list = field(default_factory=list)  # (t_run, {path: X_WB 4x4})
-    segments: list = field(default_factory=list)
     _t0: float = 0.0  # run clock at the start of the current trial
     _next: float = 0.0  # trial time of the next sample
-    _active: Segment | None = None
+    _active: bool = False  # between begin() and end()
     _hold: float = 0.0
 
     def __post_init__(self) -> None:
@@ -81,7 +65,7 @@ class Recorder:
 
     def _poses(self) -> dict[str, np.ndarray]:
         plant, ctx = self.scene.plant, self.scene.plant_context
-        return {path: plant.EvalBodyPoseInWorld(ctx, plant.get_body(_body_index(i))).GetAsMatrix4()
+        return {path: plant.EvalBodyPoseInWorld(ctx, plant.get_body(BodyIndex(i))).GetAsMatrix4()
                 for i, path in self.paths.items()}
 
     def sample_now(self, hold: float = 0.0) -> None:
@@ -92,14 +76,13 @@ class Recorder:
         if hold > 0:
             self.frames.append((t + hold, poses))
 
-    def begin(self, *, step: int, label: str = "", hold: float = 0.0) -> None:
+    def begin(self, *, hold: float = 0.0) -> None:
         """A trial starts; its first frame (the reset state) is held `hold` seconds."""
         self._t0 = self.duration + (1.0 / self.fps if self.frames else 0.0)
-        self._next, self._hold = 0.0, hold
-        self._active = Segment(step=step, t_start=self._t0, t_end=self._t0, label=label)
+        self._next, self._hold, self._active = 0.0, hold, True
 
     def on_step(self, t_trial: float) -> None:
-        if self._active is None or t_trial + 1e-9 < self._next:
+        if not self._active or t_trial + 1e-9 < self._next:
             return
         poses = self._poses()
         self.frames.append((self._t0 + t_trial, poses))
@@ -110,11 +93,7 @@ class Recorder:
         self._next = t_trial + 1.0 / self.fps
 
     def end(self) -> None:
-        if self._active is None:
-            return
-        self._active.t_end = self.duration
-        self.segments.append(self._active)
-        self._active = None
+        self._active = False
 
     def animation(self, *, visibility: dict[str, list[tuple[float, float]]] | None = None) -> MeshcatAnimation:
         """The recorded frames as one animation; visibility: path -> [(t0, t1)] shown intervals."""

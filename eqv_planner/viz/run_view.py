@@ -134,7 +134,7 @@ class RunViz:
     def recording(self, *, step: int):
         """Around `execute(..., recorder=viz.recorder)`: the motion of this step."""
         n = len(self.recorder.frames)
-        self.recorder.begin(step=step, hold=OBSERVATION_HOLD)
+        self.recorder.begin(hold=OBSERVATION_HOLD)
         try:
             yield self.recorder
         finally:
