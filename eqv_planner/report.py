@@ -9,7 +9,7 @@ import json
 from pathlib import Path
 
 from eqv_planner.evaluate import TASKS
-from eqv_planner.jsonio import write_json_atomic
+from eqv_planner.jsonio import write_bytes_atomic, write_json_atomic
 from eqv_planner.plots import results_bars
 
 COLUMNS = [("where2act", "z"), ("where2act", "so3"), ("eqvafford", "z"), ("eqvafford", "so3")]
@@ -75,9 +75,7 @@ def report(*, results: list[str], out: str) -> list[Path]:
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     md, js, png = out.with_suffix(".md"), out.with_suffix(".json"), out.with_suffix(".png")
-    tmp = md.with_suffix(".md.tmp")
-    tmp.write_text("\n".join(lines) + "\n")
-    tmp.replace(md)
+    write_bytes_atomic(md, ("\n".join(lines) + "\n").encode())
     write_json_atomic(js, {f"{m}/{s}/{sp}": r for (m, s, sp), r in cells.items()})
     table = {}
     for task in TASKS:

@@ -22,6 +22,7 @@ from tqdm import tqdm
 
 from eqv_planner.data.dataset import Dataset
 from eqv_planner.data.loader import BalancedLoader, InteractionBatch
+from eqv_planner.jsonio import write_bytes_atomic
 from eqv_planner.learning.checkpoint import build_model, load_checkpoint, save_checkpoint
 from eqv_planner.learning.common import losses
 from eqv_planner.primitives import PRIMITIVES
@@ -159,9 +160,7 @@ def train(*, config: TrainConfig, out: str | Path, resume: bool = False, progres
     rows = [json.loads(line) for line in metrics_path.read_text().splitlines()] if metrics_path.exists() else []
     if len(rows) > step:  # steps logged after the last checkpoint of a killed run are redone
         rows = [r for r in rows if r["step"] <= step]
-        tmp = metrics_path.with_suffix(".tmp")
-        tmp.write_text("".join(json.dumps(r) + "\n" for r in rows))
-        tmp.replace(metrics_path)
+        write_bytes_atomic(metrics_path, "".join(json.dumps(r) + "\n" for r in rows).encode())
     t_start, t_ckpt, f1 = time.perf_counter(), time.perf_counter(), float("nan")
     bar = tqdm(total=total, initial=step, disable=not progress, unit="step", dynamic_ncols=True)
     optimizer = None

@@ -1,11 +1,11 @@
 """A Meshcat server bound to localhost only, and standalone HTML written atomically."""
 
-import os
-import tempfile
 import time
 from pathlib import Path
 
 from pydrake.geometry import Meshcat, MeshcatParams
+
+from eqv_planner.jsonio import write_bytes_atomic
 
 HOST = "localhost"  # Meshcat's default host listens on every interface; a debug view must not
 
@@ -15,12 +15,6 @@ def open_meshcat(*, port: int | None = None) -> Meshcat:
     if port is not None and not (isinstance(port, int) and 1024 <= port <= 65535):
         raise ValueError(f"meshcat port={port!r}: an integer in [1024, 65535], or None for the first free one")
     return Meshcat(MeshcatParams(host=HOST, port=port))
-
-
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
 
 
 def check_html_path(path: str | Path, *, field_name: str = "html") -> Path:
@@ -46,17 +40,5 @@ def hold(*, meshcat: Meshcat, seconds: float | None) -> None:
 def write_html(*, meshcat: Meshcat, path: str | Path) -> Path:
     """meshcat.StaticHtml() (the scene tree and its animation, viewer code inlined) to `path`."""
     path = check_html_path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    html = meshcat.StaticHtml()
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(html)
-            f.flush()
-            os.fsync(f.fileno())
-        os.chmod(tmp, 0o644 & ~_umask())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    write_bytes_atomic(path, meshcat.StaticHtml().encode("utf-8"))
     return path
