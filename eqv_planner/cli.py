@@ -199,6 +199,10 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("--check", action="store_true", help="also verify every shard's checksum and size")
     d.add_argument("--json", action="store_true", help="print JSON instead of tables")
     d.set_defaults(func=_cmd_dataset)
+    d = ds.add_parser("merge", help="append a dataset's runs to another (created if missing); safe to re-run")
+    d.add_argument("src", help="dataset directory to copy runs from")
+    d.add_argument("dst", help="dataset directory to append them to")
+    d.set_defaults(func=_cmd_dataset)
 
     p = sub.add_parser("collect", help="collect labelled interactions (offline random) into a dataset")
     p.add_argument("--config", help="collection config YAML (eqv_planner.data.collect.CollectConfig)")

@@ -1,4 +1,4 @@
-"""`eqv-planner dataset summary|show`: the benchmark split at a glance."""
+"""`eqv-planner dataset summary|show|stats|merge`: the benchmark split at a glance."""
 
 import numpy as np
 
@@ -77,5 +77,14 @@ def _stats(args) -> int:
     return 0
 
 
+def _merge(args) -> int:
+    from eqv_planner.data.merge import merge
+
+    m = merge(src=args.src, dst=args.dst)
+    print(f"{m.src} -> {m.dst}: runs {', '.join(f'{a} as {b}' for a, b in m.runs)}; {m.units_copied} units copied "
+          f"({m.interactions} interactions), {m.units_present} already there")
+    return 0
+
+
 def main(args) -> int:
-    return {"summary": _summary, "show": _show, "stats": _stats}[args.dataset_command](args)
+    return {"summary": _summary, "show": _show, "stats": _stats, "merge": _merge}[args.dataset_command](args)

@@ -53,6 +53,13 @@ class TrainConfig:
     checkpoint_every_s: float = 300.0
     adaptive_rounds: int = 0  # online adaptive collection rounds during stage 1
     adaptive_observations: int = 20  # units per round
+    # Round r of primitive k collects with seed adaptive_seed + 97 r + k. A training that goes on
+    # from another one's checkpoint on the same data needs another base: a round whose exact
+    # config the dataset already holds is not collected again (that is how a resume skips it).
+    adaptive_seed: int = 10_000
+    # A checkpoint of the same model kind whose weights this run starts from (warm start: e.g. a
+    # release trained further on more data); empty: fresh weights. Optimizer state starts fresh.
+    init_from: str = ""
     seed: int = 0
 
     def __post_init__(self) -> None:
@@ -137,6 +144,11 @@ def train(*, config: TrainConfig, out: str | Path, resume: bool = False, progres
         if ckpt_path.exists():
             raise ValueError(f"{out} already holds a run; use --resume or another --out")
         model, state = build_model(kind=config.model), None
+        if config.init_from:
+            model, _ = load_checkpoint(path=config.init_from)
+            if model.kind != config.model:
+                raise ValueError(f"train.init_from={config.init_from!r}: a {model.kind!r} checkpoint; "
+                                 f"train.model is {config.model!r}")
         (out / "train_config.json").write_text(json.dumps(cfg_dict, indent=1))
     model.to(device).train()
     dataset = Dataset(config.data)
@@ -166,7 +178,7 @@ def train(*, config: TrainConfig, out: str | Path, resume: bool = False, progres
     optimizer = None
 
     def save(tag: str) -> None:
-        save_checkpoint(path=ckpt_path, model=model, meta={"step": step, "stage": STAGES[stage_index],
+        save_checkpoint(path=ckpt_path, model=model, meta={"step": step, "stage": STAGES[min(stage_index, len(STAGES) - 1)],
                                                            "val_f1": f1, "train_config": cfg_dict, "tag": tag})
         tmp = state_path.with_suffix(".tmp")
         torch.save({"step": step, "stage": stage_index, "adaptive_done": adaptive_done,
@@ -244,6 +256,9 @@ def _adaptive_round(*, model, config: TrainConfig, round_index: int, device) -> 
         return s.cpu().numpy()
 
     for k, primitive in enumerate(config.primitives):
-        collect_adaptive(out=config.data, config=CollectConfig(observations=config.adaptive_observations,
-                                                               seed=10_000 + 97 * round_index + k),
-                         score_fn=score_fn, primitive=primitive)
+        done = collect_adaptive(out=config.data, config=CollectConfig(observations=config.adaptive_observations,
+                                                                      seed=config.adaptive_seed + 97 * round_index + k),
+                                score_fn=score_fn, primitive=primitive)
+        if done.units_skipped:
+            tqdm.write(f"adaptive round {round_index} ({primitive}): {config.data} already holds it (run {done.run}); "
+                       "not collected again (set train.adaptive_seed for new units)")

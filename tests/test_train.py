@@ -1,5 +1,6 @@
 """Staged training, resume after a kill, evaluation and the report, on a tiny real dataset."""
 
+import dataclasses
 import json
 import os
 import signal
@@ -123,6 +124,34 @@ def test_adaptive_rounds_append_model_chosen_interactions(dataset, tmp_path):
                              score_fn=lambda obs, idx, R, primitive: np.ones(len(idx)))
     assert again.units_written == 0 and again.units_skipped == 1 and again.run == 1
     assert len(Dataset(data)) == 8 and len(Dataset(data).meta["runs"]) == 3
+    # A training that goes on from this one (warm start) with its own adaptive seed adds new rounds.
+    cont = TrainConfig(**{**dataclasses.asdict(cfg), "init_from": str(tmp_path / "run/checkpoint.pt"),
+                          "adaptive_seed": 20_000})
+    train(config=cont, out=tmp_path / "run2", progress=False)
+    ds = Dataset(data)
+    assert [r["kind"] for r in ds.meta["runs"]] == ["random"] + ["adaptive"] * 4 and len(ds) == 10
+    assert [r["config"]["seed"] for r in ds.meta["runs"][3:]] == [20_000, 20_001]
+
+
+def test_warm_start_from_a_checkpoint(dataset, tmp_path):
+    base = TrainConfig(data=str(dataset), **{**TINY, "steps": [2, 0, 0, 0]})
+    train(config=base, out=tmp_path / "a", progress=False)
+    a, _ = load_checkpoint(path=tmp_path / "a/checkpoint.pt")
+    none = {**TINY, "steps": [0, 0, 0, 0]}
+    train(config=TrainConfig(data=str(dataset), init_from=str(tmp_path / "a/checkpoint.pt"), **none),
+          out=tmp_path / "b", progress=False)
+    train(config=TrainConfig(data=str(dataset), **none), out=tmp_path / "c", progress=False)
+    b, _ = load_checkpoint(path=tmp_path / "b/checkpoint.pt")
+    c, _ = load_checkpoint(path=tmp_path / "c/checkpoint.pt")
+    sa, sb, sc = a.state_dict(), b.state_dict(), c.state_dict()
+    assert all(torch.equal(sa[k], sb[k]) for k in sa)  # b starts (and, with no steps, ends) as a
+    assert not all(torch.equal(sa[k], sc[k]) for k in sa)  # fresh weights differ
+    with pytest.raises(ValueError, match="init_from=.*a 'eqvafford' checkpoint; train.model is 'where2act'"):
+        train(config=TrainConfig(model="where2act", data=str(dataset), init_from=str(tmp_path / "a/checkpoint.pt"),
+                                 **none), out=tmp_path / "d", progress=False)
+    with pytest.raises(ValueError, match="no such file"):
+        train(config=TrainConfig(data=str(dataset), init_from=str(tmp_path / "nope.pt"), **none),
+              out=tmp_path / "e", progress=False)
 
 
 def test_evaluate_on_a_model_file():

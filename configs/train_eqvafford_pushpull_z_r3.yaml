@@ -1,0 +1,19 @@
+# EqvAfford on push/pull, z setting, third release: goes on from the second release's checkpoint
+# (configs/train_eqvafford_pushpull_z.yaml, written to runs/eqvafford_z by scripts/release.sh) on its data
+# plus configs/collect_pull_z_extra.yaml's pulls (merged in as a new run), with 3 more adaptive
+# rounds of the model's own critic. See models/README.md.
+model: eqvafford
+data: data/pushpull_z
+init_from: runs/eqvafford_z/checkpoint.pt
+primitives: [pushing, pulling]
+steps: [1400, 700, 400, 0]
+batch_size: 256
+clouds_per_batch: 8
+n_points: 1024
+checkpoint_every_s: 120
+val_every: 100
+invalid_as_negative: true
+adaptive_rounds: 3
+adaptive_observations: 50
+adaptive_seed: 20000
+seed: 1

@@ -1,0 +1,32 @@
+"""The shipped configs load with their schemas, and the two-leg release recipe hangs together."""
+
+from pathlib import Path
+
+import pytest
+from pydrake.common.yaml import yaml_load_typed
+
+from eqv_planner.data.collect import CollectConfig, load_collect_config
+from eqv_planner.train import TrainConfig
+
+CONFIGS = Path(__file__).resolve().parent.parent / "configs"
+
+
+@pytest.mark.parametrize("path", sorted(CONFIGS.glob("*.yaml")), ids=lambda p: p.name)
+def test_config_loads(path):
+    if path.name.startswith("train_"):
+        config = yaml_load_typed(schema=TrainConfig, filename=str(path))
+        assert config.data.startswith("data/") and config.steps[0] > 0
+    else:
+        assert isinstance(load_collect_config(path=str(path)), CollectConfig)
+
+
+@pytest.mark.parametrize("model", ["eqvafford", "where2act"])
+def test_second_leg_goes_on_from_the_first(model):
+    leg1 = yaml_load_typed(schema=TrainConfig, filename=str(CONFIGS / f"train_{model}_pushpull_z.yaml"))
+    leg2 = yaml_load_typed(schema=TrainConfig, filename=str(CONFIGS / f"train_{model}_pushpull_z_r3.yaml"))
+    assert leg1.model == leg2.model == model and not leg1.init_from
+    # scripts/release.sh trains leg 1 into runs/<model>_z; leg 2 starts from that checkpoint.
+    assert leg2.init_from == f"runs/{model}_z/checkpoint.pt"
+    # Its adaptive rounds must not have leg 1's seeds, or they would be taken as already collected.
+    seeds = lambda c: {c.adaptive_seed + 97 * r + k for r in range(c.adaptive_rounds) for k in range(len(c.primitives))}  # noqa: E731
+    assert leg2.adaptive_rounds > 0 and not seeds(leg1) & seeds(leg2)
