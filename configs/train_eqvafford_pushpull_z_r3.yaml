@@ -6,7 +6,7 @@ model: eqvafford
 data: data/pushpull_z
 init_from: runs/eqvafford_z/checkpoint.pt
 primitives: [pushing, pulling]
-steps: [1400, 700, 400, 0]
+steps: [1400, 1000, 400, 0]
 batch_size: 256
 clouds_per_batch: 8
 n_points: 1024

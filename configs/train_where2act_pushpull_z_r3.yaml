@@ -6,7 +6,7 @@ model: where2act
 data: data/pushpull_z_where2act
 init_from: runs/where2act_z/checkpoint.pt
 primitives: [pushing, pulling]
-steps: [1900, 900, 500, 0]
+steps: [2400, 1000, 500, 0]
 batch_size: 256
 clouds_per_batch: 8
 n_points: 1024
