@@ -135,9 +135,12 @@ def train(*, config: TrainConfig, out: str | Path, resume: bool = False, progres
     if resume:
         if not (state_path.is_file() and ckpt_path.is_file()):
             raise ValueError(f"--resume: {out} has no train_state.pt/checkpoint.pt to resume from")
-        saved_cfg = json.loads((out / "train_config.json").read_text())
+        # Fields added since the run started take their defaults (which it ran with).
+        saved_cfg = {**dataclasses.asdict(TrainConfig()), **json.loads((out / "train_config.json").read_text())}
         if saved_cfg != cfg_dict:
-            raise ValueError(f"--resume: {out} was trained with another configuration (train_config.json)")
+            diff = {k: (saved_cfg.get(k), v) for k, v in cfg_dict.items() if saved_cfg.get(k) != v}
+            raise ValueError(f"--resume: {out} was trained with another configuration (train_config.json); "
+                             f"differing fields (saved, given): {diff}")
         model, _ = load_checkpoint(path=ckpt_path)
         state = torch.load(state_path, weights_only=True)
     else:
@@ -145,7 +148,10 @@ def train(*, config: TrainConfig, out: str | Path, resume: bool = False, progres
             raise ValueError(f"{out} already holds a run; use --resume or another --out")
         model, state = build_model(kind=config.model), None
         if config.init_from:
-            model, _ = load_checkpoint(path=config.init_from)
+            try:
+                model, _ = load_checkpoint(path=config.init_from)
+            except ValueError as err:
+                raise ValueError(f"train.init_from={config.init_from!r}: {err}") from None
             if model.kind != config.model:
                 raise ValueError(f"train.init_from={config.init_from!r}: a {model.kind!r} checkpoint; "
                                  f"train.model is {config.model!r}")

@@ -36,7 +36,7 @@ done
 data_of() { [[ $1 == eqvafford ]] && echo data/pushpull_z || echo data/pushpull_z_where2act; }
 train() {  # train MODEL CONFIG OUT
   local args=(--config "$2" --data "$(data_of "$1")" --out "$3" --threads 1)
-  if [[ -f "$3/train_config.json" ]]; then
+  if [[ -f "$3/train_state.pt" ]]; then  # a run killed before its first checkpoint starts over
     $bin train "${args[@]}" --resume
   else
     $bin train "${args[@]}"
@@ -47,9 +47,12 @@ leg() {  # leg MODEL SUFFIX: train configs/train_MODEL_pushpull_zSUFFIX.yaml int
   [[ -f "$mark" ]] || { train "$1" "configs/train_$1_pushpull_z$2.yaml" "runs/$1_z$2" && touch "$mark"; }
 }
 both() {  # both CMD...: CMD MODEL for each model at once (log: logs/<MODEL>_<CMD>.log); fail if either does
-  local pids=()
+  local pids=() rc=0
   for model in eqvafford where2act; do "$@" "$model" > "logs/${model}_$1.log" 2>&1 & pids+=($!); done
-  for pid in "${pids[@]}"; do wait "$pid"; done
+  trap 'kill "${pids[@]}" 2>/dev/null' INT TERM  # killing the script stops both
+  for pid in "${pids[@]}"; do wait "$pid" || rc=1; done  # never leave one running: a re-run would race it
+  trap - INT TERM
+  return $rc
 }
 leg1() { leg "$1" ""; }
 both leg1

@@ -30,3 +30,10 @@ def test_second_leg_goes_on_from_the_first(model):
     # Its adaptive rounds must not have leg 1's seeds, or they would be taken as already collected.
     seeds = lambda c: {c.adaptive_seed + 97 * r + k for r in range(c.adaptive_rounds) for k in range(len(c.primitives))}  # noqa: E731
     assert leg2.adaptive_rounds > 0 and not seeds(leg1) & seeds(leg2)
+
+
+def test_the_extra_pulls_are_new_units():
+    base = load_collect_config(path=str(CONFIGS / "collect_pushpull_z.yaml"))
+    extra = load_collect_config(path=str(CONFIGS / "collect_pull_z_extra.yaml"))
+    # Units are seeded by (seed, index): another seed, other units.
+    assert extra.seed != base.seed and extra.primitives == ["pulling"] and extra.split == base.split == "train"

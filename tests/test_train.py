@@ -72,7 +72,13 @@ def test_resume_after_kill(dataset, tmp_path):
     assert [row["step"] for row in rows] == list(range(1, 35))  # no step lost, none twice
     r = subprocess.run(args[:-2] + ["--out", str(out), "--resume", "--seed", "7"], cwd=ROOT, capture_output=True,
                        text=True)
-    assert r.returncode == 2 and "another configuration" in r.stderr
+    assert r.returncode == 2 and "another configuration" in r.stderr and "'seed': (0, 7)" in r.stderr
+    # A run started before a config field existed resumes (the field had its default then).
+    saved = json.loads((out / "train_config.json").read_text())
+    del saved["init_from"], saved["adaptive_seed"]
+    (out / "train_config.json").write_text(json.dumps(saved))
+    r = subprocess.run(args + ["--resume"], cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
 
 
 def test_evaluate_and_report(dataset, tmp_path):
@@ -149,7 +155,7 @@ def test_warm_start_from_a_checkpoint(dataset, tmp_path):
     with pytest.raises(ValueError, match="init_from=.*a 'eqvafford' checkpoint; train.model is 'where2act'"):
         train(config=TrainConfig(model="where2act", data=str(dataset), init_from=str(tmp_path / "a/checkpoint.pt"),
                                  **none), out=tmp_path / "d", progress=False)
-    with pytest.raises(ValueError, match="no such file"):
+    with pytest.raises(ValueError, match="train.init_from=.*nope.pt.*no such file"):
         train(config=TrainConfig(data=str(dataset), init_from=str(tmp_path / "nope.pt"), **none),
               out=tmp_path / "e", progress=False)
 

@@ -5,7 +5,8 @@ one training should read. Shards are copied byte for byte (their checksums stay 
 `unit_json` inside a shard keeps its source run number); each new run's entry in dataset.json
 records where it came from. Safe to re-run: a run already merged is completed, never
 duplicated, so a merge killed half-way is finished by running it again (and a source run that
-grew since gets only its new units).
+grew since gets only its new units). One writer at a time: do not merge into a dataset that a
+collection or training is appending to.
 """
 
 import hashlib
@@ -48,19 +49,26 @@ def merge(*, src: str | Path, dst: str | Path) -> MergeSummary:
         raise ValueError(f"src={src}: not a dataset (no dataset.json)")
     if dst.exists() and src.resolve() == dst.resolve():
         raise ValueError(f"dst={dst}: is src itself; merge into another dataset directory")
-    dst_meta = _read_meta(dst, role="dst") or {"format": FORMAT, "runs": []}
+    dst_meta = _read_meta(dst, role="dst")
+    if dst_meta is None and dst.exists() and any(dst.iterdir()):
+        raise ValueError(f"dst={dst}: a non-empty directory that is not a dataset (no dataset.json); "
+                         "name a dataset or a new directory")
+    dst_meta = dst_meta or {"format": FORMAT, "runs": []}
     dst.mkdir(parents=True, exist_ok=True)
     src_entries = read_index(src / "index.jsonl")
     dst_index = dst / "index.jsonl"
-    present = {e.key for e in read_index(dst_index, repair=True)}
+    present = {e.key: e for e in read_index(dst_index, repair=True)}
     pairs, copied, already, n_int = [], 0, 0, 0
     for run in src_meta["runs"]:
         entries = sorted((e for e in src_entries if e.run == run["run"]), key=lambda e: e.unit)
-        # A source run is known by where it lies and when it started: merging it again (after a
-        # kill, or after it grew) copies only the units DST lacks.
-        origin = {"dataset": str(src.resolve()), "run": run["run"], "started": run.get("started", "")}
-        target = next((r for r in dst_meta["runs"] if r.get("merged_from") == origin), None)
+        # A run is known by kind, config and start time wherever it lies: merged again (after a
+        # kill, after it grew, from a moved copy, through another merge) or already in DST as a
+        # copy, it gets only the units DST lacks — never a twin run (which the validation split,
+        # keyed by run, could put on the other side).
+        ident = (run["kind"], run["config"], run.get("started", ""))
+        target = next((r for r in dst_meta["runs"] if (r["kind"], r["config"], r.get("started", "")) == ident), None)
         if target is None:
+            origin = run.get("merged_from") or {"dataset": str(src.resolve()), "run": run["run"]}
             target = {**{k: v for k, v in run.items() if k != "merged_from"}, "run": len(dst_meta["runs"]),
                       "merged_from": origin, "merged": time.strftime("%Y-%m-%dT%H:%M:%S")}
             dst_meta["runs"].append(target)
@@ -70,7 +78,10 @@ def merge(*, src: str | Path, dst: str | Path) -> MergeSummary:
         (dst / "shards" / f"r{new_run:03d}").mkdir(parents=True, exist_ok=True)
         with open(dst_index, "a") as index:
             for e in entries:
-                if (new_run, e.unit) in present:
+                here = present.get((new_run, e.unit))
+                # A unit the source re-collected since (a crashed worker's) is copied again; the
+                # index's last line for a unit wins.
+                if here is not None and (here.sha256, here.status) == (e.sha256, e.status):
                     already += 1
                     continue
                 rel = ""

@@ -66,7 +66,48 @@ def test_a_killed_merge_is_finished_by_running_it_again(other_dataset, tmp_path)
     assert sorted(e.key for e in ds.entries) == sorted(e.key for e in other_dataset.entries)
 
 
+def test_merge_recognises_a_run_wherever_it_lies(serial_dataset, other_dataset, tmp_path):
+    # A dataset copied with cp -r already holds the source's run 0; a moved copy of the source is
+    # the same source; merging through a third dataset is too. None of them adds a twin run.
+    dst = tmp_path / "dst"
+    shutil.copytree(serial_dataset.root, dst)
+    assert merge(src=serial_dataset.root, dst=dst).runs == [(0, 0)]
+    moved = tmp_path / "moved"
+    shutil.copytree(other_dataset.root, moved)
+    hub = tmp_path / "hub"
+    merge(src=other_dataset.root, dst=hub)
+    for src in (moved, other_dataset.root, hub):
+        m = merge(src=src, dst=dst)
+        assert m.runs == [(0, 1)] and len(json.loads((dst / "dataset.json").read_text())["runs"]) == 2
+    assert len(Dataset(dst)) == len(serial_dataset) + 2
+
+
+def test_a_unit_recollected_in_the_source_is_merged_again(other_dataset, tmp_path):
+    src, dst = tmp_path / "src", tmp_path / "dst"
+    shutil.copytree(other_dataset.root, src)
+    # As after a worker crash: the unit's index line says so and it has no shard ...
+    lines = (src / "index.jsonl").read_text().splitlines()
+    crashed = json.loads(lines[0])
+    good = dict(crashed)
+    crashed.update(file="", sha256="", n=0, labels="", primitives="", kinds="", status="worker_crashed")
+    (src / "index.jsonl").write_text("\n".join([json.dumps(crashed)] + lines[1:]) + "\n")
+    merge(src=src, dst=dst)
+    assert len(Dataset(dst)) == 1
+    # ... then a resumed collection re-collects it (a new last line for the unit).
+    with open(src / "index.jsonl", "a") as f:
+        f.write(json.dumps(good) + "\n")
+    m = merge(src=src, dst=dst)
+    assert m.units_copied == 1 and m.units_present == 1
+    ds = Dataset(dst)
+    ds.check()
+    assert sorted(e.key for e in ds.entries) == sorted(e.key for e in other_dataset.entries)
+
+
 def test_merge_bad_input(serial_dataset, tmp_path):
+    (tmp_path / "junk").mkdir()
+    (tmp_path / "junk" / "notes.txt").write_text("x")
+    with pytest.raises(ValueError, match="dst=.*junk: a non-empty directory that is not a dataset"):
+        merge(src=serial_dataset.root, dst=tmp_path / "junk")
     with pytest.raises(ValueError, match="not a dataset"):
         merge(src=tmp_path / "none", dst=tmp_path / "dst")
     with pytest.raises(ValueError, match="is src itself"):
