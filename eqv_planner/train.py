@@ -10,6 +10,7 @@ the GPU when present.
 """
 
 import dataclasses
+import hashlib
 import json
 import time
 from dataclasses import dataclass, field
@@ -131,6 +132,9 @@ def train(*, config: TrainConfig, out: str | Path, resume: bool = False, progres
     # zero changes nothing a float32 model can resolve.
     torch.set_flush_denormal(True)
     state_path, ckpt_path, metrics_path = out / "train_state.pt", out / "checkpoint.pt", out / "metrics.jsonl"
+    # Which weights a warm start began from, recorded in every checkpoint (its path may not travel).
+    init_sha = hashlib.sha256(Path(config.init_from).read_bytes()).hexdigest() \
+        if config.init_from and Path(config.init_from).is_file() else ""
     cfg_dict = dataclasses.asdict(config)
     if resume:
         if not (state_path.is_file() and ckpt_path.is_file()):
@@ -185,7 +189,8 @@ def train(*, config: TrainConfig, out: str | Path, resume: bool = False, progres
 
     def save(tag: str) -> None:
         save_checkpoint(path=ckpt_path, model=model, meta={"step": step, "stage": STAGES[min(stage_index, len(STAGES) - 1)],
-                                                           "val_f1": f1, "train_config": cfg_dict, "tag": tag})
+                                                           "val_f1": f1, "train_config": cfg_dict, "tag": tag,
+                                                           "init_from_sha256": init_sha})
         tmp = state_path.with_suffix(".tmp")
         torch.save({"step": step, "stage": stage_index, "adaptive_done": adaptive_done,
                     "optimizer": optimizer.state_dict() if optimizer else {}}, tmp)

@@ -147,8 +147,12 @@ def test_warm_start_from_a_checkpoint(dataset, tmp_path):
     train(config=TrainConfig(data=str(dataset), init_from=str(tmp_path / "a/checkpoint.pt"), **none),
           out=tmp_path / "b", progress=False)
     train(config=TrainConfig(data=str(dataset), **none), out=tmp_path / "c", progress=False)
-    b, _ = load_checkpoint(path=tmp_path / "b/checkpoint.pt")
-    c, _ = load_checkpoint(path=tmp_path / "c/checkpoint.pt")
+    b, meta_b = load_checkpoint(path=tmp_path / "b/checkpoint.pt")
+    c, meta_c = load_checkpoint(path=tmp_path / "c/checkpoint.pt")
+    import hashlib
+
+    assert meta_b["init_from_sha256"] == hashlib.sha256((tmp_path / "a/checkpoint.pt").read_bytes()).hexdigest()
+    assert meta_c["init_from_sha256"] == ""
     sa, sb, sc = a.state_dict(), b.state_dict(), c.state_dict()
     assert all(torch.equal(sa[k], sb[k]) for k in sa)  # b starts (and, with no steps, ends) as a
     assert not all(torch.equal(sa[k], sc[k]) for k in sa)  # fresh weights differ
