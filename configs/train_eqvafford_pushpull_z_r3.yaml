@@ -1,7 +1,7 @@
-# EqvAfford on push/pull, z setting, third release: goes on from the second release's checkpoint
-# (configs/train_eqvafford_pushpull_z.yaml, written to runs/eqvafford_z by scripts/release.sh) on its data
-# plus configs/collect_pull_z_extra.yaml's pulls (merged in as a new run), with 3 more adaptive
-# rounds of the model's own critic. See models/README.md.
+# EqvAfford on push/pull, z setting, the "more pulls" leg (an experiment of 2026-12-16, not
+# shipped; models/README.md): goes on from the released checkpoint's run (runs/eqvafford_z, by
+# scripts/release.sh) on its data plus configs/collect_pull_z_extra.yaml's pulls, merged in as a
+# new run, with 3 more adaptive rounds of its own critic. Run by scripts/pull_leg.sh.
 model: eqvafford
 data: data/pushpull_z
 init_from: runs/eqvafford_z/checkpoint.pt

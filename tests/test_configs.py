@@ -25,7 +25,7 @@ def test_second_leg_goes_on_from_the_first(model):
     leg1 = yaml_load_typed(schema=TrainConfig, filename=str(CONFIGS / f"train_{model}_pushpull_z.yaml"))
     leg2 = yaml_load_typed(schema=TrainConfig, filename=str(CONFIGS / f"train_{model}_pushpull_z_r3.yaml"))
     assert leg1.model == leg2.model == model and not leg1.init_from
-    # scripts/release.sh trains leg 1 into runs/<model>_z; leg 2 starts from that checkpoint.
+    # scripts/release.sh trains leg 1 into runs/<model>_z; scripts/pull_leg.sh starts leg 2 from it.
     assert leg2.init_from == f"runs/{model}_z/checkpoint.pt"
     # Its adaptive rounds must not have leg 1's seeds, or they would be taken as already collected.
     seeds = lambda c: {c.adaptive_seed + 97 * r + k for r in range(c.adaptive_rounds) for k in range(len(c.primitives))}  # noqa: E731

@@ -1,0 +1,52 @@
+# Shared by scripts/release.sh and scripts/pull_leg.sh (sourced, run from the repo root).
+# Every step resumes after a kill: run the calling script again.
+bin=.venv/bin/eqv-planner
+mkdir -p runs logs
+
+collect() {  # collect OUT ARGS...: resume a killed run, else start one; once done, skip
+  local out=$1; shift
+  local done_mark="runs/.collected_$(basename "$out")"
+  [[ -f "$done_mark" ]] && return 0
+  if [[ -f "$out/dataset.json" ]]; then
+    $bin collect --out "$out" "$@" --workers 2 --resume
+  else
+    $bin collect --out "$out" "$@" --workers 2
+  fi
+  touch "$done_mark"  # later runs append (adaptive rounds): never resume those as offline collection
+}
+
+# Adaptive rounds append to the training data, so the baseline has its own copy of it.
+data_of() { [[ $1 == eqvafford ]] && echo data/pushpull_z || echo data/pushpull_z_where2act; }
+
+leg() {  # leg MODEL SUFFIX: train configs/train_MODEL_pushpull_zSUFFIX.yaml into runs/MODEL_zSUFFIX
+  local out="runs/$1_z$2" mark="runs/.trained_$1$2"
+  [[ -f "$mark" ]] && return 0
+  local args=(--config "configs/train_$1_pushpull_z$2.yaml" --data "$(data_of "$1")" --out "$out" --threads 1)
+  if [[ -f "$out/train_state.pt" ]]; then  # a run killed before its first checkpoint starts over
+    $bin train "${args[@]}" --resume || return 1  # explicit: set -e is off inside `leg && ...`
+  else
+    $bin train "${args[@]}" || return 1
+  fi
+  touch "$mark"
+}
+
+evaluate() {  # evaluate MODEL SUFFIX EPISODES EVAL_DIR: the four cells of runs/MODEL_zSUFFIX, one after the other
+  for setting in z so3; do
+    for split in train-cats test-cats; do
+      local data=data/$([[ $split == train-cats ]] && echo test_shapes || echo test_cats)_${setting}
+      local out="$4/$1_${setting}_${split}.json"
+      [[ -f "$out" ]] && continue
+      OMP_NUM_THREADS=1 $bin evaluate --checkpoint "runs/$1_z$2/checkpoint.pt" --setting "$setting" \
+        --split "$split" --episodes "$3" --data "$data" --out "$out" || return 1
+    done
+  done
+}
+
+both() {  # both NAME CMD...: CMD MODEL for both models at once, one core each (log: logs/MODEL_NAME.log)
+  local name=$1 pids=() rc=0; shift
+  for model in eqvafford where2act; do "$@" "$model" > "logs/${model}_${name}.log" 2>&1 & pids+=($!); done
+  trap 'kill "${pids[@]}" 2>/dev/null' INT TERM  # killing the script stops both
+  for pid in "${pids[@]}"; do wait "$pid" || rc=1; done  # never leave one running: a re-run would race it
+  trap - INT TERM
+  return $rc
+}
