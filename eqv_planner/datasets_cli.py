@@ -1,4 +1,4 @@
-"""`eqv-planner dataset summary|show|stats|merge`: the benchmark split at a glance."""
+"""`eqv-planner dataset summary|show|stats|merge`: the benchmark split and collected datasets."""
 
 import numpy as np
 

@@ -18,7 +18,7 @@ from eqv_planner.sampling import where2act_rotation
 from .collect import CollectConfig, UnitRunner, config_dict, part_kind_chars, unit_tasks
 from .loader import FLIP_G
 from .run import CollectSummary
-from .storage import DatasetWriter
+from .storage import DatasetWriter, read_meta
 
 ScoreFn = Callable[[Observation, np.ndarray, np.ndarray, str], np.ndarray]
 
@@ -50,13 +50,8 @@ def propose_adaptive(*, observation: Observation, score_fn: ScoreFn, primitive: 
 
 def _existing_run(*, out, config: dict) -> int | None:
     """The run of dataset `out` made with exactly this adaptive config, if there is one."""
-    import json
-    from pathlib import Path
-
-    meta = Path(out) / "dataset.json"
-    if not meta.is_file():
-        return None
-    for run in json.loads(meta.read_text())["runs"]:
+    meta = read_meta(out)
+    for run in meta["runs"] if meta else []:
         if run["kind"] == "adaptive" and run["config"] == config:
             return int(run["run"])
     return None

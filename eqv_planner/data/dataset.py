@@ -1,7 +1,6 @@
 """Reading a collected dataset: verified units, statistics, balanced batches."""
 
 import hashlib
-import json
 from collections import OrderedDict
 from dataclasses import dataclass
 from pathlib import Path
@@ -11,7 +10,7 @@ import numpy as np
 from eqv_planner.observation import Observation
 from eqv_planner.primitives import PRIMITIVES
 
-from .storage import FORMAT, UnitEntry, read_index
+from .storage import UnitEntry, read_index, read_meta
 
 KIND_NAMES = {"f": "fixed", "d": "door", "r": "drawer", "-": "none"}
 
@@ -28,12 +27,9 @@ class Dataset:
 
     def __init__(self, root: str | Path, *, cache_units: int = 64) -> None:
         self.root = Path(root)
-        meta_path = self.root / "dataset.json"
-        if not meta_path.is_file():
+        self.meta = read_meta(self.root)
+        if self.meta is None:
             raise ValueError(f"{self.root} is not a dataset (no dataset.json)")
-        self.meta = json.loads(meta_path.read_text())
-        if self.meta.get("format") != FORMAT:
-            raise ValueError(f"{meta_path}: format {self.meta.get('format')!r}; this code reads format {FORMAT}")
         self.entries = [e for e in read_index(self.root / "index.jsonl") if e.status == "ok"]
         self.failed = [e for e in read_index(self.root / "index.jsonl") if e.status != "ok"]
         self._cache: OrderedDict = OrderedDict()

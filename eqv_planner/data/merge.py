@@ -10,15 +10,13 @@ collection or training is appending to.
 """
 
 import hashlib
-import json
-import os
 import time
 from dataclasses import dataclass, replace
 from pathlib import Path
 
 from eqv_planner.jsonio import write_bytes_atomic
 
-from .storage import FORMAT, read_index
+from .storage import FORMAT, append_entry, read_index, read_meta, write_meta
 
 
 @dataclass
@@ -31,25 +29,19 @@ class MergeSummary:
     interactions: int  # in the copied units
 
 
-def _read_meta(root: Path, *, role: str) -> dict | None:
-    path = root / "dataset.json"
-    if not path.is_file():
-        return None
-    meta = json.loads(path.read_text())
-    if meta.get("format") != FORMAT:
-        raise ValueError(f"{role}={root}: format {meta.get('format')!r}; this code merges format {FORMAT}")
-    return meta
+def _identity(run: dict) -> tuple:
+    return run["kind"], run["config"], run.get("started", "")
 
 
 def merge(*, src: str | Path, dst: str | Path) -> MergeSummary:
     """Append every run of dataset `src` to dataset `dst` (created when missing)."""
     src, dst = Path(src), Path(dst)
-    src_meta = _read_meta(src, role="src")
+    src_meta = read_meta(src)
     if src_meta is None:
         raise ValueError(f"src={src}: not a dataset (no dataset.json)")
     if dst.exists() and src.resolve() == dst.resolve():
         raise ValueError(f"dst={dst}: is src itself; merge into another dataset directory")
-    dst_meta = _read_meta(dst, role="dst")
+    dst_meta = read_meta(dst)
     if dst_meta is None and dst.exists() and any(dst.iterdir()):
         raise ValueError(f"dst={dst}: a non-empty directory that is not a dataset (no dataset.json); "
                          "name a dataset or a new directory")
@@ -65,37 +57,33 @@ def merge(*, src: str | Path, dst: str | Path) -> MergeSummary:
         # kill, after it grew, from a moved copy, through another merge) or already in DST as a
         # copy, it gets only the units DST lacks — never a twin run (which the validation split,
         # keyed by run, could put on the other side).
-        ident = (run["kind"], run["config"], run.get("started", ""))
-        target = next((r for r in dst_meta["runs"] if (r["kind"], r["config"], r.get("started", "")) == ident), None)
+        target = next((r for r in dst_meta["runs"] if _identity(r) == _identity(run)), None)
         if target is None:
             origin = run.get("merged_from") or {"dataset": str(src.resolve()), "run": run["run"]}
             target = {**{k: v for k, v in run.items() if k != "merged_from"}, "run": len(dst_meta["runs"]),
                       "merged_from": origin, "merged": time.strftime("%Y-%m-%dT%H:%M:%S")}
             dst_meta["runs"].append(target)
-            write_bytes_atomic(dst / "dataset.json", json.dumps(dst_meta, indent=1).encode())
+            write_meta(dst, dst_meta)
         new_run = target["run"]
         pairs.append((run["run"], new_run))
         (dst / "shards" / f"r{new_run:03d}").mkdir(parents=True, exist_ok=True)
-        with open(dst_index, "a") as index:
-            for e in entries:
-                here = present.get((new_run, e.unit))
-                # A unit the source re-collected since (a crashed worker's) is copied again; the
-                # index's last line for a unit wins.
-                if here is not None and (here.sha256, here.status) == (e.sha256, e.status):
-                    already += 1
-                    continue
-                rel = ""
-                if e.file:
-                    data = (src / e.file).read_bytes()
-                    if hashlib.sha256(data).hexdigest() != e.sha256:
-                        raise ValueError(f"src={src}: shard {e.file} does not match its checksum; not merged")
-                    rel = f"shards/r{new_run:03d}/{Path(e.file).name}"
-                    write_bytes_atomic(dst / rel, data)
-                index.write(json.dumps(replace(e, run=new_run, file=rel).__dict__) + "\n")
-                index.flush()
-                os.fsync(index.fileno())
-                copied += 1
-                n_int += e.n
+        for e in entries:
+            here = present.get((new_run, e.unit))
+            # A unit the source re-collected since (a crashed worker's) is copied again; the
+            # index's last line for a unit wins.
+            if here is not None and (here.sha256, here.status) == (e.sha256, e.status):
+                already += 1
+                continue
+            rel = ""
+            if e.file:
+                data = (src / e.file).read_bytes()
+                if hashlib.sha256(data).hexdigest() != e.sha256:
+                    raise ValueError(f"src={src}: shard {e.file} does not match its checksum; not merged")
+                rel = f"shards/r{new_run:03d}/{Path(e.file).name}"
+                write_bytes_atomic(dst / rel, data)
+            append_entry(dst_index, replace(e, run=new_run, file=rel))
+            copied += 1
+            n_int += e.n
     with open(dst / "collect.log", "a") as log:
         log.write(f"{time.strftime('%Y-%m-%dT%H:%M:%S')} merge from {src}: runs {pairs} (source, here), "
                   f"{copied} units copied ({n_int} interactions), {already} already here\n")

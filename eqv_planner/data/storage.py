@@ -67,19 +67,38 @@ class UnitEntry:
         return (self.run, self.unit)
 
 
+def read_meta(root: Path) -> dict | None:
+    """root/dataset.json, checked to be this format; None when there is none."""
+    path = Path(root) / "dataset.json"
+    if not path.is_file():
+        return None
+    meta = json.loads(path.read_text())
+    if meta.get("format") != FORMAT:
+        raise ValueError(f"{path}: format {meta.get('format')!r}; this code reads and writes format {FORMAT}")
+    return meta
+
+
+def write_meta(root: Path, meta: dict) -> None:
+    write_bytes_atomic(Path(root) / "dataset.json", json.dumps(meta, indent=1).encode())
+
+
+def append_entry(index_path: Path, entry: UnitEntry) -> None:
+    """One index line, fsynced: after a crash the unit is either indexed or re-done."""
+    with open(index_path, "a") as f:
+        f.write(json.dumps(entry.__dict__) + "\n")
+        f.flush()
+        os.fsync(f.fileno())
+
+
 class DatasetWriter:
     """Appends units of one run to a dataset directory."""
 
     def __init__(self, *, root: str | Path, kind: str, config: dict, resume: bool) -> None:
         self.root = Path(root)
-        meta_path = self.root / "dataset.json"
-        if meta_path.exists():
-            meta = json.loads(meta_path.read_text())
-            if meta.get("format") != FORMAT:
-                raise ValueError(f"{meta_path}: format {meta.get('format')!r}; this code writes format {FORMAT}")
-        elif resume:
-            raise ValueError(f"--resume: {self.root} holds no dataset (no dataset.json)")
-        else:
+        meta = read_meta(self.root)
+        if meta is None:
+            if resume:
+                raise ValueError(f"--resume: {self.root} holds no dataset (no dataset.json)")
             meta = {"format": FORMAT, "runs": []}
         runs = meta["runs"]
         if resume:
@@ -96,7 +115,7 @@ class DatasetWriter:
             self.run = len(runs)
             runs.append({"run": self.run, "kind": kind, "config": config, "started": time.strftime("%Y-%m-%dT%H:%M:%S")})
         (self.root / "shards" / f"r{self.run:03d}").mkdir(parents=True, exist_ok=True)
-        write_bytes_atomic(meta_path, json.dumps(meta, indent=1).encode())
+        write_meta(self.root, meta)
         self.index_path = self.root / "index.jsonl"
         self.entries = read_index(self.index_path, repair=True)
         self.log_path = self.root / "collect.log"
@@ -129,10 +148,7 @@ class DatasetWriter:
             kinds=_kinds_string(arrays, part_kinds) if arrays is not None else "",
             family=task.spec.family, seed=task.spec.seed, setting=task.setting, split=split, status=status,
         )
-        with open(self.index_path, "a") as f:
-            f.write(json.dumps(entry.__dict__) + "\n")
-            f.flush()
-            os.fsync(f.fileno())
+        append_entry(self.index_path, entry)
         self.entries.append(entry)
         return entry
 
