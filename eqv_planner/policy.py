@@ -49,30 +49,45 @@ class Policy:
                                proposals: int = 100, seed: int = 0) -> Decision:
         """`decide`, with the affordance map it ranked the points by (for views and diagnostics)."""
         check_primitive(primitive)
-        model = self.model
-        points = torch.as_tensor(observation.p_W[None], dtype=torch.float32)
-        enc = model.encode(points)
-        prim = PRIMITIVES.index(primitive)
-        aff = model.affordance(enc, torch.tensor([prim]))[0].numpy()
+        enc = self.encode(observation)
+        aff = self.affordance(enc, primitive)
         top = np.argsort(-aff, kind="stable")[:top_points]
-        m = len(top)
+        R, s = self.score_proposals(enc, point_index=top, primitive=[primitive] * len(top), proposals=proposals,
+                                    seed=seed)
+        ranked = [(float(s[i, j]), int(k), R[i, j]) for i, k in enumerate(top) for j in range(proposals)]
+        ranked.sort(key=lambda r: -r[0])
+        out = [RankedAction(action=Action(p_W=observation.p_W[k], R_WG=orthonormal(R_WG), primitive=primitive),
+                            point_index=k, affordance=float(aff[k]), score=score) for score, k, R_WG in ranked]
+        return Decision(affordance=aff, ranked=out)
+
+    @torch.no_grad()
+    def encode(self, observation: Observation):
+        return self.model.encode(torch.as_tensor(observation.p_W[None], dtype=torch.float32))
+
+    @torch.no_grad()
+    def affordance(self, enc, primitive: str) -> np.ndarray:
+        """(N,) affordance over the encoded cloud's points."""
+        return self.model.affordance(enc, torch.tensor([PRIMITIVES.index(primitive)]))[0].numpy()
+
+    @torch.no_grad()
+    def score_proposals(self, enc, *, point_index: np.ndarray, primitive: list, proposals: int,
+                        seed: int) -> tuple[np.ndarray, np.ndarray]:
+        """K = proposals actor samples at each of m points (primitive[i] at point_index[i]) and the
+        critic's scores: R (m, K, 3, 3) float64 (not yet re-orthonormalized), s (m, K)."""
+        model = self.model
+        m = len(point_index)
         g = torch.Generator().manual_seed(seed)
         z = torch.randn(m, proposals, model.latent_dim, generator=g)
         cloud = torch.zeros(m, dtype=torch.long)
-        point = torch.as_tensor(top, dtype=torch.long)
-        primitive_ids = torch.full((m,), prim, dtype=torch.long)
+        point = torch.as_tensor(np.asarray(point_index), dtype=torch.long)
+        primitive_ids = torch.as_tensor([PRIMITIVES.index(p) for p in primitive], dtype=torch.long)
         R = model.propose(enc, cloud, point, primitive_ids, z)  # (m, K, 3, 3)
         rep = lambda t: t.unsqueeze(1).expand(-1, proposals).reshape(-1)  # noqa: E731
         s = model.score(enc, rep(cloud), rep(point), R.reshape(-1, 3, 3), rep(primitive_ids)).reshape(m, proposals)
-        ranked = []
-        for i, k in enumerate(top):
-            for j in range(proposals):
-                ranked.append((float(s[i, j]), int(k), R[i, j].double().numpy()))
-        ranked.sort(key=lambda r: -r[0])
-        out = []
-        for score, k, R_WG in ranked:
-            U, _, Vt = np.linalg.svd(R_WG)  # float32 round-off -> exactly orthonormal
-            R_WG = U @ np.diag([1, 1, np.linalg.det(U @ Vt)]) @ Vt
-            out.append(RankedAction(action=Action(p_W=observation.p_W[k], R_WG=R_WG, primitive=primitive),
-                                    point_index=k, affordance=float(aff[k]), score=score))
-        return Decision(affordance=aff, ranked=out)
+        return R.double().numpy(), s.numpy()
+
+
+def orthonormal(R: np.ndarray) -> np.ndarray:
+    """The rotation nearest a float32-rounded one (SVD), so Drake accepts it as a RotationMatrix."""
+    U, _, Vt = np.linalg.svd(R)
+    return U @ np.diag([1, 1, np.linalg.det(U @ Vt)]) @ Vt

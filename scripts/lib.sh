@@ -1,4 +1,4 @@
-# Shared by scripts/release.sh and scripts/pull_leg.sh (sourced, run from the repo root).
+# Shared by scripts/release.sh, pull_leg.sh and onpolicy_leg.sh (sourced, run from the repo root).
 # Every step resumes after a kill: run the calling script again.
 bin=.venv/bin/eqv-planner
 mkdir -p runs logs
@@ -21,7 +21,7 @@ data_of() { [[ $1 == eqvafford ]] && echo data/pushpull_z || echo data/pushpull_
 leg() {  # leg MODEL SUFFIX: train configs/train_MODEL_pushpull_zSUFFIX.yaml into runs/MODEL_zSUFFIX
   local out="runs/$1_z$2" mark="runs/.trained_$1$2"
   [[ -f "$mark" ]] && return 0
-  local args=(--config "configs/train_$1_pushpull_z$2.yaml" --data "$(data_of "$1")" --out "$out" --threads 1)
+  local args=(--config "configs/train_$1_pushpull_z$2.yaml" --data "$(data_of "$1")" --out "$out" --threads "${THREADS:-1}")
   if [[ -f "$out/train_state.pt" ]]; then  # a run killed before its first checkpoint starts over
     $bin train "${args[@]}" --resume || return 1  # explicit: set -e is off inside `leg && ...`
   else
@@ -30,8 +30,8 @@ leg() {  # leg MODEL SUFFIX: train configs/train_MODEL_pushpull_zSUFFIX.yaml int
   touch "$mark"
 }
 
-evaluate() {  # evaluate MODEL SUFFIX EPISODES EVAL_DIR: the four cells of runs/MODEL_zSUFFIX, one after the other
-  for setting in z so3; do
+evaluate() {  # evaluate MODEL SUFFIX EPISODES EVAL_DIR [SETTINGS]: the cells of runs/MODEL_zSUFFIX, one after the other
+  for setting in ${5:-z so3}; do
     for split in train-cats test-cats; do
       local data=data/$([[ $split == train-cats ]] && echo test_shapes || echo test_cats)_${setting}
       local out="$4/$1_${setting}_${split}.json"

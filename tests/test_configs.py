@@ -9,6 +9,7 @@ from eqv_planner.data.collect import CollectConfig, load_collect_config
 from eqv_planner.train import TrainConfig
 
 CONFIGS = Path(__file__).resolve().parent.parent / "configs"
+SHIPPED = CONFIGS.parent / "models" / "eqvafford_pushpull_z" / "checkpoint.pt"
 
 
 @pytest.mark.parametrize("path", sorted(CONFIGS.glob("*.yaml")), ids=lambda p: p.name)
@@ -17,7 +18,21 @@ def test_config_loads(path):
         config = yaml_load_typed(schema=TrainConfig, filename=str(path))
         assert config.data.startswith("data/") and config.steps[0] > 0
     else:
-        assert isinstance(load_collect_config(path=str(path)), CollectConfig)
+        # A policy checkpoint is made by an earlier step (runs/ is not in the repo): the shipped
+        # one stands in for it, so the rest of the config is still checked.
+        yaml = path.read_text()
+        overrides = {"policy": str(SHIPPED)} if "\npolicy:" in yaml else None
+        assert isinstance(load_collect_config(path=str(path), overrides=overrides), CollectConfig)
+
+
+def test_the_onpolicy_leg_is_chosen_by_the_released_model():
+    collect = yaml_load_typed(schema=CollectConfig, filename=str(CONFIGS / "collect_onpolicy_z.yaml"))
+    train = yaml_load_typed(schema=TrainConfig, filename=str(CONFIGS / "train_eqvafford_pushpull_z_op.yaml"))
+    seeds = {load_collect_config(path=str(CONFIGS / f"collect_{n}.yaml")).seed for n in ("pushpull_z", "pull_z_extra")}
+    # scripts/release.sh trains the released model into runs/eqvafford_z; it picks the trials and
+    # the leg goes on from it.
+    assert collect.policy == train.init_from == "runs/eqvafford_z/checkpoint.pt"
+    assert collect.seed not in seeds and collect.primitives == train.primitives
 
 
 @pytest.mark.parametrize("model", ["eqvafford", "where2act"])

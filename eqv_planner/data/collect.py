@@ -49,6 +49,12 @@ class CollectConfig:
     rollout: RolloutConfig = field(default_factory=RolloutConfig)
     seed: int = 0
     trial_timeout: float = 30.0  # [s] a worker silent this long on one trial is killed
+    # On-policy collection (`onpolicy.py`): a trained checkpoint picks every trial the way the
+    # evaluated policy acts (top-affordance points over the whole cloud, its best-scored
+    # proposal); empty: Where2Act's random rule (movable_share then applies).
+    policy: str = ""
+    policy_top_fraction: float = 0.05  # trial points are drawn among this share of highest-affordance points
+    policy_proposals: int = 100  # actor samples scored per trial
 
     def __post_init__(self) -> None:
         if self.split not in SPLITS:
@@ -67,6 +73,12 @@ class CollectConfig:
             raise ValueError(f"collect.movable_share={self.movable_share!r}: must be in [0, 1]")
         if not self.trial_timeout > 0:
             raise ValueError(f"collect.trial_timeout={self.trial_timeout!r}: must be > 0 s")
+        if self.policy and not Path(self.policy).is_file():
+            raise ValueError(f"collect.policy={self.policy!r}: no such checkpoint file")
+        if not 0.0 < self.policy_top_fraction <= 1.0:
+            raise ValueError(f"collect.policy_top_fraction={self.policy_top_fraction!r}: must be in (0, 1]")
+        if not (isinstance(self.policy_proposals, int) and self.policy_proposals >= 1):
+            raise ValueError(f"collect.policy_proposals={self.policy_proposals!r}: must be an integer >= 1")
 
 
 def config_dict(config) -> dict:
@@ -131,6 +143,7 @@ class UnitRunner:
         self.config = config
         self._scenes: OrderedDict = OrderedDict()
         self._max_scenes = max_scenes
+        self._policies: dict = {}  # checkpoint path -> Policy, loaded on first use
 
     def scene(self, spec: ObjectSpec) -> Scene:
         if spec in self._scenes:
@@ -155,8 +168,8 @@ class UnitRunner:
                 return UnitObservation("ok", result.observation, state)
         return UnitObservation(result.status, None, None)
 
-    def random_action(self, task: UnitTask, obs: Observation, j: int) -> tuple[int, Action]:
-        return random_action(self.config, task, obs, j)
+    def plan(self, task: UnitTask, obs: Observation) -> list[tuple[int, Action, str]]:
+        return unit_plan(self.config, task, obs, policies=self._policies)
 
     def run_trial(self, task: UnitTask, unit: UnitObservation, k: int, action: Action, source: str) -> dict:
         scene = self.scene(task.spec)
@@ -167,19 +180,29 @@ class UnitRunner:
         """Yield ("observation", UnitObservation) then ("trial", j, record) for j >= start.
 
         propose(task, observation) -> list of (point index, Action, source) for all K trials;
-        default: Where2Act's random rule (`random_action`).
+        default: the config's rule (`unit_plan`).
         """
         unit = unit or self.observe(task)
         yield ("observation", unit)
         if unit.status != "ok":
             return
-        if propose is None:
-            plan = [(*self.random_action(task, unit.observation, j), "random") for j in range(self.config.interactions)]
-        else:
-            plan = propose(task, unit.observation)
+        plan = (propose or self.plan)(task, unit.observation)
         for j in range(start, len(plan)):
             k, action, source = plan[j]
             yield ("trial", j, self.run_trial(task, unit, k, action, source))
+
+def unit_plan(config: CollectConfig, task: UnitTask, obs: Observation, *,
+              policies: dict) -> list[tuple[int, Action, str]]:
+    """All K trials of a unit: (point index, Action, source), deterministic for (config, unit).
+    policies: a cache (checkpoint path -> Policy) the caller keeps across units."""
+    if not config.policy:
+        return [(*random_action(config, task, obs, j), "random") for j in range(config.interactions)]
+    from .onpolicy import load_policy, policy_plan
+
+    if config.policy not in policies:
+        policies[config.policy] = load_policy(config.policy)
+    return policy_plan(config=config, task=task, observation=obs, policy=policies[config.policy])
+
 
 def random_action(config: CollectConfig, task: UnitTask, obs: Observation, j: int) -> tuple[int, Action]:
     """Trial j's action: a cloud point (movable with probability movable_share), Where2Act's

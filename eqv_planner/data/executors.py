@@ -17,7 +17,7 @@ import traceback
 from dataclasses import dataclass
 
 from . import records as rec
-from .collect import CollectConfig, UnitObservation, UnitRunner, UnitTask, config_dict, random_action
+from .collect import CollectConfig, UnitObservation, UnitRunner, UnitTask, config_dict, unit_plan
 
 EXECUTORS = ("serial", "pool", "ray")
 MAX_UNIT_ATTEMPTS = 3  # a unit whose observation keeps killing workers is given up
@@ -77,14 +77,15 @@ def _worker_main(worker_id: int, config: CollectConfig, tasks, results) -> None:
             continue
         results.send(("observation", worker_id, task.index, unit))
         if unit.status == "ok":
-            for j in range(start, config.interactions):
+            plan = runner.plan(task, unit.observation)
+            for j in range(start, len(plan)):
                 _fault(task, j, attempt)
-                k, action = random_action(config, task, unit.observation, j)
+                k, action, source = plan[j]
                 try:
-                    record = runner.run_trial(task, unit, k, action, "random")
+                    record = runner.run_trial(task, unit, k, action, source)
                 except Exception:
                     results.send(("error", worker_id, task.index, j, traceback.format_exc()))
-                    record = rec.failed_record(point_index=k, action=action, reason="worker_crashed", source="random")
+                    record = rec.failed_record(point_index=k, action=action, reason="worker_crashed", source=source)
                 results.send(("trial", worker_id, task.index, j, record))
         results.send(("done", worker_id, task.index))
 
@@ -127,6 +128,7 @@ def run_pool(config: CollectConfig, tasks: list[UnitTask], *, workers: int, log=
     os.environ.setdefault("OMP_NUM_THREADS", "1")  # inherited by spawned workers
     pool = [_Worker(ctx, i, config) for i in range(workers)]
     todo = [(t, 0, 0, None) for t in reversed(tasks)]  # (task, start trial, attempt, observation)
+    policies: dict = {}  # the trial a dead worker was running is re-planned here (same seeds, same action)
     units: dict[int, dict] = {}  # unit index -> {"task", "unit", "records": {j: record}}
     try:
         while todo or any(w.job for w in pool):
@@ -171,8 +173,8 @@ def run_pool(config: CollectConfig, tasks: list[UnitTask], *, workers: int, log=
                         todo.append((task, 0, attempt + 1, None))
                     continue
                 j = len(state["records"])  # trials arrive in order: j is the one in flight
-                k_pt, action = random_action(config, task, state["unit"].observation, j)
-                state["records"][j] = rec.failed_record(point_index=k_pt, action=action, reason=reason, source="random")
+                k_pt, action, source = unit_plan(config, task, state["unit"].observation, policies=policies)[j]
+                state["records"][j] = rec.failed_record(point_index=k_pt, action=action, reason=reason, source=source)
                 if j + 1 >= config.interactions:
                     units.pop(task.index)
                     yield FinishedUnit(task, "ok", state["unit"], [state["records"][i] for i in range(j + 1)])

@@ -15,7 +15,7 @@ from eqv_planner.rollout import Action, Outcome
 
 # Rollout reasons plus what the collector itself can record when a worker fails mid-trial.
 REASONS = ROLLOUT_REASONS + ("worker_crashed", "timeout")
-SOURCES = ("random", "adaptive")
+SOURCES = ("random", "adaptive", "policy")  # append only: stored as the index
 
 FIELDS = {
     "point_index": (np.int32, ()),

@@ -35,12 +35,16 @@ def collect(*, config: CollectConfig, out: str | Path, workers: int = 1, executo
         raise ValueError(f"executor={executor!r}: allowed {list(EXECUTORS)}")
     if not (isinstance(workers, int) and workers >= 1):
         raise ValueError(f"workers={workers!r}: must be an integer >= 1")
-    writer = DatasetWriter(root=out, kind="random", config=config_dict(config), resume=resume)
+    writer = DatasetWriter(root=out, kind="policy" if config.policy else "random", config=config_dict(config), resume=resume)
     tasks = unit_tasks(config)
     done = writer.done_units()
     todo = [t for t in tasks if t.index not in done]
     writer.log(f"{'resume' if resume else 'start'}: {len(todo)} of {len(tasks)} units to collect, "
                f"executor={executor} workers={workers}")
+    if config.policy:  # the path may later hold other weights: say which ones picked the trials
+        import hashlib
+
+        writer.log(f"policy {config.policy}: sha256 {hashlib.sha256(Path(config.policy).read_bytes()).hexdigest()}")
     if executor == "serial":
         stream = run_serial(config, todo)
     elif executor == "pool":

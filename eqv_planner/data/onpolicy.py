@@ -1,0 +1,42 @@
+"""On-policy collection: a trained policy picks the trials and Drake labels them.
+
+Where2Act's adaptive rounds score random orientations on the movable mask. What the evaluated
+policy gets wrong is elsewhere: it acts at its top-affordance point over the whole cloud (no
+mask), with its actor's best-scored proposal, and there it pushes the carcass, starts in
+collision or misses the part. Those trials are negatives its critic has never seen, and its
+successes are positives where its actor looks; so a unit's trials here are the policy's own
+choices, spread over the top `policy_top_fraction` of its affordance map for variety.
+Everything random comes from the unit's seeds, as for random collection.
+"""
+
+import numpy as np
+
+from eqv_planner.observation import Observation
+from eqv_planner.policy import Policy, orthonormal
+from eqv_planner.rollout import Action
+
+
+def load_policy(path: str) -> Policy:
+    return Policy.from_checkpoint(path)
+
+
+def policy_plan(*, config, task, observation: Observation, policy: Policy) -> list[tuple[int, Action, str]]:
+    """config.interactions trials (point index, Action, "policy"): trial j's primitive from
+    seed (config.seed, unit, j + 1), its point uniform among the policy's top points for that
+    primitive, its orientation the best of config.policy_proposals actor samples by the critic."""
+    K = config.interactions
+    primitives, draws = [], []
+    for j in range(K):
+        rng = np.random.default_rng([config.seed, task.index, j + 1])
+        primitives.append(config.primitives[int(rng.integers(len(config.primitives)))])
+        draws.append(rng.random())
+    enc = policy.encode(observation)
+    n_top = max(1, int(np.ceil(config.policy_top_fraction * len(observation.p_W))))
+    top = {p: np.argsort(-policy.affordance(enc, p), kind="stable")[:n_top] for p in set(primitives)}
+    point_index = np.array([top[p][min(int(d * n_top), n_top - 1)] for p, d in zip(primitives, draws)])
+    seed = int(np.random.default_rng([config.seed, task.index, 0, 1]).integers(1 << 31))
+    R, s = policy.score_proposals(enc, point_index=point_index, primitive=primitives,
+                                  proposals=config.policy_proposals, seed=seed)
+    best = np.argmax(s, axis=1)
+    return [(int(k), Action(p_W=observation.p_W[k], R_WG=orthonormal(R[j, best[j]]), primitive=primitives[j]), "policy")
+            for j, k in enumerate(point_index)]

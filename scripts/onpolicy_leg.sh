@@ -1,0 +1,31 @@
+#!/usr/bin/env bash
+# The on-policy leg of 2026-12-16 (models/README.md): after scripts/release.sh and
+# scripts/pull_leg.sh, the released EqvAfford checkpoint (runs/eqvafford_z) collects 1000
+# observations of its own choices (configs/collect_onpolicy_z.yaml), they are merged into its
+# training set, and it trains further on all of it (configs/train_eqvafford_pushpull_z_op.yaml,
+# into runs/eqvafford_z_op, both cores), then is evaluated into runs/eval_op (z and SO(3) at
+# once) with its report runs/eval_op/RESULTS.md. The baseline is not retrained here: the
+# released baseline's evaluations are copied in so the table has all its columns. About 1.5 h
+# on 2 cores; resumes after a kill (run it again).
+#   scripts/onpolicy_leg.sh [EPISODES_PER_TASK]   (default 200)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+source scripts/lib.sh
+episodes=${1:-200}
+
+[[ -f runs/.trained_eqvafford ]] || { echo "run scripts/release.sh first (no runs/eqvafford_z)" >&2; exit 2; }
+[[ -f runs/.trained_eqvafford_r3 ]] || { echo "run scripts/pull_leg.sh first (its data is part of this leg's)" >&2; exit 2; }
+collect data/onpolicy_z --config configs/collect_onpolicy_z.yaml
+$bin dataset merge data/onpolicy_z "$(data_of eqvafford)"
+THREADS=2 leg eqvafford _op
+mkdir -p runs/eval_op
+pids=()
+for setting in z so3; do
+  evaluate eqvafford _op "$episodes" runs/eval_op "$setting" > "logs/eqvafford_eval_op_$setting.log" 2>&1 & pids+=($!)
+done
+trap 'kill "${pids[@]}" 2>/dev/null' INT TERM
+rc=0; for pid in "${pids[@]}"; do wait "$pid" || rc=1; done
+trap - INT TERM
+[[ $rc == 0 ]] || { echo "evaluation failed: logs/eqvafford_eval_op_*.log" >&2; exit 1; }
+for f in runs/eval/where2act_*.json; do cp -n "$f" runs/eval_op/; done
+$bin report runs/eval_op/*.json --out runs/eval_op/RESULTS
