@@ -3,6 +3,8 @@
 # the "more pulls" data and configs/collect_onpolicy_z.yaml's trials, which that checkpoint
 # chose itself (merged in as a new run). No adaptive rounds: the on-policy run plays their part,
 # with the policy's own points and proposals instead of random orientations on the movable mask.
+# The affordance stage also fits random points of each cloud: the policy takes its top point over
+# the whole cloud, most of which no trial touched.
 model: eqvafford
 data: data/pushpull_z
 init_from: runs/eqvafford_z/checkpoint.pt
@@ -15,4 +17,5 @@ checkpoint_every_s: 120
 val_every: 100
 invalid_as_negative: true
 adaptive_rounds: 0
+affordance_points: 32  # random cloud points per batch cloud in the affordance targets, besides the trial points
 seed: 2

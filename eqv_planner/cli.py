@@ -130,6 +130,11 @@ def _cmd_evaluate(args) -> int:
             continue
         print(f"{task:<12} success {100 * s['rate']:5.1f} % ({s['successes']}/{s['episodes']}, 95 % CI "
               f"{100 * s['ci95'][0]:.1f}-{100 * s['ci95'][1]:.1f})" + (f"  F1 {f1:.3f}" if f1 is not None else ""))
+    for primitive, a in r.affordance.items():
+        if a["clouds"]:
+            print(f"{primitive:<12} affordance movable {a['mean_movable']:.3f} / fixed {a['mean_fixed']:.3f}; top point "
+                  f"movable in {100 * a['top_on_movable']:.0f} % of {a['clouds']} clouds "
+                  f"({100 * a['movable_share']:.0f} % of points are)")
     return 0
 
 

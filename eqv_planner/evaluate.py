@@ -53,6 +53,7 @@ class EvalResult:
     seed: int
     success: dict = field(default_factory=dict)  # task -> {"successes", "episodes", "rate", "ci95"}
     f1: dict = field(default_factory=dict)  # task -> {"f1", "interactions"}
+    affordance: dict = field(default_factory=dict)  # primitive -> affordance_map_stats' figures
     wall_time: float = 0.0
 
 
@@ -143,6 +144,32 @@ def critic_f1_per_task(*, policy: Policy, data: str | Path, max_units: int = 400
     return out
 
 
+@torch.no_grad()
+def affordance_map_stats(*, policy: Policy, data: str | Path, primitives=("pushing", "pulling"),
+                         max_units: int = 200) -> dict:
+    """Does the affordance map point at what moves? Per primitive, over a dataset's clouds (labels
+    read only here): mean affordance on movable and on fixed points, and how often the top
+    point (the one the policy acts at) is movable, against the share of movable points (what a
+    map blind to parts would score)."""
+    ds = Dataset(data)
+    sums = {p: np.zeros(5) for p in primitives}  # movable mean, fixed mean, top on movable, movable share, clouds
+    for entry in ds.entries[:max_units]:
+        obs = ds.load(entry).observation
+        movable = np.asarray(obs.movable, dtype=bool)
+        if not movable.any() or movable.all():
+            continue
+        enc = policy.encode(obs)
+        for p in primitives:
+            aff = policy.affordance(enc, p)
+            sums[p] += [aff[movable].mean(), aff[~movable].mean(), float(movable[int(np.argmax(aff))]),
+                        movable.mean(), 1.0]
+    out = {}
+    for p, (mov, fix, top, share, n) in sums.items():
+        out[p] = ({"mean_movable": mov / n, "mean_fixed": fix / n, "top_on_movable": top / n,
+                   "movable_share": share / n, "clouds": int(n)} if n else {"clouds": 0})
+    return out
+
+
 def evaluate(*, checkpoint: str, setting: str, split: str, episodes: int, seed: int = 0, data: str | None = None,
              out: str | None = None, progress: bool = True, files: list[str] | None = None) -> EvalResult:
     if setting not in SETTINGS:
@@ -161,6 +188,7 @@ def evaluate(*, checkpoint: str, setting: str, split: str, episodes: int, seed: 
                                             episodes=episodes, seed=seed, progress=progress, files=files)
     if data:
         result.f1 = critic_f1_per_task(policy=policy, data=data, seed=seed)
+        result.affordance = affordance_map_stats(policy=policy, data=data)
     result.wall_time = time.perf_counter() - t0
     if out:
         write_json_atomic(out, asdict(result))

@@ -33,6 +33,24 @@ def _outcome_lines(cells: dict) -> list[str]:
     return lines
 
 
+def _affordance_lines(cells: dict) -> list[str]:
+    """Where the affordance map points (evaluations with --data that recorded it)."""
+    rows = [(key, p, a) for key, r in sorted(cells.items()) for p, a in r.get("affordance", {}).items()
+            if a.get("clouds")]
+    if not rows:
+        return []
+    lines = ["", "## Affordance map on the held-out clouds", "",
+             "Mean affordance on movable / fixed points; how often the top point (where the policy acts) is on a "
+             "movable part, against the share of movable points (a map blind to parts).", "",
+             "| model | setting | split | primitive | movable | fixed | top point movable | movable points | clouds |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    for (model, setting, split), p, a in rows:
+        lines.append(f"| {NAMES[model]} | {NAMES[setting]} | {split} | {p} | {a['mean_movable']:.3f} | "
+                     f"{a['mean_fixed']:.3f} | {100 * a['top_on_movable']:.0f} % | {100 * a['movable_share']:.0f} % | "
+                     f"{a['clouds']} |")
+    return lines
+
+
 def report(*, results: list[str], out: str) -> list[Path]:
     cells: dict = {}
     for path in results:
@@ -67,6 +85,7 @@ def report(*, results: list[str], out: str) -> list[Path]:
     for task in TASKS:
         lines.append(f"| {task} | " + " | ".join(cell(m, s, task, "f1") for m, s in COLUMNS) + " |")
     lines += _outcome_lines(cells)
+    lines += _affordance_lines(cells)
     lines += ["", "## Runs", ""]
     for (model, setting, split), r in sorted(cells.items()):
         n = sum(s["episodes"] for s in r["success"].values())

@@ -45,6 +45,10 @@ class TrainConfig:
     proposals: int = 16  # K for the actor loss and the affordance target
     affordance_target: str = "mean"  # mean | topk (VAT-Mart's top-k mean, k = topk)
     topk: int = 5
+    # Random points of each batch cloud (a primitive drawn for each) added to the affordance
+    # targets, besides the batch's interaction points (0: those only, as Where2Act). The policy
+    # takes its top point over the whole cloud, most of which no trial ever touched.
+    affordance_points: int = 0
     flip_negatives: bool = True
     # Invalid trials (start pose in collision, strict-push contact errors, ...) as critic negatives,
     # as Where2Act keeps contact errors: the executed best action must not be one that collides.
@@ -73,6 +77,8 @@ class TrainConfig:
             raise ValueError(f"train.steps={self.steps}: {len(STAGES)} non-negative counts ({', '.join(STAGES)})")
         if self.affordance_target not in ("mean", "topk"):
             raise ValueError(f"train.affordance_target={self.affordance_target!r}: allowed ['mean', 'topk']")
+        if not (isinstance(self.affordance_points, int) and self.affordance_points >= 0):
+            raise ValueError(f"train.affordance_points={self.affordance_points!r}: must be an integer >= 0")
         if self.batch_size < 2 or self.proposals < 1:
             raise ValueError(f"train.batch_size={self.batch_size}, proposals={self.proposals}: must be >= 2 and >= 1")
 
@@ -218,7 +224,8 @@ def train(*, config: TrainConfig, out: str | Path, resume: bool = False, progres
         terms = ("critic", "actor", "affordance") if stage == "joint" else (stage,)
         loss = losses(model, enc, cloud=b["cloud"], point=b["point"], R_WG=b["R_WG"], primitive=b["primitive"],
                       label=b["label"], proposals=config.proposals,
-                      top_k=config.topk if config.affordance_target == "topk" else None, terms=terms)
+                      top_k=config.topk if config.affordance_target == "topk" else None, terms=terms,
+                      affordance_at=_affordance_points(b, config) if "affordance" in terms else None)
         objective = loss[stage] if stage != "joint" else loss["critic"] + loss["actor"] + 100.0 * loss["affordance"]
         optimizer.zero_grad()
         objective.backward()
@@ -248,6 +255,21 @@ def train(*, config: TrainConfig, out: str | Path, resume: bool = False, progres
     if optimizer is None and step == 0:
         save("empty")
     return TrainSummary(out=str(out), steps=step, final_val_f1=f1, wall_time=time.perf_counter() - t_start)
+
+
+def _affordance_points(b: dict, config: TrainConfig) -> tuple | None:
+    """(cloud, point, primitive) (A,) for the affordance loss: the batch's interaction points and
+    config.affordance_points random ones per cloud (None when that is 0)."""
+    A = config.affordance_points
+    if not A:
+        return None
+    U, N = b["points"].shape[:2]
+    device = b["points"].device
+    ids = torch.tensor([PRIMITIVES.index(p) for p in config.primitives], device=device)
+    cloud = torch.arange(U, device=device).repeat_interleave(A)
+    point = torch.randint(N, (U * A,), device=device)
+    primitive = ids[torch.randint(len(ids), (U * A,), device=device)]
+    return torch.cat([b["cloud"], cloud]), torch.cat([b["point"], point]), torch.cat([b["primitive"], primitive])
 
 
 def _adaptive_round(*, model, config: TrainConfig, round_index: int, device) -> None:

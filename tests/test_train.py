@@ -48,6 +48,24 @@ def test_staged_training_writes_metrics_curves_and_a_checkpoint(dataset, tmp_pat
         train(config=cfg, out=tmp_path / "run", progress=False)
 
 
+def test_affordance_points_cover_the_whole_cloud():
+    from eqv_planner.train import _affordance_points
+
+    config = TrainConfig(primitives=["pushing", "pulling"], affordance_points=5)
+    b = {"points": torch.zeros(3, 40, 3), "cloud": torch.tensor([0, 2]), "point": torch.tensor([7, 9]),
+         "primitive": torch.tensor([0, 3])}
+    torch.manual_seed(0)
+    cloud, point, primitive = _affordance_points(b, config)
+    # The batch's trial points first, then 5 random points of every cloud, each with a configured primitive.
+    assert cloud.tolist()[:2] == [0, 2] and point.tolist()[:2] == [7, 9] and primitive.tolist()[:2] == [0, 3]
+    assert cloud.tolist()[2:] == [0] * 5 + [1] * 5 + [2] * 5
+    assert ((point >= 0) & (point < 40)).all() and len(set(point[2:].tolist())) > 5
+    assert set(primitive[2:].tolist()) == {0, 3}  # PRIMITIVES indices of pushing, pulling
+    assert _affordance_points(b, TrainConfig()) is None
+    with pytest.raises(ValueError, match=r"train\.affordance_points=-1"):
+        TrainConfig(affordance_points=-1)
+
+
 def test_resume_after_kill(dataset, tmp_path):
     out = tmp_path / "run"
     config = tmp_path / "cfg.yaml"
@@ -95,10 +113,32 @@ def test_evaluate_and_report(dataset, tmp_path):
     paths = report(results=results, out=str(tmp_path / "RESULTS"))
     md = paths[0].read_text()
     assert "| push door |" in md and "EqvAfford SO(3)" in md and "Where2Act z" in md
-    assert "## Episode outcomes" in md and md.count("| EqvAfford | ") == 8  # 2 settings x 4 tasks
+    assert "## Episode outcomes" in md and "## Affordance map" in md
+    assert md.count("| EqvAfford | ") == 8 + 4  # outcomes: 2 settings x 4 tasks; affordance: 2 x 2 primitives
+    assert {p: a["clouds"] for p, a in r.affordance.items()} == {"pushing": 6, "pulling": 6}
     assert paths[2].stat().st_size > 1000
     with pytest.raises(ValueError, match="--setting"):
         evaluate(checkpoint=str(tmp_path / "run/checkpoint.pt"), setting="xy", split="train-cats", episodes=1)
+
+
+def test_affordance_map_stats_tell_a_part_aware_map_from_a_blind_one(dataset):
+    from eqv_planner.data.dataset import Dataset
+    from eqv_planner.evaluate import affordance_map_stats
+
+    class Stub:  # pushing: the movable mask itself; pulling: its complement
+        def encode(self, obs):
+            return obs
+
+        def affordance(self, obs, primitive):
+            m = np.asarray(obs.movable, dtype=float)
+            return m if primitive == "pushing" else 1.0 - m
+
+    stats = affordance_map_stats(policy=Stub(), data=dataset)
+    ds = Dataset(dataset)
+    share = np.mean([np.mean(ds.load(e).observation.movable) for e in ds.entries])
+    assert stats["pushing"] == pytest.approx({"mean_movable": 1.0, "mean_fixed": 0.0, "top_on_movable": 1.0,
+                                              "movable_share": share, "clouds": 6})
+    assert stats["pulling"]["top_on_movable"] == 0.0 and stats["pulling"]["mean_fixed"] == 1.0
 
 
 def test_wilson_interval():

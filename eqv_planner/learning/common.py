@@ -84,12 +84,14 @@ class AffordanceModel(nn.Module):
 
 
 def losses(model: AffordanceModel, enc: Encoding, *, cloud, point, R_WG, primitive, label, proposals: int = 16,
-           top_k: int | None = None, terms=("critic", "actor", "affordance")) -> dict[str, torch.Tensor]:
+           top_k: int | None = None, terms=("critic", "actor", "affordance"),
+           affordance_at: tuple | None = None) -> dict[str, torch.Tensor]:
     """Where2Act's three losses on one batch (each module trained through its own head):
 
     critic: BCE of score(R_WG) vs label; actor: min over `proposals` samples of the geodesic
     angle to R_WG, on positives; affordance: L2 to the mean (or top-k mean) of the detached
-    critic scores of proposals at the same points. `terms`: which ones to compute.
+    critic scores of proposals at the same points, or at affordance_at = (cloud (A,), point
+    (A,), primitive (A,)) where given. `terms`: which ones to compute.
     """
     out = {}
     if "critic" in terms:
@@ -97,10 +99,13 @@ def losses(model: AffordanceModel, enc: Encoding, *, cloud, point, R_WG, primiti
             model.score_logits(enc, cloud, point, R_WG, primitive), label)
     if "actor" not in terms and "affordance" not in terms:
         return out
-    M = cloud.shape[0]
-    z = torch.randn(M, proposals, model.latent_dim, dtype=enc.per_point[0].dtype, device=cloud.device)
-    R_prop = model.propose(enc, cloud, point, primitive, z)  # (M, K, 3, 3)
+
+    def sample(cloud, point, primitive):  # (M, K, 3, 3) actor proposals at M points
+        z = torch.randn(cloud.shape[0], proposals, model.latent_dim, dtype=enc.per_point[0].dtype, device=cloud.device)
+        return model.propose(enc, cloud, point, primitive, z)
+
     if "actor" in terms:
+        R_prop = sample(cloud, point, primitive)
         pos = label > 0.5
         if pos.any():
             angle = geodesic_angle(R_prop[pos], R_WG[pos].unsqueeze(1).expand(-1, proposals, -1, -1))
@@ -108,6 +113,12 @@ def losses(model: AffordanceModel, enc: Encoding, *, cloud, point, R_WG, primiti
         else:
             out["actor"] = R_prop.sum() * 0.0
     if "affordance" in terms:
+        if affordance_at is not None:
+            cloud, point, primitive = affordance_at
+            R_prop = sample(cloud, point, primitive)
+        elif "actor" not in terms:
+            R_prop = sample(cloud, point, primitive)
+        M = cloud.shape[0]
         with torch.no_grad():
             rep = lambda t: t.unsqueeze(1).expand(-1, proposals).reshape(-1)  # noqa: E731
             s = model.score(enc, rep(cloud), rep(point), R_prop.detach().reshape(-1, 3, 3), rep(primitive))

@@ -117,3 +117,29 @@ def test_bad_input_gives_clear_errors(kind):
     if kind == "eqvafford":
         with pytest.raises(ValueError, match="fewer than k=16"):
             model.encode(torch.randn(1, 10, 3))
+
+
+def test_affordance_loss_at_other_points():
+    """affordance_at moves the affordance term (only) to the given points: the L2 to the mean
+    critic score of proposals there; without it the batch's points, as before."""
+    model = _model("eqvafford", torch.float64)
+    points = random_cloud(n=300, batch=2, seed=7)
+    enc = model.encode(points)
+    M = 6
+    cloud, point, prim = torch.tensor([0, 0, 0, 1, 1, 1]), torch.arange(M) * 7, torch.tensor([0, 1, 0, 1, 0, 1])
+    R, label = torch.eye(3, dtype=torch.float64).expand(M, 3, 3), torch.ones(M, dtype=torch.float64)
+    at = (torch.tensor([1, 0, 1]), torch.tensor([250, 3, 99]), torch.tensor([1, 1, 0]))
+    torch.manual_seed(5)
+    got = losses(model, enc, cloud=cloud, point=point, R_WG=R, primitive=prim, label=label, proposals=4,
+                 terms=("affordance",), affordance_at=at)["affordance"]
+    torch.manual_seed(5)
+    z = torch.randn(3, 4, model.latent_dim, dtype=torch.float64)
+    R_prop = model.propose(enc, *at[:2], at[2], z)
+    s = model.score(enc, at[0].repeat_interleave(4), at[1].repeat_interleave(4), R_prop.reshape(-1, 3, 3),
+                    at[2].repeat_interleave(4)).reshape(3, 4)
+    want = ((model.affordance_at(enc, *at) - s.mean(1)) ** 2).mean()
+    torch.testing.assert_close(got, want)
+    torch.manual_seed(5)
+    default = losses(model, enc, cloud=cloud, point=point, R_WG=R, primitive=prim, label=label, proposals=4,
+                     terms=("affordance",))["affordance"]
+    assert abs(float(default - got)) > 1e-6
