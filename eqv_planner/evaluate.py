@@ -145,12 +145,12 @@ def critic_f1_per_task(*, policy: Policy, data: str | Path, max_units: int = 400
 
 
 @torch.no_grad()
-def affordance_map_stats(*, policy: Policy, data: str | Path, primitives=("pushing", "pulling"),
-                         max_units: int = 200) -> dict:
+def affordance_map_stats(*, policy: Policy, data: str | Path, primitives=None, max_units: int = 200) -> dict:
     """Does the affordance map point at what moves? Per primitive, over a dataset's clouds (labels
     read only here): mean affordance on movable and on fixed points, and how often the top
     point (the one the policy acts at) is movable, against the share of movable points (what a
     map blind to parts would score)."""
+    primitives = primitives or sorted({p for p, _ in TASKS.values()})
     ds = Dataset(data)
     sums = {p: np.zeros(5) for p in primitives}  # movable mean, fixed mean, top on movable, movable share, clouds
     for entry in ds.entries[:max_units]:

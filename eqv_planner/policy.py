@@ -67,6 +67,7 @@ class Policy:
     @torch.no_grad()
     def affordance(self, enc, primitive: str) -> np.ndarray:
         """(N,) affordance over the encoded cloud's points."""
+        check_primitive(primitive)
         return self.model.affordance(enc, torch.tensor([PRIMITIVES.index(primitive)]))[0].numpy()
 
     @torch.no_grad()
@@ -74,6 +75,8 @@ class Policy:
                         seed: int) -> tuple[np.ndarray, np.ndarray]:
         """K = proposals actor samples at each of m points (primitive[i] at point_index[i]) and the
         critic's scores: R (m, K, 3, 3) float64 (not yet re-orthonormalized), s (m, K)."""
+        for p in set(primitive):
+            check_primitive(p)
         model = self.model
         m = len(point_index)
         g = torch.Generator().manual_seed(seed)

@@ -77,7 +77,7 @@ class TrainConfig:
             raise ValueError(f"train.steps={self.steps}: {len(STAGES)} non-negative counts ({', '.join(STAGES)})")
         if self.affordance_target not in ("mean", "topk"):
             raise ValueError(f"train.affordance_target={self.affordance_target!r}: allowed ['mean', 'topk']")
-        if not (isinstance(self.affordance_points, int) and self.affordance_points >= 0):
+        if not (type(self.affordance_points) is int and self.affordance_points >= 0):
             raise ValueError(f"train.affordance_points={self.affordance_points!r}: must be an integer >= 0")
         if self.batch_size < 2 or self.proposals < 1:
             raise ValueError(f"train.batch_size={self.batch_size}, proposals={self.proposals}: must be >= 2 and >= 1")
@@ -258,8 +258,9 @@ def train(*, config: TrainConfig, out: str | Path, resume: bool = False, progres
 
 
 def _affordance_points(b: dict, config: TrainConfig) -> tuple | None:
-    """(cloud, point, primitive) (A,) for the affordance loss: the batch's interaction points and
-    config.affordance_points random ones per cloud (None when that is 0)."""
+    """(cloud, point, primitive), each (M + U A,), for the affordance loss: the batch's M
+    interaction points, then A = config.affordance_points random ones of each of its U clouds
+    (None when A is 0)."""
     A = config.affordance_points
     if not A:
         return None

@@ -43,10 +43,26 @@ evaluate() {  # evaluate MODEL SUFFIX EPISODES EVAL_DIR [SETTINGS]: the cells of
 }
 
 both() {  # both NAME CMD...: CMD MODEL for both models at once, one core each (log: logs/MODEL_NAME.log)
-  local name=$1 pids=() rc=0; shift
-  for model in eqvafford where2act; do "$@" "$model" > "logs/${model}_${name}.log" 2>&1 & pids+=($!); done
-  trap 'kill "${pids[@]}" 2>/dev/null' INT TERM  # killing the script stops both
-  for pid in "${pids[@]}"; do wait "$pid" || rc=1; done  # never leave one running: a re-run would race it
-  trap - INT TERM
+  local name=$1 model; shift
+  for model in eqvafford where2act; do spawn "logs/${model}_${name}.log" "$@" "$model"; done
+  wait_spawned
+}
+
+# Each background job gets its own process group (set -m while starting it), so a kill of the
+# script stops the jobs' children too (the trainings and evaluations) and a re-run never races
+# a leftover one.
+spawned=()
+spawn() {  # spawn LOG CMD...: run CMD in the background into LOG
+  local log=$1; shift
+  set -m
+  "$@" > "$log" 2>&1 &
+  spawned+=($!)
+  set +m
+}
+wait_spawned() {  # wait for every spawned job (never leave one running); fail if any failed
+  local pid rc=0
+  for pid in "${spawned[@]}"; do wait "$pid" || rc=1; done
+  spawned=()
   return $rc
 }
+trap 'trap - INT TERM; for pid in "${spawned[@]}"; do kill -- "-$pid" 2>/dev/null || true; done; exit 143' INT TERM

@@ -19,13 +19,11 @@ collect data/onpolicy_z --config configs/collect_onpolicy_z.yaml
 $bin dataset merge data/onpolicy_z "$(data_of eqvafford)"
 THREADS=2 leg eqvafford _op
 mkdir -p runs/eval_op
-pids=()
 for setting in z so3; do
-  evaluate eqvafford _op "$episodes" runs/eval_op "$setting" > "logs/eqvafford_eval_op_$setting.log" 2>&1 & pids+=($!)
+  spawn "logs/eqvafford_eval_op_$setting.log" evaluate eqvafford _op "$episodes" runs/eval_op "$setting"
 done
-trap 'kill "${pids[@]}" 2>/dev/null' INT TERM
-rc=0; for pid in "${pids[@]}"; do wait "$pid" || rc=1; done
-trap - INT TERM
-[[ $rc == 0 ]] || { echo "evaluation failed: logs/eqvafford_eval_op_*.log" >&2; exit 1; }
-for f in runs/eval/where2act_*.json; do cp -n "$f" runs/eval_op/; done
+wait_spawned || { echo "evaluation failed: logs/eqvafford_eval_op_*.log" >&2; exit 1; }
+baseline=(runs/eval/where2act_*.json)
+[[ -f ${baseline[0]} ]] || { echo "no runs/eval/where2act_*.json: run scripts/release.sh first" >&2; exit 2; }
+for f in "${baseline[@]}"; do [[ -e runs/eval_op/${f##*/} ]] || cp "$f" runs/eval_op/; done
 $bin report runs/eval_op/*.json --out runs/eval_op/RESULTS

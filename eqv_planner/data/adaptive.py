@@ -15,7 +15,7 @@ from eqv_planner.primitives import PRIMITIVES
 from eqv_planner.rollout import Action
 from eqv_planner.sampling import where2act_rotation
 
-from .collect import CollectConfig, UnitRunner, config_dict, part_kind_chars, unit_tasks
+from .collect import CollectConfig, UnitRunner, part_kind_chars, run_config, unit_tasks
 from .loader import FLIP_G
 from .run import CollectSummary
 from .storage import DatasetWriter, read_meta
@@ -66,12 +66,12 @@ def collect_adaptive(*, out, config: CollectConfig, score_fn: ScoreFn, primitive
 
     from tqdm import tqdm
 
-    run_config = {**config_dict(config), "adaptive_primitive": primitive}
-    done = _existing_run(out=out, config=run_config)
+    stored = {**run_config(config), "adaptive_primitive": primitive}
+    done = _existing_run(out=out, config=stored)
     if done is not None:  # a resumed training repeats its round: never collect the same units twice
         return CollectSummary(out=str(out), run=done, units_written=0, units_skipped=config.observations,
                               units_failed=0, interactions=0, positives=0, invalid=0, wall_time=0.0)
-    writer = DatasetWriter(root=out, kind="adaptive", config=run_config, resume=False)
+    writer = DatasetWriter(root=out, kind="adaptive", config=stored, resume=False)
     runner = UnitRunner(config)
     tasks = unit_tasks(config)
     t0, n_int, n_pos, n_inv, n_units, n_failed = time.perf_counter(), 0, 0, 0, 0, 0

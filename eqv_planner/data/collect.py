@@ -77,7 +77,7 @@ class CollectConfig:
             raise ValueError(f"collect.policy={self.policy!r}: no such checkpoint file")
         if not 0.0 < self.policy_top_fraction <= 1.0:
             raise ValueError(f"collect.policy_top_fraction={self.policy_top_fraction!r}: must be in (0, 1]")
-        if not (isinstance(self.policy_proposals, int) and self.policy_proposals >= 1):
+        if not (type(self.policy_proposals) is int and self.policy_proposals >= 1):
             raise ValueError(f"collect.policy_proposals={self.policy_proposals!r}: must be an integer >= 1")
 
 
@@ -96,6 +96,22 @@ def config_dict(config) -> dict:
         return x
 
     return json.loads(json.dumps(plain(config)))
+
+
+POLICY_FIELDS = ("policy", "policy_top_fraction", "policy_proposals")
+
+
+def run_config(config: CollectConfig) -> dict:
+    """What a run stores as its config (resume and merge compare it): a random run's is as it was
+    before on-policy collection existed (so older runs still resume and adaptive rounds are
+    still recognised); an on-policy run's also names its weights by sha256, so a resume with
+    other weights at the same path is refused instead of mixing two policies in one run."""
+    d = config_dict(config)
+    if not config.policy:
+        return {k: v for k, v in d.items() if k not in POLICY_FIELDS}
+    import hashlib
+
+    return {**d, "policy_sha256": hashlib.sha256(Path(config.policy).read_bytes()).hexdigest()}
 
 
 @dataclass(frozen=True)
@@ -169,7 +185,7 @@ class UnitRunner:
         return UnitObservation(result.status, None, None)
 
     def plan(self, task: UnitTask, obs: Observation) -> list[tuple[int, Action, str]]:
-        return unit_plan(self.config, task, obs, policies=self._policies)
+        return unit_plan(config=self.config, task=task, obs=obs, policies=self._policies)
 
     def run_trial(self, task: UnitTask, unit: UnitObservation, k: int, action: Action, source: str) -> dict:
         scene = self.scene(task.spec)
@@ -191,7 +207,8 @@ class UnitRunner:
             k, action, source = plan[j]
             yield ("trial", j, self.run_trial(task, unit, k, action, source))
 
-def unit_plan(config: CollectConfig, task: UnitTask, obs: Observation, *,
+
+def unit_plan(*, config: CollectConfig, task: UnitTask, obs: Observation,
               policies: dict) -> list[tuple[int, Action, str]]:
     """All K trials of a unit: (point index, Action, source), deterministic for (config, unit).
     policies: a cache (checkpoint path -> Policy) the caller keeps across units."""
@@ -200,7 +217,7 @@ def unit_plan(config: CollectConfig, task: UnitTask, obs: Observation, *,
     from .onpolicy import load_policy, policy_plan
 
     if config.policy not in policies:
-        policies[config.policy] = load_policy(config.policy)
+        policies[config.policy] = load_policy(config=config)
     return policy_plan(config=config, task=task, observation=obs, policy=policies[config.policy])
 
 

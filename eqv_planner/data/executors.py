@@ -78,6 +78,7 @@ def _worker_main(worker_id: int, config: CollectConfig, tasks, results) -> None:
         results.send(("observation", worker_id, task.index, unit))
         if unit.status == "ok":
             plan = runner.plan(task, unit.observation)
+            results.send(("planned", worker_id, task.index))  # planning (a policy's) is not trial 0's time
             for j in range(start, len(plan)):
                 _fault(task, j, attempt)
                 k, action, source = plan[j]
@@ -173,7 +174,8 @@ def run_pool(config: CollectConfig, tasks: list[UnitTask], *, workers: int, log=
                         todo.append((task, 0, attempt + 1, None))
                     continue
                 j = len(state["records"])  # trials arrive in order: j is the one in flight
-                k_pt, action, source = unit_plan(config, task, state["unit"].observation, policies=policies)[j]
+                k_pt, action, source = unit_plan(config=config, task=task, obs=state["unit"].observation,
+                                                 policies=policies)[j]
                 state["records"][j] = rec.failed_record(point_index=k_pt, action=action, reason=reason, source=source)
                 if j + 1 >= config.interactions:
                     units.pop(task.index)

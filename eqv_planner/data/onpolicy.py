@@ -10,20 +10,41 @@ Everything random comes from the unit's seeds, as for random collection.
 """
 
 import numpy as np
+import torch
 
+from eqv_planner.learning.checkpoint import load_checkpoint
 from eqv_planner.observation import Observation
 from eqv_planner.policy import Policy, orthonormal
 from eqv_planner.rollout import Action
 
 
-def load_policy(path: str) -> Policy:
-    return Policy.from_checkpoint(path)
+def load_policy(*, config) -> Policy:
+    """config.policy as a Policy; its training primitives must cover config.primitives (an
+    untrained primitive embedding would pick trials at random while looking like a policy)."""
+    try:
+        model, meta = load_checkpoint(path=config.policy)
+    except ValueError as err:
+        raise ValueError(f"collect.policy={config.policy!r}: {err}") from None
+    trained = (meta.get("train_config") or {}).get("primitives")
+    if trained is not None and not set(config.primitives) <= set(trained):
+        raise ValueError(f"collect.primitives={config.primitives}: collect.policy={config.policy!r} was trained "
+                         f"for {trained} only; allowed: a subset of those")
+    return Policy(model)
 
 
 def policy_plan(*, config, task, observation: Observation, policy: Policy) -> list[tuple[int, Action, str]]:
     """config.interactions trials (point index, Action, "policy"): trial j's primitive from
     seed (config.seed, unit, j + 1), its point uniform among the policy's top points for that
     primitive, its orientation the best of config.policy_proposals actor samples by the critic."""
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)  # reductions split over threads round differently: same plan in any process
+    try:
+        return _plan(config, task, observation, policy)
+    finally:
+        torch.set_num_threads(threads)
+
+
+def _plan(config, task, observation: Observation, policy: Policy) -> list[tuple[int, Action, str]]:
     K = config.interactions
     primitives, draws = [], []
     for j in range(K):

@@ -6,7 +6,7 @@ from pathlib import Path
 
 from tqdm import tqdm
 
-from .collect import CollectConfig, config_dict, part_kind_chars, unit_tasks
+from .collect import CollectConfig, part_kind_chars, run_config, unit_tasks
 from .executors import EXECUTORS, run_pool, run_ray, run_serial
 from .storage import DatasetWriter
 
@@ -35,16 +35,19 @@ def collect(*, config: CollectConfig, out: str | Path, workers: int = 1, executo
         raise ValueError(f"executor={executor!r}: allowed {list(EXECUTORS)}")
     if not (isinstance(workers, int) and workers >= 1):
         raise ValueError(f"workers={workers!r}: must be an integer >= 1")
-    writer = DatasetWriter(root=out, kind="policy" if config.policy else "random", config=config_dict(config), resume=resume)
+    if config.policy:
+        from .onpolicy import load_policy
+
+        load_policy(config=config)  # a checkpoint that cannot act for these primitives fails here, not in a worker
+    stored = run_config(config)
+    writer = DatasetWriter(root=out, kind="policy" if config.policy else "random", config=stored, resume=resume)
     tasks = unit_tasks(config)
     done = writer.done_units()
     todo = [t for t in tasks if t.index not in done]
     writer.log(f"{'resume' if resume else 'start'}: {len(todo)} of {len(tasks)} units to collect, "
                f"executor={executor} workers={workers}")
-    if config.policy:  # the path may later hold other weights: say which ones picked the trials
-        import hashlib
-
-        writer.log(f"policy {config.policy}: sha256 {hashlib.sha256(Path(config.policy).read_bytes()).hexdigest()}")
+    if config.policy:
+        writer.log(f"policy {config.policy}: sha256 {stored['policy_sha256']}")
     if executor == "serial":
         stream = run_serial(config, todo)
     elif executor == "pool":

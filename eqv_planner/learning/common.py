@@ -113,16 +113,13 @@ def losses(model: AffordanceModel, enc: Encoding, *, cloud, point, R_WG, primiti
         else:
             out["actor"] = R_prop.sum() * 0.0
     if "affordance" in terms:
-        if affordance_at is not None:
-            cloud, point, primitive = affordance_at
-            R_prop = sample(cloud, point, primitive)
-        elif "actor" not in terms:
-            R_prop = sample(cloud, point, primitive)
-        M = cloud.shape[0]
+        a_cloud, a_point, a_prim = affordance_at if affordance_at is not None else (cloud, point, primitive)
+        if affordance_at is not None or "actor" not in terms:
+            R_prop = sample(a_cloud, a_point, a_prim)
         with torch.no_grad():
             rep = lambda t: t.unsqueeze(1).expand(-1, proposals).reshape(-1)  # noqa: E731
-            s = model.score(enc, rep(cloud), rep(point), R_prop.detach().reshape(-1, 3, 3), rep(primitive))
-            s = s.reshape(M, proposals)
+            s = model.score(enc, rep(a_cloud), rep(a_point), R_prop.detach().reshape(-1, 3, 3), rep(a_prim))
+            s = s.reshape(a_cloud.shape[0], proposals)
             target = s.topk(min(top_k, proposals), dim=1).values.mean(1) if top_k else s.mean(1)
-        out["affordance"] = ((model.affordance_at(enc, cloud, point, primitive) - target) ** 2).mean()
+        out["affordance"] = ((model.affordance_at(enc, a_cloud, a_point, a_prim) - target) ** 2).mean()
     return out

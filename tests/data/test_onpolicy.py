@@ -1,6 +1,8 @@
 """On-policy collection: the shipped policy picks the trials, any executor gives the same data."""
 
+import hashlib
 import re
+import shutil
 
 import numpy as np
 import pytest
@@ -19,6 +21,15 @@ SMALL = dict(observations=3, interactions=8, seed=4, primitives=["pushing", "pul
              policy_top_fraction=0.02, policy_proposals=32)
 
 
+@pytest.fixture(autouse=True)
+def one_thread():
+    """The checks recompute the policy's maps: with its thread count, so ties fall alike."""
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(threads)
+
+
 @pytest.fixture(scope="module")
 def serial(tmp_path_factory):
     out = tmp_path_factory.mktemp("onpolicy") / "ds"
@@ -29,6 +40,7 @@ def serial(tmp_path_factory):
 def test_trials_are_the_policys_choices(serial):
     policy = Policy.from_checkpoint(CHECKPOINT)
     assert [r["kind"] for r in serial.meta["runs"]] == ["policy"]
+    assert serial.meta["runs"][0]["config"]["policy_sha256"] == hashlib.sha256(CHECKPOINT.read_bytes()).hexdigest()
     for entry in serial.entries:
         unit = serial.load(entry)
         obs, inter = unit.observation, unit.interactions
@@ -81,3 +93,29 @@ def test_pool_and_a_crashed_worker_give_the_serial_data(serial, tmp_path, monkey
 def test_bad_policy_settings_name_the_field(field, value, allowed):
     with pytest.raises(ValueError, match=rf"collect\.{field}=.*{re.escape(allowed)}"):
         load_collect_config(path=None, overrides={field: value})
+
+
+def test_resume_with_other_weights_at_the_same_path_is_refused(tmp_path):
+    weights = tmp_path / "policy.pt"
+    shutil.copy(CHECKPOINT, weights)
+    config = CollectConfig(**{**SMALL, "observations": 1, "interactions": 2, "policy": str(weights)})
+    collect(config=config, out=tmp_path / "ds", executor="serial", progress=False)
+    shutil.copy(ROOT / "models" / "where2act_pushpull_z" / "checkpoint.pt", weights)
+    with pytest.raises(ValueError, match="another configuration"):
+        collect(config=config, out=tmp_path / "ds", executor="serial", resume=True, progress=False)
+
+
+def test_a_policy_must_know_the_primitives(tmp_path):
+    config = CollectConfig(**{**SMALL, "primitives": ["pushing", "pulling-up"]})
+    with pytest.raises(ValueError, match=r"collect\.primitives=.*trained for \['pushing', 'pulling'\] only"):
+        collect(config=config, out=tmp_path / "ds", executor="serial", progress=False)
+    assert not (tmp_path / "ds").exists()  # refused before anything was written
+
+
+def test_random_runs_store_the_config_they_stored_before_on_policy_collection():
+    """Older datasets' random and adaptive runs must still resume and be recognised."""
+    from eqv_planner.data.collect import POLICY_FIELDS, config_dict, run_config
+
+    stored = run_config(CollectConfig())
+    assert not set(POLICY_FIELDS) & set(stored) and "policy_sha256" not in stored
+    assert stored == {k: v for k, v in config_dict(CollectConfig()).items() if k not in POLICY_FIELDS}

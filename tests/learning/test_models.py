@@ -143,3 +143,8 @@ def test_affordance_loss_at_other_points():
     default = losses(model, enc, cloud=cloud, point=point, R_WG=R, primitive=prim, label=label, proposals=4,
                      terms=("affordance",))["affordance"]
     assert abs(float(default - got)) > 1e-6
+    # The batch's own points given explicitly: the same draws, the same loss as the default.
+    torch.manual_seed(5)
+    same = losses(model, enc, cloud=cloud, point=point, R_WG=R, primitive=prim, label=label, proposals=4,
+                  terms=("affordance",), affordance_at=(cloud, point, prim))["affordance"]
+    torch.testing.assert_close(same, default, rtol=0, atol=0)
