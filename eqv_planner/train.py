@@ -151,8 +151,10 @@ def train(*, config: TrainConfig, out: str | Path, resume: bool = False, progres
             diff = {k: (saved_cfg.get(k), v) for k, v in cfg_dict.items() if saved_cfg.get(k) != v}
             raise ValueError(f"--resume: {out} was trained with another configuration (train_config.json); "
                              f"differing fields (saved, given): {diff}")
-        model, _ = load_checkpoint(path=ckpt_path)
+        model, meta = load_checkpoint(path=ckpt_path)
         state = torch.load(state_path, weights_only=True)
+        # The weights the run began from, not whatever the path holds now (moved, or overwritten).
+        init_sha = meta.get("init_from_sha256", init_sha)
     else:
         if ckpt_path.exists():
             raise ValueError(f"{out} already holds a run; use --resume or another --out")

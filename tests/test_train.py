@@ -204,6 +204,24 @@ def test_warm_start_from_a_checkpoint(dataset, tmp_path):
               out=tmp_path / "e", progress=False)
 
 
+
+def test_a_resumed_warm_start_keeps_the_hash_of_its_start(dataset, tmp_path):
+    import hashlib
+
+    start = tmp_path / "start.pt"
+    train(config=TrainConfig(data=str(dataset), **{**TINY, "steps": [1, 0, 0, 0]}), out=tmp_path / "a", progress=False)
+    (tmp_path / "a/checkpoint.pt").rename(start)
+    want = hashlib.sha256(start.read_bytes()).hexdigest()
+    cfg = TrainConfig(data=str(dataset), init_from=str(start), checkpoint_every_s=0.0, **{**TINY, "steps": [3, 0, 0, 0]})
+    train(config=cfg, out=tmp_path / "b", progress=False)
+    # As if killed after step 1 (its checkpoint kept), and the start file moved away meanwhile.
+    torch.save({"step": 1, "stage": 0, "adaptive_done": 0, "optimizer": {}}, tmp_path / "b/train_state.pt")
+    start.rename(tmp_path / "moved.pt")
+    summary = train(config=cfg, out=tmp_path / "b", resume=True, progress=False)
+    _, meta = load_checkpoint(path=tmp_path / "b/checkpoint.pt")
+    assert summary.steps == 3 and meta["step"] == 3 and meta["init_from_sha256"] == want
+
+
 def test_evaluate_on_a_model_file():
     r = evaluate(checkpoint=str(ROOT / "models/eqvafford_pushpull_z/checkpoint.pt"), setting="so3",
                  split="train-cats", episodes=2, files=[str(ROOT / "models/examples/drawer_cabinet.urdf")],
