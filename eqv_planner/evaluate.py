@@ -4,7 +4,10 @@ Tasks (the paper's): push door, pull door, push drawer, pull drawer. An episode:
 split with a part of the task's kind, the setting's pose, a joint state where the task is
 possible (push: those parts opened to 30–90 % of their range; pull: Where2Act's rule),
 observe, affordance over all points (no labels), the top point, K proposals scored, the best
-executed; success by the one rule, on a part of the task's kind.
+executed; success by the one rule, on a part of the task's kind. Episodes are paired across
+settings: episode i differs between z and SO(3) only in the object's pose (camera and noise move
+with the object), so the two columns differ by what the model does with a rotated object, not by
+which 200 episodes were drawn (at 200 episodes unpaired cells scatter by ±3 points alone).
 """
 
 import json
@@ -31,6 +34,7 @@ from eqv_planner.train import f1_score
 TASKS = {"push door": ("pushing", "door"), "pull door": ("pulling", "door"),
          "push drawer": ("pushing", "drawer"), "pull drawer": ("pulling", "drawer")}
 KIND_CHAR = {"door": "d", "drawer": "r"}
+POSE_STREAM = 1  # the object pose's seed stream within an episode (settings are paired by it)
 
 
 def wilson(successes: int, n: int, z: float = 1.96) -> tuple[float, float]:
@@ -86,7 +90,10 @@ def task_success(*, policy: Policy, split: str, setting: str, task: str, episode
             for p in model.movable_parts:
                 if p.kind == kind:
                     q[p.joint_name] = p.lower + rng.uniform(0.3, 0.9) * (p.upper - p.lower)
-        state = ObjectState(X_WO=sample_object_pose(setting=setting, rng=rng), q=q)
+        # The pose has a stream of its own: episode i is then the same in every setting (shape, joint
+        # state, camera in the object frame, depth noise, proposal seed) but for where the object is.
+        pose_rng = np.random.default_rng([seed, list(TASKS).index(task), i, POSE_STREAM])
+        state = ObjectState(X_WO=sample_object_pose(setting=setting, rng=pose_rng), q=q)
         result = None
         for _ in range(OBSERVE_ATTEMPTS):
             result = observe(scene=scene, state=state, X_OC=sample_camera_pose(scene=scene, config=camera, rng=rng),

@@ -1,12 +1,12 @@
 #!/usr/bin/env bash
-# The on-policy leg of 2026-12-16 (models/README.md): after scripts/release.sh and
-# scripts/pull_leg.sh, the released EqvAfford checkpoint (runs/eqvafford_z) collects 1000
-# observations of its own choices (configs/collect_onpolicy_z.yaml), they are merged into its
-# training set, and it trains further on all of it (configs/train_eqvafford_pushpull_z_op.yaml,
-# into runs/eqvafford_z_op, both cores), then is evaluated into runs/eval_op (z and SO(3) at
-# once) with its report runs/eval_op/RESULTS.md. The baseline is not retrained here: the
-# released baseline's evaluations are copied in so the table has all its columns. About 1.5 h
-# on 2 cores; resumes after a kill (run it again).
+# The on-policy leg of 2026-12-16 (models/README.md), which made the shipped EqvAfford. Run by
+# scripts/release.sh after the first leg and scripts/pull_leg.sh: the first leg's EqvAfford
+# (runs/eqvafford_z) collects 1000 observations of its own choices
+# (configs/collect_onpolicy_z.yaml), they are merged into its training set, and it trains
+# further on all of it (configs/train_eqvafford_pushpull_z_op.yaml, into runs/eqvafford_z_op,
+# both cores), then is evaluated into runs/eval_op (z and SO(3) at once) with its report
+# runs/eval_op/RESULTS.md. The baseline is not retrained: the first leg's evaluations of it are
+# copied in, so the table has all its columns. About 1.5 h on 2 cores; resumes after a kill.
 #   scripts/onpolicy_leg.sh [EPISODES_PER_TASK]   (default 200)
 set -euo pipefail
 cd "$(dirname "$0")/.."

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# Reproduce the released checkpoints and table (models/). Long (about 2.5 h on 2 cores): run it
-# in the background; every stage resumes after a kill (run the script again).
+# Reproduce the released checkpoints and table (models/). Long (about 6 h on 2 cores: the first
+# leg 2.5 h, scripts/pull_leg.sh 2 h, scripts/onpolicy_leg.sh 1.5 h): run it in the background;
+# every stage resumes after a kill (run the script again).
 #   scripts/release.sh [EPISODES_PER_TASK]   (default 200)
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -16,18 +17,28 @@ for split in test_shapes test_cats; do
 done
 [[ -d data/pushpull_z_where2act ]] || cp -r data/pushpull_z data/pushpull_z_where2act
 
-# 2. Training (z setting only, as in the paper), then evaluation (z and SO(3), train-category
-#    test shapes and test categories), one pipeline per model, both at once.
+# 2. First leg: training (z setting only, as in the paper), then evaluation (z and SO(3),
+#    train-category test shapes and test categories), one pipeline per model, both at once.
+#    The released baseline is this leg's.
 pipeline() { leg "$1" "" && evaluate "$1" "" "$episodes" runs/eval; }
 mkdir -p runs/eval
 both release pipeline
-$bin report runs/eval/*.json --out models/RESULTS
-
-# 3. Ship: checkpoints with their config, curves, metrics and data summary.
-for model in eqvafford where2act; do
-  dest=models/${model}_pushpull_z
+$bin report runs/eval/*.json --out runs/eval/RESULTS
+ship() {  # ship MODEL RUN: checkpoint with its config, curves, metrics and data summary
+  local dest=models/$1_pushpull_z
   mkdir -p "$dest"
-  cp runs/${model}_z/{checkpoint.pt,train_config.json,metrics.jsonl,curves.png} "$dest/"
-  $bin dataset stats "$(data_of "$model")" > "$dest/data.txt"
-done
-mkdir -p models/eval && cp runs/eval/*.json models/eval/
+  cp "$2"/{checkpoint.pt,train_config.json,metrics.jsonl,curves.png} "$dest/"
+  $bin dataset stats "$(data_of "$1")" > "$dest/data.txt"
+}
+ship where2act runs/where2act_z  # now: the next legs add to its data
+
+# 3. EqvAfford goes on: more pulls with 3 more adaptive rounds (its data), then 1000
+#    observations of the first leg's own choices, on all of which it trains further from the
+#    first leg. The released EqvAfford is that on-policy leg's (runs/eqvafford_z_op).
+scripts/pull_leg.sh "$episodes"
+scripts/onpolicy_leg.sh "$episodes"
+
+# 4. Ship EqvAfford and the table.
+ship eqvafford runs/eqvafford_z_op
+mkdir -p models/eval && cp runs/eval_op/*.json models/eval/
+$bin report models/eval/*.json --out models/RESULTS

@@ -253,3 +253,39 @@ def test_invalid_trials_are_critic_negatives_only_when_asked(dataset, tmp_path, 
             assert n_neg > without  # the invalid trials joined the negatives
         else:
             without = n_neg
+
+
+def test_settings_are_paired_episode_by_episode():
+    """Episode i of z and of SO(3): the same draws but for the object pose, so the same cloud in
+    the object's frame (up to rendering round-off) and the same proposal seed."""
+    from eqv_planner.evaluate import task_success
+    from eqv_planner.policy import Policy
+
+    policy = Policy.from_checkpoint(ROOT / "models/eqvafford_pushpull_z/checkpoint.pt")
+
+    class Recorder:
+        def __init__(self):
+            self.seen = []
+
+        def decide(self, *, observation, seed, **kw):
+            self.seen.append((seed, observation.p_W.copy()))
+            return policy.decide(observation=observation, seed=seed, **kw)
+
+    rec = {s: Recorder() for s in ("z", "so3")}
+    for setting, r in rec.items():
+        task_success(policy=r, split="test_shapes", setting=setting, task="pull drawer", episodes=3, seed=0)
+
+    def radii(p):  # distances to the centroid: unchanged by a rigid motion
+        return np.sort(np.linalg.norm(p - p.mean(0), axis=1))
+
+    assert len(rec["z"].seen) == len(rec["so3"].seen) == 3
+    for (seed_z, p_z), (seed_r, p_r) in zip(rec["z"].seen, rec["so3"].seen):
+        assert seed_z == seed_r
+        assert abs(len(p_z) - len(p_r)) <= 0.01 * len(p_z)
+        n = min(len(p_z), len(p_r))
+        assert np.median(np.abs(radii(p_z)[:n] - radii(p_r)[:n])) < 1e-3
+        assert np.abs(p_z.mean(0) - p_r.mean(0)).max() > 1e-2  # ... and the object did move
+    # Different episodes are different clouds (the check above can fail).
+    a, b = rec["z"].seen[0][1], rec["z"].seen[1][1]
+    n = min(len(a), len(b))
+    assert np.median(np.abs(radii(a)[:n] - radii(b)[:n])) > 1e-2
