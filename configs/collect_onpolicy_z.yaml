@@ -1,5 +1,5 @@
-# On-policy data (eqv_planner/data/onpolicy.py): the released EqvAfford checkpoint (leg 1 of
-# scripts/release.sh, runs/eqvafford_z) picks every trial
+# On-policy data (eqv_planner/data/onpolicy.py): the first leg's EqvAfford checkpoint (the
+# release before the on-policy one; scripts/release.sh, runs/eqvafford_z) picks every trial
 # the way it acts when evaluated (top-affordance points over the whole cloud, its best-scored
 # proposal), on train shapes of train categories in the z setting; Drake labels them. Its
 # mistakes (carcass points, start poses in collision, misses) become the critic's negatives.

@@ -1,4 +1,4 @@
-# EqvAfford on push/pull, z setting (the released checkpoint's recipe; see models/README.md).
+# EqvAfford on push/pull, z setting (the first leg of the released checkpoint; see models/README.md).
 model: eqvafford
 data: data/pushpull_z
 primitives: [pushing, pulling]

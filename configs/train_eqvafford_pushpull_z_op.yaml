@@ -1,5 +1,5 @@
 # EqvAfford on push/pull, z setting, the on-policy leg (scripts/onpolicy_leg.sh;
-# models/README.md): goes on from the released checkpoint's run (runs/eqvafford_z) on its data,
+# models/README.md): the released checkpoint's last leg: goes on from the first leg's run (runs/eqvafford_z) on its data,
 # the "more pulls" data and configs/collect_onpolicy_z.yaml's trials, which that checkpoint
 # chose itself (merged in as a new run). No adaptive rounds: the on-policy run plays their part,
 # with the policy's own points and proposals instead of random orientations on the movable mask.

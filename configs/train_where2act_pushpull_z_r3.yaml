@@ -1,5 +1,5 @@
 # The Where2Act baseline on push/pull, z setting, the "more pulls" leg (an experiment of 2026-12-16, not
-# shipped; models/README.md): goes on from the released checkpoint's run (runs/where2act_z, by
+# shipped; models/README.md): goes on from the released baseline's run (runs/where2act_z, by
 # scripts/release.sh) on its data plus configs/collect_pull_z_extra.yaml's pulls, merged in as a
 # new run, with 3 more adaptive rounds of its own critic. Run by scripts/pull_leg.sh.
 model: where2act

@@ -5,9 +5,12 @@ split with a part of the task's kind, the setting's pose, a joint state where th
 possible (push: those parts opened to 30–90 % of their range; pull: Where2Act's rule),
 observe, affordance over all points (no labels), the top point, K proposals scored, the best
 executed; success by the one rule, on a part of the task's kind. Episodes are paired across
-settings: episode i differs between z and SO(3) only in the object's pose (camera and noise move
-with the object), so the two columns differ by what the model does with a rotated object, not by
-which 200 episodes were drawn (at 200 episodes unpaired cells scatter by ±3 points alone).
+settings: episode i has the same shape, joint state and camera pose in the object frame in z and
+in SO(3); only the object's pose in the world differs (its own seed stream). The rendered clouds
+then differ by round-off only, but the subsample of their points, and the draws after it (the
+proposal seed), follow the pixel count, which round-off can change by a pixel: paired, not
+identical. The columns differ by what the model does with a rotated object far more than by which
+episodes were drawn (unpaired, cells of 200 episodes scatter by ±3 points alone).
 """
 
 import json
@@ -34,7 +37,9 @@ from eqv_planner.train import f1_score
 TASKS = {"push door": ("pushing", "door"), "pull door": ("pulling", "door"),
          "push drawer": ("pushing", "drawer"), "pull drawer": ("pulling", "drawer")}
 KIND_CHAR = {"door": "d", "drawer": "r"}
-POSE_STREAM = 1  # the object pose's seed stream within an episode (settings are paired by it)
+# The object pose's seed stream within an episode (settings are paired by it). Not 0: numpy
+# seeds [s, t, i, 0] and [s, t, i] alike, which would be the main stream again.
+POSE_STREAM = 1
 
 
 def wilson(successes: int, n: int, z: float = 1.96) -> tuple[float, float]:
@@ -90,8 +95,8 @@ def task_success(*, policy: Policy, split: str, setting: str, task: str, episode
             for p in model.movable_parts:
                 if p.kind == kind:
                     q[p.joint_name] = p.lower + rng.uniform(0.3, 0.9) * (p.upper - p.lower)
-        # The pose has a stream of its own: episode i is then the same in every setting (shape, joint
-        # state, camera in the object frame, depth noise, proposal seed) but for where the object is.
+        # The pose has a stream of its own: episode i then has the same shape, joint state and
+        # camera (object frame) in every setting, and the object is elsewhere.
         pose_rng = np.random.default_rng([seed, list(TASKS).index(task), i, POSE_STREAM])
         state = ObjectState(X_WO=sample_object_pose(setting=setting, rng=pose_rng), q=q)
         result = None

@@ -27,6 +27,8 @@ leg() {  # leg MODEL SUFFIX: train configs/train_MODEL_pushpull_zSUFFIX.yaml int
   else
     $bin train "${args[@]}" || return 1
   fi
+  # What it was trained on, now: later legs add to the same dataset.
+  mkdir -p "$out" && $bin dataset stats "$(data_of "$1")" > "$out/data.txt" || return 1
   touch "$mark"
 }
 

@@ -27,16 +27,16 @@ $bin report runs/eval/*.json --out runs/eval/RESULTS
 ship() {  # ship MODEL RUN: checkpoint with its config, curves, metrics and data summary
   local dest=models/$1_pushpull_z
   mkdir -p "$dest"
-  cp "$2"/{checkpoint.pt,train_config.json,metrics.jsonl,curves.png} "$dest/"
-  $bin dataset stats "$(data_of "$1")" > "$dest/data.txt"
+  cp "$2"/{checkpoint.pt,train_config.json,metrics.jsonl,curves.png,data.txt} "$dest/"
 }
-ship where2act runs/where2act_z  # now: the next legs add to its data
+ship where2act runs/where2act_z
 
 # 3. EqvAfford goes on: more pulls with 3 more adaptive rounds (its data), then 1000
 #    observations of the first leg's own choices, on all of which it trains further from the
 #    first leg. The released EqvAfford is that on-policy leg's (runs/eqvafford_z_op).
-scripts/pull_leg.sh "$episodes"
-scripts/onpolicy_leg.sh "$episodes"
+# In the background and waited for: a kill of this script then stops them too.
+spawn logs/pull_leg.log scripts/pull_leg.sh "$episodes" && wait_spawned
+spawn logs/onpolicy_leg.log scripts/onpolicy_leg.sh "$episodes" && wait_spawned
 
 # 4. Ship EqvAfford and the table.
 ship eqvafford runs/eqvafford_z_op

@@ -25,12 +25,12 @@ def test_config_loads(path):
         assert isinstance(load_collect_config(path=str(path), overrides=overrides), CollectConfig)
 
 
-def test_the_onpolicy_leg_is_chosen_by_the_released_model():
+def test_the_onpolicy_leg_is_chosen_by_the_first_leg():
     collect = yaml_load_typed(schema=CollectConfig, filename=str(CONFIGS / "collect_onpolicy_z.yaml"))
     train = yaml_load_typed(schema=TrainConfig, filename=str(CONFIGS / "train_eqvafford_pushpull_z_op.yaml"))
     seeds = {load_collect_config(path=str(CONFIGS / f"collect_{n}.yaml")).seed for n in ("pushpull_z", "pull_z_extra")}
-    # scripts/release.sh trains the released model into runs/eqvafford_z; it picks the trials and
-    # the leg goes on from it.
+    # scripts/release.sh trains the first leg into runs/eqvafford_z; it picks the trials and the
+    # on-policy leg goes on from it.
     assert collect.policy == train.init_from == "runs/eqvafford_z/checkpoint.pt"
     assert collect.seed not in seeds and collect.primitives == train.primitives
 

@@ -281,7 +281,6 @@ def test_settings_are_paired_episode_by_episode():
     assert len(rec["z"].seen) == len(rec["so3"].seen) == 3
     for (seed_z, p_z), (seed_r, p_r) in zip(rec["z"].seen, rec["so3"].seen):
         assert seed_z == seed_r
-        assert abs(len(p_z) - len(p_r)) <= 0.01 * len(p_z)
         n = min(len(p_z), len(p_r))
         assert np.median(np.abs(radii(p_z)[:n] - radii(p_r)[:n])) < 1e-3
         assert np.abs(p_z.mean(0) - p_r.mean(0)).max() > 1e-2  # ... and the object did move
