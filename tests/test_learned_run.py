@@ -102,8 +102,8 @@ def test_learned_example_scenarios_run_through_the_cli(path, tmp_path):
 
 def test_the_readme_main_job_reaches_its_goal(tmp_path):
     """scenarios/learned/open_drawer_so3.yaml (the README's main command), with the shipped
-    checkpoint, opens the drawer by 15 cm (measured with the checkpoint of 2026-12-16: 7 steps; one
-    run took 8, see the 2026-12-16 note; 5 with the first checkpoint)."""
+    checkpoint, opens the drawer by 15 cm (measured with the on-policy release of 2026-12-16: 4
+    steps of the 8 allowed; 7 with the release before, once 8; 5 with the first checkpoint)."""
     from pathlib import Path
 
     path = Path(__file__).resolve().parent.parent / "scenarios/learned/open_drawer_so3.yaml"

@@ -1,9 +1,9 @@
 """Planning integration: seeded closed-loop goal scenarios with the shipped checkpoint.
 
-Stated fraction: the learned planner reaches the goal in at least 3 of these 8 scenarios
-(measured 3/8 with models/eqvafford_pushpull_z of 2026-12-14 and 3/8 — other cases — with the
-checkpoint of 2026-12-16; the runs are deterministic, so this is the measured figure, not a
-loosened bound). Raise it when a better checkpoint ships.
+Stated fraction: the learned planner reaches the goal in at least 4 of these 8 scenarios
+(measured 4/8 — cases 0, 1, 6, 7 — with models/eqvafford_pushpull_z of the on-policy release
+of 2026-12-16; the releases before reached 3/8; the runs are deterministic, so this is the
+measured figure, not a loosened bound). Raise it when a better checkpoint ships.
 """
 
 import textwrap
@@ -21,7 +21,7 @@ CASES = [
     ("storage_cabinet", 3, "{}", "open_door", "!Rpy {deg: [0, 0, 10]}"),
     ("storage_cabinet", 3, "{}", "open_door", "!Uniform {}"),
 ]
-REQUIRED = 3
+REQUIRED = 4
 
 
 def _run(tmp_path, i, family, seed, params, goal, rotation):
