@@ -114,6 +114,20 @@ def critic_f1(model, batches: list[dict]) -> float:
     return f1_score(np.concatenate(preds), np.concatenate(labels))
 
 
+@torch.no_grad()
+def feature_spread(model, batch: dict) -> float:
+    """Mean over channels of the std over points of the encoder's first per-point features: near
+    zero, every point looks alike to the heads (a collapsed encoder; the critic can then only
+    read the action, and the affordance map is flat)."""
+    model.eval()
+    f = model.encode(batch["points"]).per_point[0]
+    model.train()
+    return float(f.flatten(2).std(1).mean())
+
+
+COLLAPSED = 1e-4  # feature_spread below this is reported as a collapse
+
+
 def _plot(out: Path, rows: list[dict]) -> None:
     from eqv_planner.plots import training_curves
 
@@ -206,6 +220,7 @@ def train(*, config: TrainConfig, out: str | Path, resume: bool = False, progres
         _plot(out, rows)
 
     adaptive_done = int(state.get("adaptive_done", 0)) if state else 0
+    warned_collapse = False
     while stage_index < len(STAGES):
         stage = STAGES[stage_index]
         stage_end = sum(config.steps[: stage_index + 1])
@@ -238,6 +253,11 @@ def train(*, config: TrainConfig, out: str | Path, resume: bool = False, progres
         if step % config.val_every == 0 or step == stage_end:
             f1 = critic_f1(model, val_batches)
             row["val_f1"] = f1
+            row["feature_spread"] = spread = feature_spread(model, val_batches[0])
+            if spread < COLLAPSED and not warned_collapse:
+                warned_collapse = True
+                tqdm.write(f"step {step}: the encoder's per-point features have collapsed (spread over points "
+                           f"{spread:.1e}): every point looks alike to the heads")
         rows.append(row)
         with open(metrics_path, "a") as fh:
             fh.write(json.dumps(row) + "\n")

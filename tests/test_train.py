@@ -40,7 +40,7 @@ def test_staged_training_writes_metrics_curves_and_a_checkpoint(dataset, tmp_pat
     rows = [json.loads(l) for l in (tmp_path / "run/metrics.jsonl").read_text().splitlines()]
     assert [r["step"] for r in rows] == list(range(1, 10))
     assert [r["stage"] for r in rows] == ["critic"] * 4 + ["actor"] * 2 + ["affordance"] * 2 + ["joint"]
-    assert all("val_f1" in r for r in rows if r["step"] % 2 == 0)
+    assert all("val_f1" in r and r["feature_spread"] > 0 for r in rows if r["step"] % 2 == 0)
     assert (tmp_path / "run/curves.png").stat().st_size > 1000
     loaded, meta = load_checkpoint(path=tmp_path / "run/checkpoint.pt")
     assert loaded.kind == model and meta["step"] == 9 and meta["train_config"]["data"] == str(dataset)
