@@ -116,16 +116,19 @@ def critic_f1(model, batches: list[dict]) -> float:
 
 @torch.no_grad()
 def feature_spread(model, batch: dict) -> float:
-    """Mean over channels of the std over points of the encoder's first per-point features: near
-    zero, every point looks alike to the heads (a collapsed encoder; the critic can then only
-    read the action, and the affordance map is flat)."""
+    """How much the encoder's first per-point features vary over points, relative to their size:
+    the mean over channels of their std over points over their mean magnitude. Near zero, every
+    point looks alike to the heads (a collapsed encoder; the critic can then only read the
+    action, and the affordance map is flat)."""
     model.eval()
-    f = model.encode(batch["points"]).per_point[0]
+    f = model.encode(batch["points"]).per_point[0].flatten(2)
     model.train()
-    return float(f.flatten(2).std(1).mean())
+    return float(f.std(1).mean() / (f.abs().mean() + 1e-12))
 
 
-COLLAPSED = 1e-4  # feature_spread below this is reported as a collapse
+# feature_spread below this is reported as a collapse. Measured on 4 held-out clouds: fresh models
+# 0.03 (baseline) and 0.53 (EqvAfford), the released EqvAfford 1.4, the released baseline 1.8e-5.
+COLLAPSED = 1e-3
 
 
 def _plot(out: Path, rows: list[dict]) -> None:

@@ -23,8 +23,7 @@ class Where2ActConfig:
 
     @classmethod
     def from_dict(cls, d: dict) -> "Where2ActConfig":
-        # A config saved before last_activation existed was built with a ReLU there.
-        return cls(**{**d, "backbone": PointNet2Config(**{"last_activation": "relu", **d["backbone"]})})
+        return cls(**{**d, "backbone": PointNet2Config(**d["backbone"])})
 
 
 class Where2Act(AffordanceModel):

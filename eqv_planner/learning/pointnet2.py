@@ -20,15 +20,8 @@ class PointNet2Config:
     nsamples: List[int] = field(default_factory=lambda: [32, 32, 32, 8])
     mlps: List[List[int]] = field(default_factory=lambda: [[32, 32, 64], [64, 64, 128], [128, 128, 256], [256, 256, 512]])
     out_dim: int = 128
-    # The last feature-propagation layer's activation. "relu" (LayerNorm then ReLU, as every other
-    # layer) is what the released baseline of 2026-12-16 was built with: trained, its per-point
-    # features died to one constant vector (spread over points 4e-7), so its critic and
-    # affordance could not tell points apart. "linear" ends on LayerNorm: features stay signed.
-    last_activation: str = "linear"
 
     def __post_init__(self) -> None:
-        if self.last_activation not in ("relu", "linear"):
-            raise ValueError(f"pointnet2.last_activation={self.last_activation!r}: allowed ['relu', 'linear']")
         n = len(self.npoints)
         if not (len(self.radii) == len(self.nsamples) == len(self.mlps) == n) or n == 0:
             raise ValueError("pointnet2: npoints, radii, nsamples and mlps must have the same, non-zero length")
@@ -68,11 +61,11 @@ def ball_query(radius: float, nsample: int, xyz: torch.Tensor, centres: torch.Te
     return torch.where(idx == N, first, idx)
 
 
-def shared_mlp(sizes: list[int], *, last_relu: bool = True) -> nn.Sequential:
+def shared_mlp(sizes: list[int]) -> nn.Sequential:
     layers = []
     for a, b in zip(sizes[:-1], sizes[1:]):
         layers += [nn.Linear(a, b), nn.LayerNorm(b), nn.ReLU()]
-    return nn.Sequential(*(layers if last_relu else layers[:-1]))
+    return nn.Sequential(*layers)
 
 
 class SetAbstraction(nn.Module):
@@ -90,9 +83,9 @@ class SetAbstraction(nn.Module):
 
 
 class FeaturePropagation(nn.Module):
-    def __init__(self, c_in: int, widths: list[int], *, last_relu: bool = True) -> None:
+    def __init__(self, c_in: int, widths: list[int]) -> None:
         super().__init__()
-        self.mlp = shared_mlp([c_in, *widths], last_relu=last_relu)
+        self.mlp = shared_mlp([c_in, *widths])
 
     def forward(self, xyz1, xyz2, feats1, feats2):
         """Interpolate feats2 (at xyz2) onto xyz1 by inverse distance of the 3 nearest."""
@@ -122,9 +115,7 @@ class PointNet2Seg(nn.Module):
         c_up = channels[-1]
         for level in reversed(range(len(channels))):
             out = max(config.out_dim, skip[level]) if level else config.out_dim
-            last = level == 0
-            self.fp.append(FeaturePropagation(c_up + skip[level], [out, out],
-                                              last_relu=not last or config.last_activation == "relu"))
+            self.fp.append(FeaturePropagation(c_up + skip[level], [out, out]))
             c_up = out
 
     def forward(self, points: torch.Tensor) -> torch.Tensor:

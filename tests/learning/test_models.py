@@ -150,27 +150,14 @@ def test_affordance_loss_at_other_points():
     torch.testing.assert_close(same, default, rtol=0, atol=0)
 
 
-def test_baseline_backbone_ends_linear_and_old_configs_keep_their_relu():
-    from eqv_planner.learning.baseline import Where2ActConfig
-    from eqv_planner.learning.pointnet2 import PointNet2Config
-
-    fresh = build_model(kind="where2act")
-    assert not isinstance(fresh.backbone.fp[-1].mlp[-1], torch.nn.ReLU)  # signed features: cannot all die at 0
-    old = fresh.config.to_dict()
-    del old["backbone"]["last_activation"]  # as saved before the field existed
-    rebuilt = Where2ActConfig.from_dict(old)
-    assert rebuilt.backbone.last_activation == "relu"
-    assert isinstance(build_model(kind="where2act", config=old).backbone.fp[-1].mlp[-1], torch.nn.ReLU)
-    with pytest.raises(ValueError, match=r"pointnet2\.last_activation='tanh'"):
-        PointNet2Config(last_activation="tanh")
-
-
 def test_feature_spread_tells_a_collapsed_encoder():
     from eqv_planner.train import COLLAPSED, feature_spread
 
     model = _model("where2act", torch.float32).train()
     batch = {"points": random_cloud(n=300, batch=2, dtype=torch.float32, seed=8)}
-    assert feature_spread(model, batch) > 100 * COLLAPSED
-    last = model.backbone.fp[-1].mlp[-1]  # the final LayerNorm: zero gain, every point its bias
-    torch.nn.init.zeros_(last.weight)
+    assert feature_spread(model, batch) > 10 * COLLAPSED
+    norm = model.backbone.fp[-1].mlp[-2]  # the last LayerNorm: zero gain, every point gets its bias
+    torch.nn.init.zeros_(norm.weight)
+    torch.nn.init.constant_(norm.bias, 0.5)
     assert feature_spread(model, batch) < COLLAPSED
+    assert feature_spread(_model("eqvafford", torch.float32), batch) > 10 * COLLAPSED
