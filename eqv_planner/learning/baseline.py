@@ -23,7 +23,8 @@ class Where2ActConfig:
 
     @classmethod
     def from_dict(cls, d: dict) -> "Where2ActConfig":
-        return cls(**{**d, "backbone": PointNet2Config(**d["backbone"])})
+        # A config saved before point_input existed was built without it.
+        return cls(**{**d, "backbone": PointNet2Config(**{"point_input": "none", **d["backbone"]})})
 
 
 class Where2Act(AffordanceModel):

@@ -20,8 +20,15 @@ class PointNet2Config:
     nsamples: List[int] = field(default_factory=lambda: [32, 32, 32, 8])
     mlps: List[List[int]] = field(default_factory=lambda: [[32, 32, 64], [64, 64, 128], [128, 128, 256], [256, 256, 512]])
     out_dim: int = 128
+    # Per-point input of the finest feature-propagation step, as PointNet++ segmentation feeds
+    # its input points there: "xyz" (the centred coordinates) or "none" (only features
+    # interpolated from 512 centroids, so neighbours look nearly alike: the released baseline of
+    # 2026-12-16, whose per-point features collapsed to one vector in training).
+    point_input: str = "xyz"
 
     def __post_init__(self) -> None:
+        if self.point_input not in ("xyz", "none"):
+            raise ValueError(f"pointnet2.point_input={self.point_input!r}: allowed ['xyz', 'none']")
         n = len(self.npoints)
         if not (len(self.radii) == len(self.nsamples) == len(self.mlps) == n) or n == 0:
             raise ValueError("pointnet2: npoints, radii, nsamples and mlps must have the same, non-zero length")
@@ -111,7 +118,7 @@ class PointNet2Seg(nn.Module):
             c = widths[-1]
             channels.append(c)
         self.fp = nn.ModuleList()
-        skip = [0] + channels[:-1]  # feature widths at the finer level of each FP step
+        skip = [3 if config.point_input == "xyz" else 0] + channels[:-1]  # widths at each FP step's finer level
         c_up = channels[-1]
         for level in reversed(range(len(channels))):
             out = max(config.out_dim, skip[level]) if level else config.out_dim
@@ -126,5 +133,7 @@ class PointNet2Seg(nn.Module):
         feats = levels[-1][1]
         for step, level in enumerate(reversed(range(len(self.sa)))):
             fine_xyz, fine_feats = levels[level]
+            if level == 0 and self.config.point_input == "xyz":
+                fine_feats = xyz
             feats = self.fp[step](fine_xyz, levels[level + 1][0], fine_feats, feats)
         return feats

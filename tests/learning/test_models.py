@@ -161,3 +161,20 @@ def test_feature_spread_tells_a_collapsed_encoder():
     torch.nn.init.constant_(norm.bias, 0.5)
     assert feature_spread(model, batch) < COLLAPSED
     assert feature_spread(_model("eqvafford", torch.float32), batch) > 10 * COLLAPSED
+
+
+def test_baseline_feeds_points_to_its_finest_level_and_old_checkpoints_load_as_built():
+    from pathlib import Path
+
+    from eqv_planner.learning.checkpoint import load_checkpoint
+    from eqv_planner.learning.pointnet2 import PointNet2Config
+
+    fresh = build_model(kind="where2act")
+    assert fresh.config.backbone.point_input == "xyz"
+    assert fresh.backbone.fp[-1].mlp[0].in_features == 128 + 3  # interpolated features + the point's own xyz
+    # The released baseline was saved before the field existed: it loads as it was built.
+    shipped = Path(__file__).resolve().parents[2] / "models/where2act_pushpull_z/checkpoint.pt"
+    old, _ = load_checkpoint(path=shipped)
+    assert old.config.backbone.point_input == "none" and old.backbone.fp[-1].mlp[0].in_features == 128
+    with pytest.raises(ValueError, match=r"pointnet2\.point_input='normals'"):
+        PointNet2Config(point_input="normals")
