@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# Reproduce the released checkpoints and table (models/). Long (about 6 h on 2 cores: the first
-# leg 2.5 h, scripts/pull_leg.sh 2 h, scripts/onpolicy_leg.sh 1.5 h): run it in the background;
+# Reproduce the released checkpoints and table (models/). Long (about 6.5 h on 2 cores: the first
+# leg 2.5 h, scripts/pull_leg.sh 2 h, scripts/onpolicy_leg.sh 1.5 h, the baseline's retraining
+# and evaluation 0.5 h): run it in the background;
 # every stage resumes after a kill (run the script again).
 #   scripts/release.sh [EPISODES_PER_TASK]   (default 200)
 set -euo pipefail
@@ -19,7 +20,6 @@ done
 
 # 2. First leg: training (z setting only, as in the paper), then evaluation (z and SO(3),
 #    train-category test shapes and test categories), one pipeline per model, both at once.
-#    The released baseline is this leg's.
 pipeline() { leg "$1" "" && evaluate "$1" "" "$episodes" runs/eval; }
 mkdir -p runs/eval
 both release pipeline
@@ -29,7 +29,6 @@ ship() {  # ship MODEL RUN: checkpoint with its config, curves, metrics and data
   mkdir -p "$dest"
   cp "$2"/{checkpoint.pt,train_config.json,metrics.jsonl,curves.png,data.txt} "$dest/"
 }
-ship where2act runs/where2act_z
 
 # 3. EqvAfford goes on: more pulls with 3 more adaptive rounds (its data), then 1000
 #    observations of the first leg's own choices, on all of which it trains further from the
@@ -38,7 +37,19 @@ ship where2act runs/where2act_z
 spawn logs/pull_leg.log scripts/pull_leg.sh "$episodes" && wait_spawned
 spawn logs/onpolicy_leg.log scripts/onpolicy_leg.sh "$episodes" && wait_spawned
 
-# 4. Ship EqvAfford and the table.
+# 4. The baseline again, from scratch on its data as it is now, with the points' coordinates at
+#    its finest PointNet++ level (configs/train_where2act_pushpull_z_v2.yaml), evaluated into
+#    runs/eval_v2 (z and SO(3) at once).
+THREADS=2 leg where2act _v2
+mkdir -p runs/eval_v2
+for setting in z so3; do
+  spawn "logs/where2act_eval_v2_$setting.log" evaluate where2act _v2 "$episodes" runs/eval_v2 "$setting"
+done
+wait_spawned
+
+# 5. Ship both and the table.
 ship eqvafford runs/eqvafford_z_op
-mkdir -p models/eval && cp runs/eval_op/*.json models/eval/
+ship where2act runs/where2act_z_v2
+rm -f models/eval/*.json && mkdir -p models/eval
+cp runs/eval_op/eqvafford_*.json runs/eval_v2/where2act_*.json models/eval/
 $bin report models/eval/*.json --out models/RESULTS
