@@ -163,18 +163,26 @@ def test_feature_spread_tells_a_collapsed_encoder():
     assert feature_spread(_model("eqvafford", torch.float32), batch) > 10 * COLLAPSED
 
 
-def test_baseline_feeds_points_to_its_finest_level_and_old_checkpoints_load_as_built():
+def test_baseline_feeds_points_to_its_finest_level_and_old_checkpoints_load_as_built(tmp_path):
     from pathlib import Path
 
-    from eqv_planner.learning.checkpoint import load_checkpoint
+    from eqv_planner.learning.checkpoint import load_checkpoint, save_checkpoint
     from eqv_planner.learning.pointnet2 import PointNet2Config
 
     fresh = build_model(kind="where2act")
     assert fresh.config.backbone.point_input == "xyz"
     assert fresh.backbone.fp[-1].mlp[0].in_features == 128 + 3  # interpolated features + the point's own xyz
-    # The released baseline was saved before the field existed: it loads as it was built.
-    shipped = Path(__file__).resolve().parents[2] / "models/where2act_pushpull_z/checkpoint.pt"
-    old, _ = load_checkpoint(path=shipped)
+    # Checkpoints saved before the field existed (the baseline of the releases before 2026-12-16's
+    # last) load as they were built.
+    saved = tmp_path / "old.pt"
+    config = fresh.config.to_dict()
+    del config["backbone"]["point_input"]
+    legacy = build_model(kind="where2act", config=config)  # a config dict without the key
+    assert legacy.config.backbone.point_input == "none"
+    save_checkpoint(path=saved, model=legacy)
+    old, _ = load_checkpoint(path=saved)
     assert old.config.backbone.point_input == "none" and old.backbone.fp[-1].mlp[0].in_features == 128
+    shipped, _ = load_checkpoint(path=Path(__file__).resolve().parents[2] / "models/where2act_pushpull_z/checkpoint.pt")
+    assert shipped.config.backbone.point_input == "xyz"
     with pytest.raises(ValueError, match=r"pointnet2\.point_input='normals'"):
         PointNet2Config(point_input="normals")
