@@ -44,6 +44,12 @@ evaluate() {  # evaluate MODEL SUFFIX EPISODES EVAL_DIR [SETTINGS]: the cells of
   done
 }
 
+evaluate_settings() {  # evaluate_settings MODEL SUFFIX EPISODES EVAL_DIR: z and SO(3) at once, one core each
+  local setting
+  for setting in z so3; do spawn "logs/$1$2_eval_$setting.log" evaluate "$@" "$setting"; done
+  wait_spawned || { echo "evaluation failed: logs/$1$2_eval_*.log" >&2; return 1; }
+}
+
 both() {  # both NAME CMD...: CMD MODEL for both models at once, one core each (log: logs/MODEL_NAME.log)
   local name=$1 model; shift
   for model in eqvafford where2act; do spawn "logs/${model}_${name}.log" "$@" "$model"; done

@@ -19,10 +19,7 @@ collect data/onpolicy_z --config configs/collect_onpolicy_z.yaml
 $bin dataset merge data/onpolicy_z "$(data_of eqvafford)"
 THREADS=2 leg eqvafford _op
 mkdir -p runs/eval_op
-for setting in z so3; do
-  spawn "logs/eqvafford_eval_op_$setting.log" evaluate eqvafford _op "$episodes" runs/eval_op "$setting"
-done
-wait_spawned || { echo "evaluation failed: logs/eqvafford_eval_op_*.log" >&2; exit 1; }
+evaluate_settings eqvafford _op "$episodes" runs/eval_op
 baseline=(runs/eval/where2act_*.json)
 [[ -f ${baseline[0]} ]] || { echo "no runs/eval/where2act_*.json: run scripts/release.sh first" >&2; exit 2; }
 for f in "${baseline[@]}"; do [[ -e runs/eval_op/${f##*/} ]] || cp "$f" runs/eval_op/; done

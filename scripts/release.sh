@@ -42,10 +42,7 @@ spawn logs/onpolicy_leg.log scripts/onpolicy_leg.sh "$episodes" && wait_spawned
 #    runs/eval_v2 (z and SO(3) at once).
 THREADS=2 leg where2act _v2
 mkdir -p runs/eval_v2
-for setting in z so3; do
-  spawn "logs/where2act_eval_v2_$setting.log" evaluate where2act _v2 "$episodes" runs/eval_v2 "$setting"
-done
-wait_spawned
+evaluate_settings where2act _v2 "$episodes" runs/eval_v2
 
 # 5. Ship both and the table.
 ship eqvafford runs/eqvafford_z_op

@@ -7,20 +7,26 @@ from pathlib import Path
 LIB = Path(__file__).resolve().parent.parent / "scripts/lib.sh"
 
 
-def test_both_waits_for_both_and_fails_if_either_fails(tmp_path):
-    # A stand-in for eqv-planner: `train` fails for the baseline, takes a while for EqvAfford.
-    stub = tmp_path / "stub"
-    stub.write_text("#!/usr/bin/env bash\n"
-                    'if [[ "$*" == *where2act* ]]; then exit 3; fi\n'
-                    "sleep 1; echo trained > eqvafford.done\n")
-    stub.chmod(0o755)
-    script = f"""
+def _script(tmp_path, *, stub: str, run: str) -> str:
+    """A bash script on lib.sh whose eqv-planner is `stub` (a bash body), running `run` with
+    `job MODEL` = that model's leg."""
+    path = tmp_path / "stub"
+    path.write_text("#!/usr/bin/env bash\n" + stub)
+    path.chmod(0o755)
+    return f"""
     set -euo pipefail
     source {LIB}
-    bin={stub}
+    bin={path}
     job() {{ leg "$1" ""; }}
-    if both t job; then echo both-ok; else echo both-failed; fi
+    {run}
     """
+
+
+def test_both_waits_for_both_and_fails_if_either_fails(tmp_path):
+    # A stand-in for eqv-planner: `train` fails for the baseline, takes a while for EqvAfford.
+    script = _script(tmp_path, stub='if [[ "$*" == *where2act* ]]; then exit 3; fi\n'
+                                    "sleep 1; echo trained > eqvafford.done\n",
+                     run="if both t job; then echo both-ok; else echo both-failed; fi")
     r = subprocess.run(["bash", "-c", script], cwd=tmp_path, capture_output=True, text=True, timeout=60)
     assert r.returncode == 0, r.stderr
     assert r.stdout.strip() == "both-failed"
@@ -35,16 +41,7 @@ def test_killing_the_script_stops_its_jobs_children(tmp_path):
     import signal
     import time
 
-    stub = tmp_path / "stub"
-    stub.write_text('#!/usr/bin/env bash\necho $$ > "pid_$RANDOM"\nsleep 60\n')
-    stub.chmod(0o755)
-    script = f"""
-    set -euo pipefail
-    source {LIB}
-    bin={stub}
-    job() {{ leg "$1" ""; }}
-    both t job
-    """
+    script = _script(tmp_path, stub='echo $$ > "pid_$RANDOM"\nsleep 60\n', run="both t job")
     proc = subprocess.Popen(["bash", "-c", script], cwd=tmp_path, start_new_session=True)
     deadline = time.monotonic() + 30
     while len(list(tmp_path.glob("pid_*"))) < 2 and time.monotonic() < deadline:
