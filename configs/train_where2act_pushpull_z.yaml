@@ -11,4 +11,7 @@ val_every: 100
 invalid_as_negative: true
 adaptive_rounds: 2
 adaptive_observations: 40
+# Built as it was trained on 2026-12-16, before the points' own xyz joined the finest PointNet++
+# level (the default since): its adaptive rounds are part of the baseline's data.
+model_config: {backbone.point_input: none}
 seed: 0

@@ -15,7 +15,7 @@ import json
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import List
+from typing import Dict, List, Union
 
 import numpy as np
 import torch
@@ -65,6 +65,11 @@ class TrainConfig:
     # A checkpoint of the same model kind whose weights this run starts from (warm start: e.g. a
     # release trained further on more data); empty: fresh weights. Optimizer state starts fresh.
     init_from: str = ""
+    # Fields of the model's config that differ from its defaults, by dotted name as in a
+    # checkpoint's config (e.g. {backbone.point_input: none}), so a recipe keeps building the
+    # architecture it was made with when a default changes. Empty with init_from: a warm start
+    # keeps its own.
+    model_config: Dict[str, Union[bool, int, float, str]] = field(default_factory=dict)
     seed: int = 0
 
     def __post_init__(self) -> None:
@@ -79,8 +84,49 @@ class TrainConfig:
             raise ValueError(f"train.affordance_target={self.affordance_target!r}: allowed ['mean', 'topk']")
         if not (type(self.affordance_points) is int and self.affordance_points >= 0):
             raise ValueError(f"train.affordance_points={self.affordance_points!r}: must be an integer >= 0")
+        if not isinstance(self.model_config, dict):
+            raise ValueError(f"train.model_config={self.model_config!r}: must be a mapping of model config fields")
+        if self.model_config and self.init_from:
+            raise ValueError(f"train.model_config={self.model_config!r}: a warm start (train.init_from="
+                             f"{self.init_from!r}) keeps its checkpoint's architecture; leave model_config empty")
+        if self.model_config:
+            model_config_dict(self)  # unknown fields and bad values fail here, before anything runs
         if self.batch_size < 2 or self.proposals < 1:
             raise ValueError(f"train.batch_size={self.batch_size}, proposals={self.proposals}: must be >= 2 and >= 1")
+
+
+def _overlay(base: dict, key: str, value, full: str = "") -> dict:
+    """`base` with the field at dotted `key` set to `value`, of the type the field has."""
+    head, _, rest = key.partition(".")
+    full = full or key
+    where = f"train.model_config[{full!r}]"
+    if head not in base:
+        raise ValueError(f"{where}: no field {head!r}; allowed {sorted(base)}")
+    if rest:
+        if not isinstance(base[head], dict):
+            raise ValueError(f"{where}: {head!r} has no fields")
+        return {**base, head: _overlay(base[head], rest, value, full)}
+    old = base[head]
+    if isinstance(old, dict):
+        raise ValueError(f"{where}: {head!r} is a group of fields; allowed {sorted(f'{head}.{k}' for k in old)}")
+    kinds = {bool: (bool,), int: (int,), float: (int, float), str: (str,)}.get(type(old))
+    if kinds is None or not isinstance(value, kinds) or (isinstance(value, bool) and type(old) is not bool):
+        raise ValueError(f"{where}={value!r}: must be of type {type(old).__name__}, like its default {old!r}")
+    return {**base, head: type(old)(value)}
+
+
+def model_config_dict(config: TrainConfig) -> dict:
+    """The model's full config: its defaults with `config.model_config` laid over them."""
+    kind = config.model
+    default = build_model(kind=kind).config.to_dict()
+    merged = default
+    for key, value in config.model_config.items():
+        merged = _overlay(merged, key, value)
+    try:
+        build_model(kind=kind, config=merged)
+    except (TypeError, ValueError) as err:
+        raise ValueError(f"train.model_config={config.model_config!r}: does not build a {kind!r} model: {err}") from None
+    return merged
 
 
 def _is_val(entry) -> bool:
@@ -175,7 +221,7 @@ def train(*, config: TrainConfig, out: str | Path, resume: bool = False, progres
     else:
         if ckpt_path.exists():
             raise ValueError(f"{out} already holds a run; use --resume or another --out")
-        model, state = build_model(kind=config.model), None
+        model, state = build_model(kind=config.model, config=model_config_dict(config)), None
         if config.init_from:
             try:
                 model, _ = load_checkpoint(path=config.init_from)

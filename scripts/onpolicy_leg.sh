@@ -1,26 +1,38 @@
 #!/usr/bin/env bash
-# The on-policy leg of 2026-12-16 (models/README.md), which made the shipped EqvAfford. Run by
-# scripts/release.sh after the first leg and scripts/pull_leg.sh: the first leg's EqvAfford
-# (runs/eqvafford_z) collects 1000 observations of its own choices
-# (configs/collect_onpolicy_z.yaml), they are merged into its training set, and it trains
-# further on all of it (configs/train_eqvafford_pushpull_z_op.yaml, into runs/eqvafford_z_op,
-# both cores), then is evaluated into runs/eval_op (z and SO(3) at once) with its report
-# runs/eval_op/RESULTS.md. The baseline is not retrained: the first leg's evaluations of it are
-# copied in, so the table has all its columns. About 1.5 h on 2 cores; resumes after a kill.
-#   scripts/onpolicy_leg.sh [EPISODES_PER_TASK]   (default 200)
+# The on-policy legs of 2026-12-16 (models/README.md). Round 1 is run by scripts/release.sh
+# after the first leg and scripts/pull_leg.sh: the first leg's EqvAfford (runs/eqvafford_z)
+# collects 1000 observations of its own choices (configs/collect_onpolicy_z.yaml), they are
+# merged into its training set, and it trains further on all of it
+# (configs/train_eqvafford_pushpull_z_op.yaml, into runs/eqvafford_z_op, both cores), then is
+# evaluated into runs/eval_op (z and SO(3) at once) with its report runs/eval_op/RESULTS.md.
+# Round 2 does the same with round 1's model (configs/collect_onpolicy_z2.yaml,
+# configs/train_eqvafford_pushpull_z_op2.yaml, runs/eqvafford_z_op2, runs/eval_op2).
+# The baseline is not retrained: its latest evaluations are copied in, so the table has all
+# its columns. About 1.5 h per round on 2 cores; resumes after a kill.
+#   scripts/onpolicy_leg.sh [EPISODES_PER_TASK [ROUND]]   (defaults 200, 1)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 source scripts/lib.sh
 episodes=${1:-200}
+round=${2:-1}
 
-[[ -f runs/.trained_eqvafford ]] || { echo "run scripts/release.sh first (no runs/eqvafford_z)" >&2; exit 2; }
-[[ -f runs/.trained_eqvafford_r3 ]] || { echo "run scripts/pull_leg.sh first (its data is part of this leg's)" >&2; exit 2; }
-collect data/onpolicy_z --config configs/collect_onpolicy_z.yaml
-$bin dataset merge data/onpolicy_z "$(data_of eqvafford)"
-THREADS=2 leg eqvafford _op
-mkdir -p runs/eval_op
-evaluate_settings eqvafford _op "$episodes" runs/eval_op
-baseline=(runs/eval/where2act_*.json)
-[[ -f ${baseline[0]} ]] || { echo "no runs/eval/where2act_*.json: run scripts/release.sh first" >&2; exit 2; }
-for f in "${baseline[@]}"; do [[ -e runs/eval_op/${f##*/} ]] || cp "$f" runs/eval_op/; done
-$bin report runs/eval_op/*.json --out runs/eval_op/RESULTS
+case $round in
+  1) data=data/onpolicy_z; config=configs/collect_onpolicy_z.yaml; suffix=_op; needs=(eqvafford eqvafford_r3)
+     baseline_eval=runs/eval ;;
+  2) data=data/onpolicy_z2; config=configs/collect_onpolicy_z2.yaml; suffix=_op2; needs=(eqvafford_op)
+     baseline_eval=runs/eval_v2 ;;
+  *) echo "ROUND must be 1 or 2, got '$round'" >&2; exit 2 ;;
+esac
+for need in "${needs[@]}"; do
+  [[ -f runs/.trained_$need ]] || { echo "runs/${need/eqvafford/eqvafford_z} is not trained yet: run scripts/release.sh (and round $((round - 1)))" >&2; exit 2; }
+done
+collect "$data" --config "$config"
+$bin dataset merge "$data" "$(data_of eqvafford)"
+THREADS=2 leg eqvafford "$suffix"
+eval_dir=runs/eval$suffix
+mkdir -p "$eval_dir"
+evaluate_settings eqvafford "$suffix" "$episodes" "$eval_dir"
+baseline=("$baseline_eval"/where2act_*.json)
+[[ -f ${baseline[0]} ]] || { echo "no $baseline_eval/where2act_*.json: run scripts/release.sh first" >&2; exit 2; }
+for f in "${baseline[@]}"; do [[ -e $eval_dir/${f##*/} ]] || cp "$f" "$eval_dir/"; done
+$bin report "$eval_dir"/*.json --out "$eval_dir/RESULTS"

@@ -1,5 +1,6 @@
 """The shipped configs load with their schemas, and the two-leg release recipe hangs together."""
 
+import dataclasses
 from pathlib import Path
 
 import pytest
@@ -16,6 +17,7 @@ SHIPPED = CONFIGS.parent / "models" / "eqvafford_pushpull_z" / "checkpoint.pt"
 def test_config_loads(path):
     if path.name.startswith("train_"):
         config = yaml_load_typed(schema=TrainConfig, filename=str(path))
+        dataclasses.replace(config)  # YAML loading skips the checks; they run here
         assert config.data.startswith("data/") and config.steps[0] > 0
     else:
         # A policy checkpoint is made by an earlier step (runs/ is not in the repo): the shipped
@@ -25,14 +27,35 @@ def test_config_loads(path):
         assert isinstance(load_collect_config(path=str(path), overrides=overrides), CollectConfig)
 
 
-def test_the_onpolicy_leg_is_chosen_by_the_first_leg():
-    collect = yaml_load_typed(schema=CollectConfig, filename=str(CONFIGS / "collect_onpolicy_z.yaml"))
-    train = yaml_load_typed(schema=TrainConfig, filename=str(CONFIGS / "train_eqvafford_pushpull_z_op.yaml"))
-    seeds = {load_collect_config(path=str(CONFIGS / f"collect_{n}.yaml")).seed for n in ("pushpull_z", "pull_z_extra")}
-    # scripts/release.sh trains the first leg into runs/eqvafford_z; it picks the trials and the
-    # on-policy leg goes on from it.
-    assert collect.policy == train.init_from == "runs/eqvafford_z/checkpoint.pt"
+@pytest.mark.parametrize("round_, collect_name, train_name, chooser", [
+    (1, "onpolicy_z", "op", "runs/eqvafford_z/checkpoint.pt"),
+    (2, "onpolicy_z2", "op2", "runs/eqvafford_z_op/checkpoint.pt"),
+])
+def test_each_onpolicy_round_is_chosen_by_the_model_it_goes_on_from(round_, collect_name, train_name, chooser):
+    collect = yaml_load_typed(schema=CollectConfig, filename=str(CONFIGS / f"collect_{collect_name}.yaml"))
+    train = yaml_load_typed(schema=TrainConfig, filename=str(CONFIGS / f"train_eqvafford_pushpull_z_{train_name}.yaml"))
+    earlier = ["pushpull_z", "pull_z_extra"] + ["onpolicy_z"] * (round_ > 1)
+    seeds = {yaml_load_typed(schema=CollectConfig, filename=str(CONFIGS / f"collect_{n}.yaml")).seed for n in earlier}
+    # scripts/release.sh trains the first leg into runs/eqvafford_z and scripts/onpolicy_leg.sh
+    # round 1 into runs/eqvafford_z_op; each round's trials are picked by the model it goes on from.
+    assert collect.policy == train.init_from == chooser
     assert collect.seed not in seeds and collect.primitives == train.primitives
+    script = (CONFIGS.parent / "scripts" / "onpolicy_leg.sh").read_text()
+    assert f"config=configs/collect_{collect_name}.yaml; suffix=_{train_name};" in script
+
+
+def test_the_first_baseline_leg_builds_the_architecture_it_was_trained_with():
+    from eqv_planner.learning.checkpoint import load_checkpoint
+    from eqv_planner.train import model_config_dict
+
+    leg1 = yaml_load_typed(schema=TrainConfig, filename=str(CONFIGS / "train_where2act_pushpull_z.yaml"))
+    v2 = yaml_load_typed(schema=TrainConfig, filename=str(CONFIGS / "train_where2act_pushpull_z_v2.yaml"))
+    shipped, _ = load_checkpoint(path=CONFIGS.parent / "models" / "where2act_pushpull_z" / "checkpoint.pt")
+    # The shipped baseline is v2's; the first leg ran before point_input existed (built as "none")
+    # and is otherwise the same architecture.
+    assert model_config_dict(v2) == shipped.config.to_dict()
+    assert model_config_dict(leg1) == {**shipped.config.to_dict(),
+                                       "backbone": {**shipped.config.to_dict()["backbone"], "point_input": "none"}}
 
 
 @pytest.mark.parametrize("model", ["eqvafford", "where2act"])

@@ -288,3 +288,25 @@ def test_settings_are_paired_episode_by_episode():
     a, b = rec["z"].seen[0][1], rec["z"].seen[1][1]
     n = min(len(a), len(b))
     assert np.median(np.abs(radii(a)[:n] - radii(b)[:n])) > 1e-2
+
+
+def test_model_config_sets_the_architecture_and_names_bad_fields(dataset, tmp_path):
+    none = {**TINY, "steps": [1, 0, 0, 0]}
+    cfg = TrainConfig(model="where2act", data=str(dataset), model_config={"backbone.point_input": "none", "hidden": 64},
+                      **none)
+    train(config=cfg, out=tmp_path / "a", progress=False)
+    model, _ = load_checkpoint(path=tmp_path / "a/checkpoint.pt")
+    assert model.config.backbone.point_input == "none" and model.config.hidden == 64
+    assert model.config.backbone.out_dim == 128  # the rest keeps its defaults
+    train(config=dataclasses.replace(cfg, model_config={}), out=tmp_path / "b", progress=False)
+    assert load_checkpoint(path=tmp_path / "b/checkpoint.pt")[0].config.backbone.point_input == "xyz"
+    bad = [({"backbone.nope": 1}, r"\['backbone.nope'\]: no field 'nope'; allowed \['mlps'"),
+           ({"hidden": "wide"}, r"\['hidden'\]='wide': must be of type int, like its default 128"),
+           ({"hidden": True}, r"\['hidden'\]=True: must be of type int"),
+           ({"backbone": 3}, r"'backbone' is a group of fields; allowed \['backbone.mlps'"),
+           ({"backbone.point_input": "rgb"}, r"does not build a 'where2act' model: pointnet2.point_input='rgb'")]
+    for model_config, message in bad:
+        with pytest.raises(ValueError, match=message):
+            dataclasses.replace(cfg, model_config=model_config)
+    with pytest.raises(ValueError, match="a warm start .* keeps its checkpoint's architecture"):
+        dataclasses.replace(cfg, init_from=str(tmp_path / "a/checkpoint.pt"))
