@@ -122,7 +122,7 @@ def _cmd_evaluate(args) -> int:
     from eqv_planner.evaluate import evaluate
 
     r = evaluate(checkpoint=args.checkpoint, setting=args.setting, split=args.split, episodes=args.episodes,
-                 seed=args.seed, data=args.data, out=args.out, files=args.files)
+                 seed=args.seed, data=args.data, out=args.out, files=args.files, oracle_points=args.oracle_points)
     for task, s in r.success.items():
         f1 = r.f1.get(task, {}).get("f1")
         if not s["episodes"]:
@@ -241,6 +241,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--files", nargs="+", help="evaluate on these URDF/SDFormat/MJCF files instead of the split")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--out", help="write the result JSON here")
+    p.add_argument("--oracle-points", action="store_true",
+                   help="diagnostic, not the protocol: take the top point among the ground-truth points of the "
+                        "task's part kind, to tell the affordance map's cost from the proposals' (not tabulated)")
     p.set_defaults(func=_cmd_evaluate)
 
     p = sub.add_parser("report", help="the paper's Tables 1-2 layout from evaluation JSONs (markdown, JSON, PNG)")

@@ -26,7 +26,7 @@ from eqv_planner.data.collect import OBSERVE_ATTEMPTS
 from eqv_planner.data.dataset import Dataset
 from eqv_planner.jsonio import write_json_atomic
 from eqv_planner.objects import ObjectSpec, build_object, sample_initial_q
-from eqv_planner.observation import CameraConfig, observe, sample_camera_pose
+from eqv_planner.observation import PART_KINDS, CameraConfig, observe, sample_camera_pose
 from eqv_planner.policy import Policy
 from eqv_planner.primitives import PRIMITIVES
 from eqv_planner.rollout import execute
@@ -64,11 +64,17 @@ class EvalResult:
     f1: dict = field(default_factory=dict)  # task -> {"f1", "interactions"}
     affordance: dict = field(default_factory=dict)  # primitive -> affordance_map_stats' figures
     wall_time: float = 0.0
+    oracle_points: bool = False  # a diagnostic run (task_success), not the protocol
 
 
 def task_success(*, policy: Policy, split: str, setting: str, task: str, episodes: int, seed: int,
-                 proposals: int = 100, progress: bool = False, files: list[str] | None = None) -> dict:
-    """files: evaluate on these model files (bring your own objects) instead of the split."""
+                 proposals: int = 100, progress: bool = False, files: list[str] | None = None,
+                 oracle_points: bool = False) -> dict:
+    """files: evaluate on these model files (bring your own objects) instead of the split.
+    oracle_points: a diagnostic, never the protocol: the top point is taken among the observed
+    points of the task's part kind (ground-truth labels), so the success rate tells the affordance
+    map's cost apart from the proposals' and the critic's. Episodes where no such point is seen
+    use all points."""
     primitive, kind = TASKS[task]
     pool = ([ObjectSpec(family="file", seed=0, params={"path": str(Path(f).resolve())}) for f in files]
             if files else load_split().specs(split))
@@ -108,8 +114,12 @@ def task_success(*, policy: Policy, split: str, setting: str, task: str, episode
         if not result.ok:
             count(f"observation_{result.status}")
             continue  # counted as a failure: the policy had nothing to act on
+        candidates = None
+        if oracle_points:
+            candidates = result.observation.part_kind == PART_KINDS.index(kind)
+            candidates = candidates if candidates.any() else None
         best = policy.decide(observation=result.observation, primitive=primitive, proposals=proposals,
-                             seed=int(rng.integers(1 << 31)))[0]
+                             seed=int(rng.integers(1 << 31)), candidates=candidates)[0]
         outcome = execute(scene=scene, action=best.action, state=state)
         ok = outcome.success and outcome.target_kind == kind
         successes += int(ok)
@@ -183,7 +193,8 @@ def affordance_map_stats(*, policy: Policy, data: str | Path, primitives=None, m
 
 
 def evaluate(*, checkpoint: str, setting: str, split: str, episodes: int, seed: int = 0, data: str | None = None,
-             out: str | None = None, progress: bool = True, files: list[str] | None = None) -> EvalResult:
+             out: str | None = None, progress: bool = True, files: list[str] | None = None,
+             oracle_points: bool = False) -> EvalResult:
     if setting not in SETTINGS:
         raise ValueError(f"--setting={setting!r}: allowed {list(SETTINGS)}")
     split_name = {"train-cats": "test_shapes", "test-cats": "test_cats"}.get(split, split)
@@ -194,10 +205,11 @@ def evaluate(*, checkpoint: str, setting: str, split: str, episodes: int, seed: 
     t0 = time.perf_counter()
     policy = Policy.from_checkpoint(checkpoint)
     result = EvalResult(checkpoint=str(checkpoint), model=policy.model.kind, setting=setting, split=split,
-                        episodes=episodes, seed=seed)
+                        episodes=episodes, seed=seed, oracle_points=oracle_points)
     for task in TASKS:
         result.success[task] = task_success(policy=policy, split=split_name, setting=setting, task=task,
-                                            episodes=episodes, seed=seed, progress=progress, files=files)
+                                            episodes=episodes, seed=seed, progress=progress, files=files,
+                                            oracle_points=oracle_points)
     if data:
         result.f1 = critic_f1_per_task(policy=policy, data=data, seed=seed)
         result.affordance = affordance_map_stats(policy=policy, data=data)

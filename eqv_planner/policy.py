@@ -39,19 +39,30 @@ class Policy:
         return cls(model)
 
     def decide(self, *, observation: Observation, primitive: str, top_points: int = 1, proposals: int = 100,
-               seed: int = 0) -> list[RankedAction]:
-        """Ranked actions (best first) at the top_points highest-affordance points."""
+               seed: int = 0, candidates: np.ndarray | None = None) -> list[RankedAction]:
+        """Ranked actions (best first) at the top_points highest-affordance points (among
+        `candidates`, an (N,) bool mask, when given)."""
         return self.decide_with_affordance(observation=observation, primitive=primitive, top_points=top_points,
-                                           proposals=proposals, seed=seed).ranked
+                                           proposals=proposals, seed=seed, candidates=candidates).ranked
 
     @torch.no_grad()
     def decide_with_affordance(self, *, observation: Observation, primitive: str, top_points: int = 1,
-                               proposals: int = 100, seed: int = 0) -> Decision:
+                               proposals: int = 100, seed: int = 0, candidates: np.ndarray | None = None) -> Decision:
         """`decide`, with the affordance map it ranked the points by (for views and diagnostics)."""
         check_primitive(primitive)
+        n = len(observation.p_W)
+        if candidates is not None:
+            candidates = np.asarray(candidates)
+            if candidates.shape != (n,) or candidates.dtype != bool or not candidates.any():
+                raise ValueError(f"candidates: shape {candidates.shape}, dtype {candidates.dtype}, "
+                                 f"{int(candidates.sum()) if candidates.dtype == bool else '?'} true; "
+                                 f"expected an ({n},) bool mask with at least one true")
         enc = self.encode(observation)
         aff = self.affordance(enc, primitive)
-        top = np.argsort(-aff, kind="stable")[:top_points]
+        order = np.argsort(-aff, kind="stable")
+        if candidates is not None:
+            order = order[candidates[order]]
+        top = order[:top_points]
         R, s = self.score_proposals(enc, point_index=top, primitive=[primitive] * len(top), proposals=proposals,
                                     seed=seed)
         ranked = [(float(s[i, j]), int(k), R[i, j]) for i, k in enumerate(top) for j in range(proposals)]

@@ -55,6 +55,9 @@ def report(*, results: list[str], out: str) -> list[Path]:
     cells: dict = {}
     for path in results:
         r = json.loads(Path(path).read_text())
+        if r.get("oracle_points"):
+            raise ValueError(f"report: {path} is an oracle-points diagnostic (evaluate --oracle-points, ground-truth "
+                             "points); the table holds the protocol's results only")
         split = "test_cats" if r["split"] in ("test-cats", "test_cats") else "train_cats"
         cells[(r["model"], r["setting"], split)] = r
     if not cells:

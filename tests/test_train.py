@@ -310,3 +310,55 @@ def test_model_config_sets_the_architecture_and_names_bad_fields(dataset, tmp_pa
             dataclasses.replace(cfg, model_config=model_config)
     with pytest.raises(ValueError, match="a warm start .* keeps its checkpoint's architecture"):
         dataclasses.replace(cfg, init_from=str(tmp_path / "a/checkpoint.pt"))
+
+
+SHIPPED = ROOT / "models" / "eqvafford_pushpull_z" / "checkpoint.pt"
+
+
+def test_candidates_restrict_the_top_points_and_bad_masks_name_the_field(dataset):
+    from eqv_planner.data.dataset import Dataset
+    from eqv_planner.policy import Policy
+
+    policy = Policy.from_checkpoint(SHIPPED)
+    ds = Dataset(dataset)
+    obs = next(o for o in (ds.load(e).observation for e in ds.entries) if 0 < o.movable.sum() < len(o.movable))
+    aff = policy.decide_with_affordance(observation=obs, primitive="pulling", proposals=2).affordance
+    for mask in (obs.movable, ~obs.movable):
+        ranked = policy.decide(observation=obs, primitive="pulling", top_points=3, proposals=2, candidates=mask)
+        chosen = {r.point_index for r in ranked}
+        best3 = set(np.flatnonzero(mask)[np.argsort(-aff[mask], kind="stable")[:3]])
+        assert chosen == best3 and all(mask[k] for k in chosen)
+    for bad in (obs.movable[:-1], obs.movable.astype(int), np.zeros(len(obs.movable), bool)):
+        with pytest.raises(ValueError, match="candidates: .*expected an \\(%d,\\) bool mask" % len(obs.movable)):
+            policy.decide(observation=obs, primitive="pulling", candidates=bad)
+
+
+def test_oracle_points_act_on_the_tasks_part_kind_and_stay_out_of_the_table(tmp_path):
+    from eqv_planner.evaluate import task_success
+    from eqv_planner.observation import PART_KINDS
+    from eqv_planner.policy import Policy
+
+    class Recording(Policy):
+        calls = []
+
+        def decide(self, *, observation, candidates=None, **kw):
+            ranked = super().decide(observation=observation, candidates=candidates, **kw)
+            self.calls.append((observation.part_kind, candidates, ranked[0].point_index))
+            return ranked
+
+    policy = Recording.from_checkpoint(SHIPPED)
+    task_success(policy=policy, split="test_shapes", setting="so3", task="pull drawer", episodes=3, seed=0,
+                 proposals=4, oracle_points=True)
+    assert len(policy.calls) == 3
+    for part_kind, candidates, k in policy.calls:
+        drawer = part_kind == PART_KINDS.index("drawer")
+        if drawer.any():
+            assert np.array_equal(candidates, drawer) and drawer[k]
+        else:  # no drawer in view: all points, as the protocol
+            assert candidates is None
+    assert any(c is not None for _, c, _ in policy.calls)
+    r = evaluate(checkpoint=str(SHIPPED), setting="z", split="train-cats", episodes=1, oracle_points=True,
+                 out=str(tmp_path / "oracle.json"), progress=False)
+    assert r.oracle_points and json.loads((tmp_path / "oracle.json").read_text())["oracle_points"] is True
+    with pytest.raises(ValueError, match="oracle.json is an oracle-points diagnostic"):
+        report(results=[str(tmp_path / "oracle.json")], out=str(tmp_path / "RESULTS"))
