@@ -123,13 +123,17 @@ def _cmd_evaluate(args) -> int:
 
     r = evaluate(checkpoint=args.checkpoint, setting=args.setting, split=args.split, episodes=args.episodes,
                  seed=args.seed, data=args.data, out=args.out, files=args.files, oracle_points=args.oracle_points)
+    if r.oracle_points:
+        print("oracle-points diagnostic: top points among the ground-truth points of each task's part kind "
+              "(not the protocol; episodes with none in view used all points)")
     for task, s in r.success.items():
         f1 = r.f1.get(task, {}).get("f1")
         if not s["episodes"]:
             print(f"{task:<12} no object with such a part")
             continue
         print(f"{task:<12} success {100 * s['rate']:5.1f} % ({s['successes']}/{s['episodes']}, 95 % CI "
-              f"{100 * s['ci95'][0]:.1f}-{100 * s['ci95'][1]:.1f})" + (f"  F1 {f1:.3f}" if f1 is not None else ""))
+              f"{100 * s['ci95'][0]:.1f}-{100 * s['ci95'][1]:.1f})" + (f"  F1 {f1:.3f}" if f1 is not None else "")
+              + (f"  ({s['oracle_fallback']} without such a point in view)" if "oracle_fallback" in s else ""))
     for primitive, a in r.affordance.items():
         if a["clouds"]:
             print(f"{primitive:<12} affordance movable {a['mean_movable']:.3f} / fixed {a['mean_fixed']:.3f}; top point "

@@ -84,6 +84,7 @@ def task_success(*, policy: Policy, split: str, setting: str, task: str, episode
     camera = CameraConfig()
     scenes: dict = {}
     successes, outcomes = 0, {}  # outcomes: why episodes end as they do (diagnostics)
+    fallback = 0  # oracle_points episodes with no point of the task's part kind in view
 
     def count(reason: str) -> None:
         outcomes[reason] = outcomes.get(reason, 0) + 1
@@ -117,6 +118,7 @@ def task_success(*, policy: Policy, split: str, setting: str, task: str, episode
         candidates = None
         if oracle_points:
             candidates = result.observation.part_kind == PART_KINDS.index(kind)
+            fallback += int(not candidates.any())
             candidates = candidates if candidates.any() else None
         best = policy.decide(observation=result.observation, primitive=primitive, proposals=proposals,
                              seed=int(rng.integers(1 << 31)), candidates=candidates)[0]
@@ -127,7 +129,7 @@ def task_success(*, policy: Policy, split: str, setting: str, task: str, episode
                                    ("moved_wrong_kind" if outcome.success else "no_motion")))
     low, high = wilson(successes, episodes)
     return {"successes": successes, "episodes": episodes, "rate": successes / max(episodes, 1), "ci95": [low, high],
-            "outcomes": dict(sorted(outcomes.items()))}
+            "outcomes": dict(sorted(outcomes.items())), **({"oracle_fallback": fallback} if oracle_points else {})}
 
 
 @torch.no_grad()

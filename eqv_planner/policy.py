@@ -1,4 +1,5 @@
-"""Observation -> ranked actions, from a trained model (no ground-truth labels used)."""
+"""Observation -> ranked actions, from a trained model (no ground-truth labels used, unless a
+diagnostic passes them in as `candidates`)."""
 
 from dataclasses import dataclass
 
@@ -28,7 +29,8 @@ class Decision:
 
 
 class Policy:
-    """affordance over all points -> top-m points -> K proposals each -> scores, one batched pass."""
+    """affordance over all points (or the `candidates`) -> top-m points -> K proposals each -> scores,
+    one batched pass."""
 
     def __init__(self, model) -> None:
         self.model = model.eval()

@@ -86,19 +86,29 @@ class TrainConfig:
             raise ValueError(f"train.affordance_points={self.affordance_points!r}: must be an integer >= 0")
         if not isinstance(self.model_config, dict):
             raise ValueError(f"train.model_config={self.model_config!r}: must be a mapping of model config fields")
-        if self.model_config and self.init_from:
-            raise ValueError(f"train.model_config={self.model_config!r}: a warm start (train.init_from="
-                             f"{self.init_from!r}) keeps its checkpoint's architecture; leave model_config empty")
         if self.model_config:
+            if self.init_from:
+                raise ValueError(f"train.model_config={self.model_config!r}: a warm start (train.init_from="
+                                 f"{self.init_from!r}) keeps its checkpoint's architecture; leave model_config empty")
             model_config_dict(self)  # unknown fields and bad values fail here, before anything runs
         if self.batch_size < 2 or self.proposals < 1:
             raise ValueError(f"train.batch_size={self.batch_size}, proposals={self.proposals}: must be >= 2 and >= 1")
 
 
-def _overlay(base: dict, key: str, value, full: str = "") -> dict:
+def _settable(base: dict, prefix: str = "") -> list[str]:
+    """The dotted names of the single-value fields under `base` (lists cannot be set one by one)."""
+    out = []
+    for k, v in base.items():
+        if isinstance(v, dict):
+            out += _settable(v, f"{prefix}{k}.")
+        elif not isinstance(v, list):
+            out.append(prefix + k)
+    return sorted(out)
+
+
+def _overlay(base: dict, key: str, value, full: str) -> dict:
     """`base` with the field at dotted `key` set to `value`, of the type the field has."""
     head, _, rest = key.partition(".")
-    full = full or key
     where = f"train.model_config[{full!r}]"
     if head not in base:
         raise ValueError(f"{where}: no field {head!r}; allowed {sorted(base)}")
@@ -108,24 +118,34 @@ def _overlay(base: dict, key: str, value, full: str = "") -> dict:
         return {**base, head: _overlay(base[head], rest, value, full)}
     old = base[head]
     if isinstance(old, dict):
-        raise ValueError(f"{where}: {head!r} is a group of fields; allowed {sorted(f'{head}.{k}' for k in old)}")
-    kinds = {bool: (bool,), int: (int,), float: (int, float), str: (str,)}.get(type(old))
-    if kinds is None or not isinstance(value, kinds) or (isinstance(value, bool) and type(old) is not bool):
-        raise ValueError(f"{where}={value!r}: must be of type {type(old).__name__}, like its default {old!r}")
+        raise ValueError(f"{where}: {head!r} is a group of fields; settable: {_settable(old, full + '.')}")
+    if isinstance(old, list):
+        parent = full[: -len(head)]
+        raise ValueError(f"{where}: {head!r} is a list, which model_config cannot set; settable: {_settable(base, parent)}")
+    kinds = {bool: (bool,), int: (int,), float: (int, float), str: (str,)}[type(old)]
+    if not isinstance(value, kinds) or (isinstance(value, bool) and type(old) is not bool):
+        raise ValueError(f"{where}={value!r}: must be of type {type(old).__name__}, like its default {old!r} "
+                         "(YAML reads yes/no/on/off as booleans: quote strings)")
     return {**base, head: type(old)(value)}
 
 
 def model_config_dict(config: TrainConfig) -> dict:
-    """The model's full config: its defaults with `config.model_config` laid over them."""
+    """The model's full config: its defaults with `config.model_config` laid over them. Leaves
+    torch's random state as it was (a seeded training builds its model after this)."""
+    from eqv_planner.learning.checkpoint import MODELS
+
     kind = config.model
-    default = build_model(kind=kind).config.to_dict()
-    merged = default
+    merged = MODELS[kind][1]().to_dict()
     for key, value in config.model_config.items():
-        merged = _overlay(merged, key, value)
+        if not isinstance(key, str):
+            raise ValueError(f"train.model_config: key {key!r} is not a dotted field name; settable: {_settable(merged)}")
+        merged = _overlay(merged, key, value, key)
     try:
-        build_model(kind=kind, config=merged)
-    except (TypeError, ValueError) as err:
-        raise ValueError(f"train.model_config={config.model_config!r}: does not build a {kind!r} model: {err}") from None
+        with torch.random.fork_rng(devices=[]):
+            build_model(kind=kind, config=merged)
+    except Exception as err:  # noqa: BLE001 - a model's own checks raise ValueError; bad sizes raise from torch
+        raise ValueError(f"train.model_config={config.model_config!r}: does not build a {kind!r} model: "
+                         f"{type(err).__name__}: {err}") from None
     return merged
 
 
@@ -208,20 +228,25 @@ def train(*, config: TrainConfig, out: str | Path, resume: bool = False, progres
     if resume:
         if not (state_path.is_file() and ckpt_path.is_file()):
             raise ValueError(f"--resume: {out} has no train_state.pt/checkpoint.pt to resume from")
-        # Fields added since the run started take their defaults (which it ran with).
-        saved_cfg = {**dataclasses.asdict(TrainConfig()), **json.loads((out / "train_config.json").read_text())}
+        # Fields added since the run started take their defaults (which it ran with); a run from
+        # before model_config is judged by the architecture its checkpoint holds (below).
+        saved_cfg = {**dataclasses.asdict(TrainConfig()), "model_config": cfg_dict["model_config"],
+                     **json.loads((out / "train_config.json").read_text())}
         if saved_cfg != cfg_dict:
             diff = {k: (saved_cfg.get(k), v) for k, v in cfg_dict.items() if saved_cfg.get(k) != v}
             raise ValueError(f"--resume: {out} was trained with another configuration (train_config.json); "
                              f"differing fields (saved, given): {diff}")
         model, meta = load_checkpoint(path=ckpt_path)
+        if config.model_config and model.config.to_dict() != model_config_dict(config):
+            raise ValueError(f"--resume: {out} holds a {model.kind!r} model built as {model.config.to_dict()}; "
+                             f"train.model_config={config.model_config!r} builds {model_config_dict(config)}")
         state = torch.load(state_path, weights_only=True)
         # The weights the run began from, not whatever the path holds now (moved, or overwritten).
         init_sha = meta.get("init_from_sha256", init_sha)
     else:
         if ckpt_path.exists():
             raise ValueError(f"{out} already holds a run; use --resume or another --out")
-        model, state = build_model(kind=config.model, config=model_config_dict(config)), None
+        model, state = build_model(kind=config.model, config=model_config_dict(config) if config.model_config else None), None
         if config.init_from:
             try:
                 model, _ = load_checkpoint(path=config.init_from)

@@ -303,13 +303,46 @@ def test_model_config_sets_the_architecture_and_names_bad_fields(dataset, tmp_pa
     bad = [({"backbone.nope": 1}, r"\['backbone.nope'\]: no field 'nope'; allowed \['mlps'"),
            ({"hidden": "wide"}, r"\['hidden'\]='wide': must be of type int, like its default 128"),
            ({"hidden": True}, r"\['hidden'\]=True: must be of type int"),
-           ({"backbone": 3}, r"'backbone' is a group of fields; allowed \['backbone.mlps'"),
-           ({"backbone.point_input": "rgb"}, r"does not build a 'where2act' model: pointnet2.point_input='rgb'")]
+           ({"backbone": 3}, r"'backbone' is a group of fields; settable: \['backbone.out_dim', 'backbone.point_input'\]"),
+           ({"backbone.npoints": 3}, r"'npoints' is a list, which model_config cannot set; settable: \['backbone.out_dim'"),
+           ({7: 1}, r"key 7 is not a dotted field name"),
+           ({"hidden": -5}, r"does not build a 'where2act' model: RuntimeError"),
+           ({"backbone.point_input": "rgb"}, r"does not build a 'where2act' model: ValueError: pointnet2.point_input='rgb'")]
     for model_config, message in bad:
         with pytest.raises(ValueError, match=message):
             dataclasses.replace(cfg, model_config=model_config)
     with pytest.raises(ValueError, match="a warm start .* keeps its checkpoint's architecture"):
         dataclasses.replace(cfg, init_from=str(tmp_path / "a/checkpoint.pt"))
+
+
+def test_model_config_leaves_the_seeded_weights_as_without_it(dataset, tmp_path):
+    from eqv_planner.learning.checkpoint import build_model
+
+    # A recipe that sets the defaults' own values must start from the very weights the default
+    # recipe does: checking model_config must not draw from torch's random stream.
+    none = {**TINY, "steps": [0, 0, 0, 0]}
+    plain = TrainConfig(model="where2act", data=str(dataset), **none)
+    pinned = TrainConfig(model="where2act", data=str(dataset), model_config={"backbone.point_input": "xyz"}, **none)
+    train(config=plain, out=tmp_path / "plain", progress=False)
+    train(config=pinned, out=tmp_path / "pinned", progress=False)
+    torch.manual_seed(plain.seed)
+    fresh = build_model(kind="where2act").state_dict()
+    for run in ("plain", "pinned"):
+        sd = load_checkpoint(path=tmp_path / run / "checkpoint.pt")[0].state_dict()
+        assert all(torch.equal(sd[k], fresh[k]) for k in fresh), run
+
+
+def test_a_run_from_before_model_config_resumes_by_its_architecture(dataset, tmp_path):
+    none = {**TINY, "steps": [1, 0, 0, 0]}
+    cfg = TrainConfig(model="where2act", data=str(dataset), model_config={"backbone.point_input": "none"}, **none)
+    train(config=cfg, out=tmp_path / "run", progress=False)
+    saved = json.loads((tmp_path / "run/train_config.json").read_text())
+    del saved["model_config"]  # as written before the field existed
+    (tmp_path / "run/train_config.json").write_text(json.dumps(saved))
+    assert train(config=cfg, out=tmp_path / "run", resume=True, progress=False).steps == 1
+    with pytest.raises(ValueError, match="--resume: .* built as .*model_config=.*'hidden': 64"):
+        train(config=dataclasses.replace(cfg, model_config={"backbone.point_input": "none", "hidden": 64}),
+              out=tmp_path / "run", resume=True, progress=False)
 
 
 SHIPPED = ROOT / "models" / "eqvafford_pushpull_z" / "checkpoint.pt"
@@ -333,7 +366,7 @@ def test_candidates_restrict_the_top_points_and_bad_masks_name_the_field(dataset
             policy.decide(observation=obs, primitive="pulling", candidates=bad)
 
 
-def test_oracle_points_act_on_the_tasks_part_kind_and_stay_out_of_the_table(tmp_path):
+def test_oracle_points_act_on_the_tasks_part_kind_and_stay_out_of_the_table(tmp_path, monkeypatch, capsys):
     from eqv_planner.evaluate import task_success
     from eqv_planner.observation import PART_KINDS
     from eqv_planner.policy import Policy
@@ -347,9 +380,10 @@ def test_oracle_points_act_on_the_tasks_part_kind_and_stay_out_of_the_table(tmp_
             return ranked
 
     policy = Recording.from_checkpoint(SHIPPED)
-    task_success(policy=policy, split="test_shapes", setting="so3", task="pull drawer", episodes=3, seed=0,
-                 proposals=4, oracle_points=True)
+    result = task_success(policy=policy, split="test_shapes", setting="so3", task="pull drawer", episodes=3, seed=0,
+                          proposals=4, oracle_points=True)
     assert len(policy.calls) == 3
+    assert result["oracle_fallback"] == sum(c is None for _, c, _ in policy.calls)
     for part_kind, candidates, k in policy.calls:
         drawer = part_kind == PART_KINDS.index("drawer")
         if drawer.any():
@@ -357,8 +391,18 @@ def test_oracle_points_act_on_the_tasks_part_kind_and_stay_out_of_the_table(tmp_
         else:  # no drawer in view: all points, as the protocol
             assert candidates is None
     assert any(c is not None for _, c, _ in policy.calls)
-    r = evaluate(checkpoint=str(SHIPPED), setting="z", split="train-cats", episodes=1, oracle_points=True,
-                 out=str(tmp_path / "oracle.json"), progress=False)
-    assert r.oracle_points and json.loads((tmp_path / "oracle.json").read_text())["oracle_points"] is True
+    # Through the CLI: the flag reaches every task's episodes and is recorded.
+    import eqv_planner.evaluate as evaluate_module
+    from eqv_planner.cli import main
+
+    seen = []
+    real = evaluate_module.task_success
+    monkeypatch.setattr(evaluate_module, "task_success",
+                        lambda **kw: seen.append(kw["oracle_points"]) or real(**{**kw, "proposals": 4}))
+    assert main(["evaluate", "--checkpoint", str(SHIPPED), "--setting", "z", "--episodes", "1", "--oracle-points",
+                 "--out", str(tmp_path / "oracle.json")]) == 0
+    assert seen == [True] * 4 and "oracle-points diagnostic" in capsys.readouterr().out
+    saved = json.loads((tmp_path / "oracle.json").read_text())
+    assert saved["oracle_points"] is True and all("oracle_fallback" in s for s in saved["success"].values())
     with pytest.raises(ValueError, match="oracle.json is an oracle-points diagnostic"):
         report(results=[str(tmp_path / "oracle.json")], out=str(tmp_path / "RESULTS"))
