@@ -62,3 +62,60 @@ def test_killing_the_script_stops_its_jobs_children(tmp_path):
         time.sleep(0.05)
     assert not [p for p in pids if running(p)], "trainings left running"
     assert not (tmp_path / "runs/.trained_eqvafford").exists()
+
+
+def _leg_tree(tmp_path, markers=(), evals=()):
+    """A repo-shaped folder with the real scripts/onpolicy_leg.sh and lib.sh and a stand-in
+    eqv-planner that logs its arguments."""
+    root = tmp_path / "repo"
+    (root / "scripts").mkdir(parents=True)
+    for name in ("onpolicy_leg.sh", "lib.sh"):
+        (root / "scripts" / name).write_text((LIB.parent / name).read_text())
+    (root / "scripts/onpolicy_leg.sh").chmod(0o755)
+    stub = root / ".venv/bin/eqv-planner"
+    stub.parent.mkdir(parents=True)
+    stub.write_text('#!/usr/bin/env bash\necho "$*" >> calls.log\n')
+    stub.chmod(0o755)
+    (root / "runs").mkdir()
+    for m in markers:
+        (root / "runs" / f".trained_{m}").touch()
+    for e in evals:
+        (root / e).parent.mkdir(parents=True, exist_ok=True)
+        (root / e).write_text("{}")
+    return root
+
+
+def _run_leg(root, *args):
+    return subprocess.run(["scripts/onpolicy_leg.sh", *args], cwd=root, capture_output=True, text=True, timeout=60)
+
+
+def test_onpolicy_round_2_chains_on_round_1_and_the_retrained_baseline(tmp_path):
+    root = _leg_tree(tmp_path, markers=["eqvafford_op", "where2act_v2"],
+                     evals=["runs/eval_v2/where2act_z_train-cats.json", "runs/eval/where2act_z_old.json"])
+    r = _run_leg(root, "7", "2")
+    assert r.returncode == 0, r.stderr
+    calls = (root / "calls.log").read_text().splitlines()
+    assert calls[0] == "collect --out data/onpolicy_z2 --config configs/collect_onpolicy_z2.yaml --workers 2"
+    assert calls[1] == "dataset merge data/onpolicy_z2 data/pushpull_z"
+    assert calls[2].startswith("train --config configs/train_eqvafford_pushpull_z_op2.yaml --data data/pushpull_z "
+                               "--out runs/eqvafford_z_op2 --threads 2")
+    evals = [c for c in calls if c.startswith("evaluate")]
+    assert len(evals) == 4 and all("--checkpoint runs/eqvafford_z_op2/checkpoint.pt" in c and "--episodes 7" in c
+                                   and "--out runs/eval_op2/eqvafford_" in c for c in evals)
+    assert calls[-1].startswith("report runs/eval_op2/") and calls[-1].endswith("--out runs/eval_op2/RESULTS")
+    # The retrained baseline's evaluations, not the first leg's, complete the table.
+    assert sorted(p.name for p in (root / "runs/eval_op2").glob("where2act_*")) == ["where2act_z_train-cats.json"]
+
+
+def test_onpolicy_rounds_refuse_a_bad_round_and_missing_legs_before_collecting(tmp_path):
+    root = _leg_tree(tmp_path, markers=["eqvafford_op"])
+    r = _run_leg(root, "7", "3")
+    assert r.returncode == 2 and "ROUND must be 1 or 2, got '3'" in r.stderr
+    r = _run_leg(root, "7", "2")
+    assert r.returncode == 2 and "round 2 needs runs/where2act_z_v2" in r.stderr
+    (root / "runs/.trained_where2act_v2").touch()
+    r = _run_leg(root, "7", "2")
+    assert r.returncode == 2 and "round 2 needs runs/eval_v2/where2act_*.json" in r.stderr
+    r = _run_leg(root, "7")
+    assert r.returncode == 2 and "round 1 needs runs/eqvafford_z" in r.stderr
+    assert not (root / "calls.log").exists()  # nothing collected or trained
