@@ -5,7 +5,7 @@
 # merged into its training set, and it trains further on all of it
 # (configs/train_eqvafford_pushpull_z_op.yaml, into runs/eqvafford_z_op, both cores), then is
 # evaluated into runs/eval_op (z and SO(3) at once) with its report runs/eval_op/RESULTS.md.
-# Round 2, run by scripts/release.sh after the retrained baseline, does the same with round 1's
+# Round 2 (tried, not shipped; run it by hand after scripts/release.sh) does the same with round 1's
 # model (configs/collect_onpolicy_z2.yaml, configs/train_eqvafford_pushpull_z_op2.yaml,
 # runs/eqvafford_z_op2, runs/eval_op2). The baseline is not retrained here: the evaluations of
 # the baseline of its time are copied in (round 1: the first leg's, runs/eval; round 2: the
