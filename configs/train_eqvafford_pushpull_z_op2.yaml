@@ -9,8 +9,9 @@ primitives: [pushing, pulling]
 steps: [1200, 600, 600, 0]
 # 128 interactions per cloud, not 32: encoding the 8 clouds is most of a step (measured: the
 # same ~2 s a step at 256 and at 1024). At 256, round 1's 1200 critic steps drew about 77k real
-# negatives (8 clouds x ~8) from ~165k, each about half a time, and its critic still scored its own fixed-part negatives 0.58 (push) / 0.67 (pull),
-# against 0.73 / 0.81 for positives, on its own training units.
+# negatives (8 clouds x ~8) from ~165k, each about half a time, and its critic still scored its
+# own fixed-part negatives 0.58 (push) / 0.67 (pull), against 0.73 / 0.81 for positives, on its
+# own training units.
 batch_size: 1024
 clouds_per_batch: 8
 n_points: 1024

@@ -24,7 +24,7 @@ from tqdm import tqdm
 from eqv_planner.data.dataset import Dataset
 from eqv_planner.data.loader import BalancedLoader, InteractionBatch
 from eqv_planner.jsonio import write_bytes_atomic
-from eqv_planner.learning.checkpoint import build_model, load_checkpoint, save_checkpoint
+from eqv_planner.learning.checkpoint import MODELS, build_model, load_checkpoint, save_checkpoint
 from eqv_planner.learning.common import losses
 from eqv_planner.primitives import PRIMITIVES
 
@@ -132,8 +132,6 @@ def _overlay(base: dict, key: str, value, full: str) -> dict:
 def model_config_dict(config: TrainConfig) -> dict:
     """The model's full config: its defaults with `config.model_config` laid over them. Leaves
     torch's random state as it was (a seeded training builds its model after this)."""
-    from eqv_planner.learning.checkpoint import MODELS
-
     kind = config.model
     merged = MODELS[kind][1]().to_dict()
     for key, value in config.model_config.items():
@@ -225,6 +223,7 @@ def train(*, config: TrainConfig, out: str | Path, resume: bool = False, progres
     init_sha = hashlib.sha256(Path(config.init_from).read_bytes()).hexdigest() \
         if config.init_from and Path(config.init_from).is_file() else ""
     cfg_dict = dataclasses.asdict(config)
+    architecture = model_config_dict(config) if config.model_config else None  # None: the model's defaults
     if resume:
         if not (state_path.is_file() and ckpt_path.is_file()):
             raise ValueError(f"--resume: {out} has no train_state.pt/checkpoint.pt to resume from")
@@ -237,16 +236,16 @@ def train(*, config: TrainConfig, out: str | Path, resume: bool = False, progres
             raise ValueError(f"--resume: {out} was trained with another configuration (train_config.json); "
                              f"differing fields (saved, given): {diff}")
         model, meta = load_checkpoint(path=ckpt_path)
-        if config.model_config and model.config.to_dict() != model_config_dict(config):
+        if architecture is not None and model.config.to_dict() != architecture:
             raise ValueError(f"--resume: {out} holds a {model.kind!r} model built as {model.config.to_dict()}; "
-                             f"train.model_config={config.model_config!r} builds {model_config_dict(config)}")
+                             f"train.model_config={config.model_config!r} builds {architecture}")
         state = torch.load(state_path, weights_only=True)
         # The weights the run began from, not whatever the path holds now (moved, or overwritten).
         init_sha = meta.get("init_from_sha256", init_sha)
     else:
         if ckpt_path.exists():
             raise ValueError(f"{out} already holds a run; use --resume or another --out")
-        model, state = build_model(kind=config.model, config=model_config_dict(config) if config.model_config else None), None
+        model, state = build_model(kind=config.model, config=architecture), None
         if config.init_from:
             try:
                 model, _ = load_checkpoint(path=config.init_from)
