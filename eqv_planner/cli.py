@@ -241,7 +241,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--setting", default="z", help="z | so3")
     p.add_argument("--split", default="train-cats", help="train-cats (test shapes) | test-cats")
     p.add_argument("--episodes", type=int, default=200, help="episodes per task")
-    p.add_argument("--data", help="held-out dataset for the critic's F1")
+    p.add_argument("--data", help="held-out dataset for the critic's F1 and the map statistics (collected in "
+                   "either setting: each cloud is moved to a pose drawn for --setting)")
     p.add_argument("--files", nargs="+", help="evaluate on these URDF/SDFormat/MJCF files instead of the split")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--out", help="write the result JSON here")

@@ -32,7 +32,6 @@ from eqv_planner.primitives import PRIMITIVES
 from eqv_planner.rollout import execute
 from eqv_planner.scene import ObjectState, Scene
 from eqv_planner.split import SETTINGS, load_split, sample_object_pose
-from eqv_planner.train import f1_score
 
 TASKS = {"push door": ("pushing", "door"), "pull door": ("pulling", "door"),
          "push drawer": ("pushing", "drawer"), "pull drawer": ("pulling", "drawer")}
@@ -132,18 +131,48 @@ def task_success(*, policy: Policy, split: str, setting: str, task: str, episode
             "outcomes": dict(sorted(outcomes.items())), **({"oracle_fallback": fallback} if oracle_points else {})}
 
 
-@torch.no_grad()
-def critic_f1_per_task(*, policy: Policy, data: str | Path, max_units: int = 400, seed: int = 0) -> dict:
-    """F1 (threshold 0.5) per task on a dataset's valid interactions, balanced per task by
-    subsampling the larger class."""
+HELD_OUT_STREAM = 2  # the seed stream of a held-out unit's object pose (see POSE_STREAM)
+
+
+def held_out_units(*, data: str | Path, setting: str, seed: int = 0, max_units: int | None = None):
+    """A held-out dataset's units as the model meets them in `setting`: each unit's object, and
+    its camera with it, is moved to a pose drawn for the setting, seeded by the unit's place in
+    the dataset, so z and SO(3) score the same trials (paired, like task_success's episodes);
+    labels stand, as the physics is gravity-free. One set serves both settings, collected in either.
+    Yields (entry, observation, interactions with R_WG (K, 3, 3) and p_W (K, 3) moved along)."""
+    if setting not in SETTINGS:
+        raise ValueError(f"setting={setting!r}: allowed {list(SETTINGS)}")
     ds = Dataset(data)
-    model = policy.model
-    rng = np.random.default_rng(seed)
-    scores = {t: ([], []) for t in TASKS}
-    for entry in ds.entries[:max_units]:
+    for i, entry in enumerate(ds.entries[:max_units]):
         unit = ds.load(entry)
-        inter = unit.interactions
-        enc = model.encode(torch.as_tensor(unit.observation.p_W[None], dtype=torch.float32))
+        X_WO = sample_object_pose(setting=setting, rng=np.random.default_rng([seed, i, HELD_OUT_STREAM]))
+        observation = unit.observation.reposed(X_WO=X_WO.GetAsMatrix4())
+        X_new_old = observation.X_WO @ np.linalg.inv(unit.observation.X_WO)
+        R, p = X_new_old[:3, :3], X_new_old[:3, 3]
+        inter = dict(unit.interactions)
+        inter["R_WG"] = np.einsum("ij,kjl->kil", R, inter["R_WG"])
+        inter["p_W"] = inter["p_W"] @ R.T + p
+        yield entry, observation, inter
+
+
+def balanced_f1(tp, positives, fp, negatives):
+    """F1 at a 1:1 class balance: the negatives' false positives weighted by positives/negatives
+    (the expectation of subsampling the negatives, without its noise). Works on arrays."""
+    fp_balanced = fp * positives / np.maximum(negatives, 1)
+    return 2 * tp / np.maximum(2 * tp + (positives - tp) + fp_balanced, 1e-12)
+
+
+@torch.no_grad()
+def critic_f1_per_task(*, policy: Policy, data: str | Path, setting: str = "z", max_units: int | None = None,
+                       seed: int = 0, resamples: int = 1000, progress: bool = False) -> dict:
+    """F1 (threshold 0.5) per task on a held-out dataset's valid trials (held_out_units), with a
+    95 % interval from resampling units (a cloud's trials are not independent of each other).
+    Per task: {"f1", "ci95", "positives", "negatives", "units"}; f1 None without both classes."""
+    model = policy.model
+    counts = {t: [] for t in TASKS}  # per unit with trials of the task: [tp, positives, fp, negatives]
+    units = held_out_units(data=data, setting=setting, seed=seed, max_units=max_units)
+    for entry, observation, inter in tqdm(units, disable=not progress, desc="critic F1", unit="cloud"):
+        enc = model.encode(torch.as_tensor(observation.p_W[None], dtype=torch.float32))
         for task, (primitive, kind) in TASKS.items():
             sel = np.flatnonzero(inter["valid"] & (inter["primitive"] == PRIMITIVES.index(primitive))
                                  & np.array([c == KIND_CHAR[kind] for c in entry.kinds]))
@@ -152,33 +181,36 @@ def critic_f1_per_task(*, policy: Policy, data: str | Path, max_units: int = 400
             n = sel.size
             s = model.score(enc, torch.zeros(n, dtype=torch.long), torch.as_tensor(inter["point_index"][sel]),
                             torch.as_tensor(inter["R_WG"][sel], dtype=torch.float32),
-                            torch.full((n,), PRIMITIVES.index(primitive), dtype=torch.long)).numpy()
-            scores[task][0].extend(s.tolist())
-            scores[task][1].extend(inter["success"][sel].tolist())
+                            torch.full((n,), PRIMITIVES.index(primitive), dtype=torch.long)).numpy() > 0.5
+            y = inter["success"][sel].astype(bool)
+            counts[task].append([np.sum(s & y), np.sum(y), np.sum(s & ~y), np.sum(~y)])
+    rng = np.random.default_rng(seed)
     out = {}
-    for task, (s, y) in scores.items():
-        s, y = np.array(s), np.array(y, dtype=bool)
-        pos, neg = np.flatnonzero(y), np.flatnonzero(~y)
-        n = min(pos.size, neg.size)
-        if n == 0:
-            out[task] = {"f1": None, "interactions": 0}
+    for task, rows in counts.items():
+        c = np.array(rows, dtype=float).reshape(-1, 4)
+        tp, pos, fp, neg = c.sum(0)
+        if pos == 0 or neg == 0:
+            out[task] = {"f1": None, "ci95": None, "positives": int(pos), "negatives": int(neg), "units": len(c)}
             continue
-        keep = np.concatenate([rng.choice(pos, n, replace=False), rng.choice(neg, n, replace=False)])
-        out[task] = {"f1": f1_score(s[keep] > 0.5, y[keep]), "interactions": int(2 * n)}
+        boot = c[rng.integers(len(c), size=(resamples, len(c)))].sum(1)  # (resamples, 4)
+        boot = boot[(boot[:, 1] > 0) & (boot[:, 3] > 0)]  # F1 is undefined on a resample without both classes
+        f1s = balanced_f1(*boot.T)
+        out[task] = {"f1": float(balanced_f1(tp, pos, fp, neg)),
+                     "ci95": [float(np.quantile(f1s, 0.025)), float(np.quantile(f1s, 0.975))],
+                     "positives": int(pos), "negatives": int(neg), "units": len(c)}
     return out
 
 
 @torch.no_grad()
-def affordance_map_stats(*, policy: Policy, data: str | Path, primitives=None, max_units: int = 200) -> dict:
-    """Does the affordance map point at what moves? Per primitive, over a dataset's clouds (labels
-    read only here): mean affordance on movable and on fixed points, and how often the top
-    point (the one the policy acts at) is movable, against the share of movable points (what a
-    map blind to parts would score)."""
+def affordance_map_stats(*, policy: Policy, data: str | Path, setting: str = "z", primitives=None,
+                         max_units: int | None = 200, seed: int = 0) -> dict:
+    """Does the affordance map point at what moves? Per primitive, over a held-out dataset's
+    clouds in `setting` (held_out_units; labels read only here): mean affordance on movable and on
+    fixed points, and how often the top point (the one the policy acts at) is movable, against the
+    share of movable points (what a map blind to parts would score)."""
     primitives = primitives or sorted({p for p, _ in TASKS.values()})
-    ds = Dataset(data)
     sums = {p: np.zeros(5) for p in primitives}  # movable mean, fixed mean, top on movable, movable share, clouds
-    for entry in ds.entries[:max_units]:
-        obs = ds.load(entry).observation
+    for _, obs, _ in held_out_units(data=data, setting=setting, seed=seed, max_units=max_units):
         movable = np.asarray(obs.movable, dtype=bool)
         if not movable.any() or movable.all():
             continue
@@ -213,8 +245,8 @@ def evaluate(*, checkpoint: str, setting: str, split: str, episodes: int, seed: 
                                             episodes=episodes, seed=seed, progress=progress, files=files,
                                             oracle_points=oracle_points)
     if data:
-        result.f1 = critic_f1_per_task(policy=policy, data=data, seed=seed)
-        result.affordance = affordance_map_stats(policy=policy, data=data)
+        result.f1 = critic_f1_per_task(policy=policy, data=data, setting=setting, seed=seed, progress=progress)
+        result.affordance = affordance_map_stats(policy=policy, data=data, setting=setting, seed=seed)
     result.wall_time = time.perf_counter() - t0
     if out:
         write_json_atomic(out, asdict(result))

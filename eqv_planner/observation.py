@@ -99,6 +99,21 @@ class Observation:
         out["meta_json"] = np.array(json.dumps(self.meta, sort_keys=True))
         return out
 
+    def reposed(self, *, X_WO: np.ndarray) -> "Observation":
+        """The same view with the object, and the camera with it, at X_WO (4, 4).
+
+        Every world-frame field moves by X_WO · X_WO_old⁻¹; labels and meta are unchanged. The
+        camera pose is drawn in the object frame and the physics is gravity-free, so this is the
+        view (and the trials' labels) that the object at X_WO would give (up to render round-off)."""
+        X_WO = np.asarray(X_WO, dtype=float)
+        if X_WO.shape != (4, 4) or not np.allclose(X_WO[3], [0, 0, 0, 1]):
+            raise ValueError(f"X_WO has shape {X_WO.shape}; expected a (4, 4) homogeneous transform")
+        X_new_old = X_WO @ np.linalg.inv(self.X_WO)
+        R, p = X_new_old[:3, :3], X_new_old[:3, 3]
+        return Observation(p_W=self.p_W @ R.T + p, n_W=self.n_W @ R.T, part_id=self.part_id, joint_id=self.joint_id,
+                           part_kind=self.part_kind, pixel_vu=self.pixel_vu, X_WC=X_new_old @ self.X_WC, X_WO=X_WO,
+                           meta=self.meta)
+
     @classmethod
     def from_arrays(cls, arrays) -> "Observation":
         missing = [k for k in (*_ARRAY_FIELDS, "meta_json") if k not in arrays]

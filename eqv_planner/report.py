@@ -33,6 +33,22 @@ def _outcome_lines(cells: dict) -> list[str]:
     return lines
 
 
+def _f1_count_lines(cells: dict) -> list[str]:
+    """The held-out positives / negatives behind each task's F1, per split; every cell should
+    have scored the same set (a mismatch is said, not hidden)."""
+    lines = []
+    for split, name in (("train_cats", "train-category test shapes"), ("test_cats", "test categories")):
+        counts = {task: {(f["positives"], f["negatives"]) for (_, _, sp), r in cells.items() if sp == split
+                         for t, f in r.get("f1", {}).items() if t == task and "positives" in f} for task in TASKS}
+        if not any(counts.values()):
+            continue
+        text = "; ".join(f"{task} {' or '.join(f'{p} / {n}' for p, n in sorted(c))}" for task, c in counts.items() if c)
+        mixed = any(len(c) > 1 for c in counts.values())
+        lines.append(f"- Held-out positives / negatives, {name}: {text}" +
+                     (" (**the cells scored different held-out sets**)" if mixed else ""))
+    return [""] + lines if lines else []
+
+
 def _affordance_lines(cells: dict) -> list[str]:
     """Where the affordance map points (evaluations with --data that recorded it)."""
     rows = [(key, p, a) for key, r in sorted(cells.items()) for p, a in r.get("affordance", {}).items()
@@ -83,10 +99,12 @@ def report(*, results: list[str], out: str) -> list[Path]:
              "|" + "---|" * (len(COLUMNS) + 1)]
     for task in TASKS:
         lines.append(f"| {task} | " + " | ".join(cell(m, s, task, "success") for m, s in COLUMNS) + " |")
-    lines += ["", "## Critic F1 (threshold 0.5, balanced held-out interactions)", "", header,
-              "|" + "---|" * (len(COLUMNS) + 1)]
+    lines += ["", "## Critic F1 (threshold 0.5, held-out trials, negatives weighted to a 1:1 balance)", "",
+              "Both settings score the same trials (each cloud moved to the setting's pose); 95 % intervals "
+              "(resampling clouds) in the JSON.", "", header, "|" + "---|" * (len(COLUMNS) + 1)]
     for task in TASKS:
         lines.append(f"| {task} | " + " | ".join(cell(m, s, task, "f1") for m, s in COLUMNS) + " |")
+    lines += _f1_count_lines(cells)
     lines += _outcome_lines(cells)
     lines += _affordance_lines(cells)
     lines += ["", "## Runs", ""]

@@ -35,7 +35,7 @@ leg() {  # leg MODEL SUFFIX: train configs/train_MODEL_pushpull_zSUFFIX.yaml int
 evaluate() {  # evaluate MODEL SUFFIX EPISODES EVAL_DIR [SETTINGS]: the cells of runs/MODEL_zSUFFIX, one after the other
   for setting in ${5:-z so3}; do
     for split in train-cats test-cats; do
-      local data=data/$([[ $split == train-cats ]] && echo test_shapes || echo test_cats)_${setting}
+      local data=data/heldout_$([[ $split == train-cats ]] && echo test_shapes || echo test_cats)
       local out="$4/$1_${setting}_${split}.json"
       [[ -f "$out" ]] && continue
       OMP_NUM_THREADS=1 $bin evaluate --checkpoint "runs/$1_z$2/checkpoint.pt" --setting "$setting" \

@@ -9,12 +9,11 @@ cd "$(dirname "$0")/.."
 source scripts/lib.sh
 episodes=${1:-200}
 
-# 1. Data: offline random push/pull interactions (z setting, train shapes), and held-out sets.
+# 1. Data: offline random push/pull interactions (z setting, train shapes), and the held-out sets
+#    of the critic's F1 (one per split, for both settings: evaluate moves each cloud to its pose).
 collect data/pushpull_z --config configs/collect_pushpull_z.yaml
 for split in test_shapes test_cats; do
-  for setting in z so3; do
-    collect "data/${split}_${setting}" --split "$split" --config "configs/heldout_${setting}.yaml"
-  done
+  collect "data/heldout_${split}" --split "$split" --config configs/heldout.yaml
 done
 [[ -d data/pushpull_z_where2act ]] || cp -r data/pushpull_z data/pushpull_z_where2act
 

@@ -90,6 +90,26 @@ def test_sensor_is_se3_equivariant(cabinet_scene):
     np.testing.assert_allclose((R @ A.n_W.T).T, B.n_W, atol=1e-6)
 
 
+def test_reposed_is_the_view_of_the_object_at_the_new_pose(cabinet_scene):
+    """Observation.reposed (how `evaluate` scores held-out clouds in another setting) gives what
+    rendering the object at the new pose gives, camera moved with it."""
+    rng = np.random.default_rng(8)
+    X_WO = RigidTransform(RotationMatrix.MakeZRotation(0.7), [0.2, -0.1, 0.0])
+    X_WO_new = RigidTransform(RotationMatrix(random_rotation(rng)), rng.uniform(-1, 1, 3))
+    a, _ = _observe(cabinet_scene, seed=4, X_WO=X_WO)
+    b, _ = _observe(cabinet_scene, seed=4, X_WO=X_WO_new)
+    moved = a.observation.reposed(X_WO=X_WO_new.GetAsMatrix4())
+    B = b.observation
+    for name in ("p_W", "n_W", "X_WC", "X_WO"):
+        np.testing.assert_allclose(getattr(moved, name), getattr(B, name), atol=1e-6, err_msg=name)
+    for name in ("part_id", "joint_id", "part_kind", "pixel_vu"):
+        np.testing.assert_array_equal(getattr(moved, name), getattr(B, name))
+    back = moved.reposed(X_WO=X_WO.GetAsMatrix4())
+    np.testing.assert_allclose(back.p_W, a.observation.p_W, atol=1e-12)
+    with pytest.raises(ValueError, match=r"X_WO has shape \(3, 3\)"):
+        a.observation.reposed(X_WO=np.eye(3))
+
+
 def test_deterministic_for_a_seed_and_round_trips_losslessly(cabinet_scene, tmp_path):
     a, _ = _observe(cabinet_scene, seed=7)
     b, _ = _observe(cabinet_scene, seed=7)

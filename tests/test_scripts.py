@@ -102,6 +102,11 @@ def test_onpolicy_round_2_chains_on_round_1_and_the_retrained_baseline(tmp_path)
     evals = [c for c in calls if c.startswith("evaluate")]
     assert len(evals) == 4 and all("--checkpoint runs/eqvafford_z_op2/checkpoint.pt" in c and "--episodes 7" in c
                                    and "--out runs/eval_op2/eqvafford_" in c for c in evals)
+    # Both settings score the same held-out set of each split (evaluate moves the clouds).
+    data = {(c.split("--setting ")[1].split()[0], c.split("--split ")[1].split()[0]): c.split("--data ")[1].split()[0]
+            for c in evals}
+    assert data == {(s, "train-cats"): "data/heldout_test_shapes" for s in ("z", "so3")} | \
+        {(s, "test-cats"): "data/heldout_test_cats" for s in ("z", "so3")}
     assert calls[-1].startswith("report runs/eval_op2/") and calls[-1].endswith("--out runs/eval_op2/RESULTS")
     # The retrained baseline's evaluations, not the first leg's, complete the table.
     assert sorted(p.name for p in (root / "runs/eval_op2").glob("where2act_*")) == ["where2act_z_train-cats.json"]

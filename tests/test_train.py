@@ -15,7 +15,7 @@ import torch
 
 from eqv_planner.data.collect import CollectConfig
 from eqv_planner.data.run import collect
-from eqv_planner.evaluate import evaluate, wilson
+from eqv_planner.evaluate import TASKS, evaluate, wilson
 from eqv_planner.learning.checkpoint import load_checkpoint
 from eqv_planner.report import report
 from eqv_planner.train import TrainConfig, train
@@ -116,9 +116,25 @@ def test_evaluate_and_report(dataset, tmp_path):
     assert "## Episode outcomes" in md and "## Affordance map" in md
     assert md.count("| EqvAfford | ") == 8 + 4  # outcomes: 2 settings x 4 tasks; affordance: 2 x 2 primitives
     assert {p: a["clouds"] for p, a in r.affordance.items()} == {"pushing": 6, "pulling": 6}
+    assert "- Held-out positives / negatives, train-category test shapes: push door " in md
+    assert "different held-out sets" not in md  # both settings scored the same trials
     assert paths[2].stat().st_size > 1000
     with pytest.raises(ValueError, match="--setting"):
         evaluate(checkpoint=str(tmp_path / "run/checkpoint.pt"), setting="xy", split="train-cats", episodes=1)
+
+
+def test_report_says_when_cells_scored_different_held_out_sets(tmp_path):
+    def cell(setting, positives):
+        task = {"successes": 1, "episodes": 2, "rate": 0.5, "ci95": [0.1, 0.9]}
+        f1 = {"f1": 0.5, "ci95": [0.4, 0.6], "positives": positives, "negatives": 30, "units": 9}
+        return {"checkpoint": "c.pt", "model": "eqvafford", "setting": setting, "split": "train-cats", "episodes": 2,
+                "seed": 0, "wall_time": 1.0, "success": {t: task for t in TASKS}, "f1": {t: f1 for t in TASKS}}
+    paths = []
+    for setting, positives in (("z", 12), ("so3", 14)):
+        paths.append(tmp_path / f"{setting}.json")
+        paths[-1].write_text(json.dumps(cell(setting, positives)))
+    md = report(results=[str(p) for p in paths], out=str(tmp_path / "R"))[0].read_text()
+    assert "push door 12 / 30 or 14 / 30" in md and "(**the cells scored different held-out sets**)" in md
 
 
 def test_affordance_map_stats_tell_a_part_aware_map_from_a_blind_one(dataset):

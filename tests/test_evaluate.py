@@ -1,0 +1,103 @@
+"""The critic's F1 on held-out trials: one set for both settings, paired, balanced by weight."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from eqv_planner.data.collect import CollectConfig
+from eqv_planner.data.dataset import Dataset
+from eqv_planner.data.run import collect
+from eqv_planner.evaluate import KIND_CHAR, TASKS, balanced_f1, critic_f1_per_task, held_out_units
+from eqv_planner.policy import Policy
+from eqv_planner.primitives import PRIMITIVES
+from eqv_planner.train import f1_score
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+@pytest.fixture(scope="module")
+def held_out(tmp_path_factory):
+    out = tmp_path_factory.mktemp("heldout") / "ds"
+    collect(config=CollectConfig(split="test_shapes", observations=8, interactions=24, seed=7,
+                                 primitives=["pushing", "pulling"]),
+            out=out, executor="serial", progress=False)
+    return out
+
+
+def _in_object_frame(X_WO, p_W):
+    X_OW = np.linalg.inv(X_WO)
+    return p_W @ X_OW[:3, :3].T + X_OW[:3, 3]
+
+
+def test_balanced_f1_is_the_f1_of_a_one_to_one_subsample():
+    # 10 positives, 8 caught; 100 negatives, 20 false alarms: a 1:1 subsample holds 2 of those.
+    y = np.array([True] * 10 + [False] * 10)
+    predicted = np.array([True] * 8 + [False] * 2 + [True] * 2 + [False] * 8)
+    assert balanced_f1(8, 10, 20, 100) == pytest.approx(f1_score(predicted, y))
+    np.testing.assert_allclose(balanced_f1(np.array([8, 10]), 10, np.array([20, 0]), 100), [f1_score(predicted, y), 1.0])
+
+
+def test_held_out_units_show_the_same_trials_in_both_settings(held_out):
+    z, so3 = (list(held_out_units(data=held_out, setting=s)) for s in ("z", "so3"))
+    assert len(z) == len(so3) == len(Dataset(held_out))
+    tilted = 0
+    for (e1, o1, i1), (e2, o2, i2) in zip(z, so3):
+        assert e1 == e2
+        np.testing.assert_allclose(_in_object_frame(o1.X_WO, o1.p_W), _in_object_frame(o2.X_WO, o2.p_W), atol=1e-9)
+        np.testing.assert_allclose(_in_object_frame(o1.X_WO, i1["p_W"]), _in_object_frame(o2.X_WO, i2["p_W"]),
+                                   atol=1e-9)
+        R_OG1 = np.linalg.inv(o1.X_WO)[:3, :3] @ i1["R_WG"]
+        R_OG2 = np.linalg.inv(o2.X_WO)[:3, :3] @ i2["R_WG"]
+        np.testing.assert_allclose(R_OG1, R_OG2, atol=1e-9)
+        for name in ("point_index", "valid", "success", "primitive"):
+            np.testing.assert_array_equal(i1[name], i2[name])
+        np.testing.assert_allclose(o1.X_WO[:3, 2], [0, 0, 1], atol=1e-12)  # z: upright
+        tilted += o2.X_WO[2, 2] < np.cos(np.deg2rad(10))
+    assert tilted >= len(so3) // 2
+    again = list(held_out_units(data=held_out, setting="so3"))
+    np.testing.assert_array_equal(again[0][1].p_W, so3[0][1].p_W)  # seeded
+    with pytest.raises(ValueError, match="setting='xy'"):
+        next(held_out_units(data=held_out, setting="xy"))
+
+
+class _AlwaysYes:
+    """A critic that calls every trial a success."""
+
+    class model:
+        @staticmethod
+        def encode(points):
+            return None
+
+        @staticmethod
+        def score(enc, cloud, point, R_WG, primitive):
+            return torch.ones(len(point))
+
+
+def test_critic_f1_counts_every_valid_trial_of_each_task(held_out):
+    expected = {t: [0, 0] for t in TASKS}
+    ds = Dataset(held_out)
+    for entry in ds.entries:
+        inter = ds.load(entry).interactions
+        for task, (primitive, kind) in TASKS.items():
+            sel = inter["valid"] & (inter["primitive"] == PRIMITIVES.index(primitive)) & \
+                np.array([c == KIND_CHAR[kind] for c in entry.kinds])
+            expected[task][0] += int(inter["success"][sel].sum())
+            expected[task][1] += int((~inter["success"][sel]).sum())
+    r = critic_f1_per_task(policy=_AlwaysYes(), data=held_out)
+    assert {t: [v["positives"], v["negatives"]] for t, v in r.items()} == expected
+    assert sum(n for n, _ in expected.values()) > 0
+    for task, v in r.items():
+        if v["positives"] and v["negatives"]:  # all caught, as many false alarms: precision 1/2, recall 1
+            assert v["f1"] == pytest.approx(2 / 3) and v["ci95"] == pytest.approx([2 / 3, 2 / 3])
+        else:
+            assert v["f1"] is None and v["ci95"] is None
+
+
+def test_eqvafford_critic_f1_is_the_same_in_z_and_so3(held_out):
+    policy = Policy.from_checkpoint(ROOT / "models/eqvafford_pushpull_z/checkpoint.pt")
+    z = critic_f1_per_task(policy=policy, data=held_out, setting="z")
+    so3 = critic_f1_per_task(policy=policy, data=held_out, setting="so3")
+    assert any(v["f1"] is not None for v in z.values())
+    assert z == so3
