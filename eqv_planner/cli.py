@@ -118,6 +118,14 @@ def _cmd_train(args) -> int:
     return 0
 
 
+def _f1_text(f: dict) -> str:
+    if f.get("f1") is None:
+        return ""
+    ci = f" (95 % CI {f['ci95'][0]:.3f}-{f['ci95'][1]:.3f})" if f.get("ci95") else ""
+    counts = f", {f['positives']} positive / {f['negatives']} negative" if "positives" in f else ""
+    return f"  F1 {f['f1']:.3f}{ci}{counts}"
+
+
 def _cmd_evaluate(args) -> int:
     from eqv_planner.evaluate import evaluate
 
@@ -127,12 +135,11 @@ def _cmd_evaluate(args) -> int:
         print("oracle-points diagnostic: top points among the ground-truth points of each task's part kind "
               "(not the protocol; episodes with none in view used all points)")
     for task, s in r.success.items():
-        f1 = r.f1.get(task, {}).get("f1")
         if not s["episodes"]:
             print(f"{task:<12} no object with such a part")
             continue
         print(f"{task:<12} success {100 * s['rate']:5.1f} % ({s['successes']}/{s['episodes']}, 95 % CI "
-              f"{100 * s['ci95'][0]:.1f}-{100 * s['ci95'][1]:.1f})" + (f"  F1 {f1:.3f}" if f1 is not None else "")
+              f"{100 * s['ci95'][0]:.1f}-{100 * s['ci95'][1]:.1f})" + _f1_text(r.f1.get(task, {}))
               + (f"  ({s['oracle_fallback']} without such a point in view)" if "oracle_fallback" in s else ""))
     for primitive, a in r.affordance.items():
         if a["clouds"]:

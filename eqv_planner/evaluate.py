@@ -11,6 +11,10 @@ then differ by round-off only, but the subsample of their points, and the draws 
 proposal seed), follow the pixel count, which round-off can change by a pixel: paired, not
 identical. The columns differ by what the model does with a rotated object far more than by which
 episodes were drawn (unpaired, cells of 200 episodes scatter by ±3 points alone).
+
+The critic's F1 is paired the same way: one held-out set per split, each cloud moved (camera
+with it) to a pose drawn for the setting, so both settings score the same trials; negatives are
+weighted to a 1:1 balance (not subsampled) and the interval resamples clouds.
 """
 
 import json
@@ -60,7 +64,8 @@ class EvalResult:
     episodes: int
     seed: int
     success: dict = field(default_factory=dict)  # task -> {"successes", "episodes", "rate", "ci95"}
-    f1: dict = field(default_factory=dict)  # task -> {"f1", "interactions"}
+    f1: dict = field(default_factory=dict)  # task -> {"f1", "ci95", "positives", "negatives", "units"}
+    data: str | None = None  # the held-out set behind f1 and affordance
     affordance: dict = field(default_factory=dict)  # primitive -> affordance_map_stats' figures
     wall_time: float = 0.0
     oracle_points: bool = False  # a diagnostic run (task_success), not the protocol
@@ -131,21 +136,23 @@ def task_success(*, policy: Policy, split: str, setting: str, task: str, episode
             "outcomes": dict(sorted(outcomes.items())), **({"oracle_fallback": fallback} if oracle_points else {})}
 
 
-HELD_OUT_STREAM = 2  # the seed stream of a held-out unit's object pose (see POSE_STREAM)
+HELD_OUT_STREAM = 2  # a held-out unit's pose stream: [seed, run, unit, 2] is no episode's [seed, task, i, 1]
 
 
 def held_out_units(*, data: str | Path, setting: str, seed: int = 0, max_units: int | None = None):
     """A held-out dataset's units as the model meets them in `setting`: each unit's object, and
-    its camera with it, is moved to a pose drawn for the setting, seeded by the unit's place in
-    the dataset, so z and SO(3) score the same trials (paired, like task_success's episodes);
-    labels stand, as the physics is gravity-free. One set serves both settings, collected in either.
+    its camera with it, is moved to a pose drawn for the setting, seeded by the unit's identity
+    (run, unit: not by the order in which workers finished), so z and SO(3) score the same trials
+    (paired, like task_success's episodes); labels stand, as the physics is gravity-free. One set
+    serves both settings, collected in either. Units in (run, unit) order, the first max_units.
     Yields (entry, observation, interactions with R_WG (K, 3, 3) and p_W (K, 3) moved along)."""
     if setting not in SETTINGS:
         raise ValueError(f"setting={setting!r}: allowed {list(SETTINGS)}")
     ds = Dataset(data)
-    for i, entry in enumerate(ds.entries[:max_units]):
+    for entry in sorted(ds.entries, key=lambda e: (e.run, e.unit))[:max_units]:
         unit = ds.load(entry)
-        X_WO = sample_object_pose(setting=setting, rng=np.random.default_rng([seed, i, HELD_OUT_STREAM]))
+        rng = np.random.default_rng([seed, entry.run, entry.unit, HELD_OUT_STREAM])
+        X_WO = sample_object_pose(setting=setting, rng=rng)
         observation = unit.observation.reposed(X_WO=X_WO.GetAsMatrix4())
         X_new_old = observation.X_WO @ np.linalg.inv(unit.observation.X_WO)
         R, p = X_new_old[:3, :3], X_new_old[:3, 3]
@@ -165,13 +172,16 @@ def balanced_f1(tp, positives, fp, negatives):
 @torch.no_grad()
 def critic_f1_per_task(*, policy: Policy, data: str | Path, setting: str = "z", max_units: int | None = None,
                        seed: int = 0, resamples: int = 1000, progress: bool = False) -> dict:
+    if resamples < 1:
+        raise ValueError(f"resamples={resamples}: must be >= 1")
     """F1 (threshold 0.5) per task on a held-out dataset's valid trials (held_out_units), with a
     95 % interval from resampling units (a cloud's trials are not independent of each other).
     Per task: {"f1", "ci95", "positives", "negatives", "units"}; f1 None without both classes."""
     model = policy.model
     counts = {t: [] for t in TASKS}  # per unit with trials of the task: [tp, positives, fp, negatives]
     units = held_out_units(data=data, setting=setting, seed=seed, max_units=max_units)
-    for entry, observation, inter in tqdm(units, disable=not progress, desc="critic F1", unit="cloud"):
+    total = min(len(Dataset(data)), max_units or 1 << 62)
+    for entry, observation, inter in tqdm(units, total=total, disable=not progress, desc="critic F1", unit="cloud"):
         enc = model.encode(torch.as_tensor(observation.p_W[None], dtype=torch.float32))
         for task, (primitive, kind) in TASKS.items():
             sel = np.flatnonzero(inter["valid"] & (inter["primitive"] == PRIMITIVES.index(primitive))
@@ -196,14 +206,14 @@ def critic_f1_per_task(*, policy: Policy, data: str | Path, setting: str = "z", 
         boot = boot[(boot[:, 1] > 0) & (boot[:, 3] > 0)]  # F1 is undefined on a resample without both classes
         f1s = balanced_f1(*boot.T)
         out[task] = {"f1": float(balanced_f1(tp, pos, fp, neg)),
-                     "ci95": [float(np.quantile(f1s, 0.025)), float(np.quantile(f1s, 0.975))],
+                     "ci95": [float(np.quantile(f1s, 0.025)), float(np.quantile(f1s, 0.975))] if len(f1s) else None,
                      "positives": int(pos), "negatives": int(neg), "units": len(c)}
     return out
 
 
 @torch.no_grad()
 def affordance_map_stats(*, policy: Policy, data: str | Path, setting: str = "z", primitives=None,
-                         max_units: int | None = 200, seed: int = 0) -> dict:
+                         max_units: int | None = None, seed: int = 0) -> dict:
     """Does the affordance map point at what moves? Per primitive, over a held-out dataset's
     clouds in `setting` (held_out_units; labels read only here): mean affordance on movable and on
     fixed points, and how often the top point (the one the policy acts at) is movable, against the
@@ -236,10 +246,15 @@ def evaluate(*, checkpoint: str, setting: str, split: str, episodes: int, seed: 
         raise ValueError(f"--split={split!r}: allowed ['train-cats', 'test-cats']")
     if episodes < 1:
         raise ValueError(f"--episodes={episodes}: must be >= 1")
+    if data:  # before the episodes, which take minutes
+        splits = {e.split for e in Dataset(data).entries}
+        if splits != {split_name}:
+            raise ValueError(f"--data={data}: holds clouds of split {sorted(splits)}, not of --split={split} "
+                             f"({split_name!r}); collect one held-out set per split (configs/heldout.yaml)")
     t0 = time.perf_counter()
     policy = Policy.from_checkpoint(checkpoint)
     result = EvalResult(checkpoint=str(checkpoint), model=policy.model.kind, setting=setting, split=split,
-                        episodes=episodes, seed=seed, oracle_points=oracle_points)
+                        episodes=episodes, seed=seed, oracle_points=oracle_points, data=data)
     for task in TASKS:
         result.success[task] = task_success(policy=policy, split=split_name, setting=setting, task=task,
                                             episodes=episodes, seed=seed, progress=progress, files=files,

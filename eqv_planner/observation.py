@@ -106,8 +106,10 @@ class Observation:
         camera pose is drawn in the object frame and the physics is gravity-free, so this is the
         view (and the trials' labels) that the object at X_WO would give (up to render round-off)."""
         X_WO = np.asarray(X_WO, dtype=float)
-        if X_WO.shape != (4, 4) or not np.allclose(X_WO[3], [0, 0, 0, 1]):
+        if X_WO.shape != (4, 4):
             raise ValueError(f"X_WO has shape {X_WO.shape}; expected a (4, 4) homogeneous transform")
+        if not np.allclose(X_WO[3], [0, 0, 0, 1]):
+            raise ValueError(f"X_WO's last row is {X_WO[3].tolist()}; a homogeneous transform's is [0, 0, 0, 1]")
         X_new_old = X_WO @ np.linalg.inv(self.X_WO)
         R, p = X_new_old[:3, :3], X_new_old[:3, 3]
         return Observation(p_W=self.p_W @ R.T + p, n_W=self.n_W @ R.T, part_id=self.part_id, joint_id=self.joint_id,

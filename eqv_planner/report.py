@@ -89,8 +89,9 @@ def report(*, results: list[str], out: str) -> list[Path]:
                 s = r["success"][task]
                 parts.append(f"{100 * s['rate']:.1f}")
             else:
-                f = r.get("f1", {}).get(task, {}).get("f1")
-                parts.append("–" if f is None else f"{100 * f:.1f}")
+                f = r.get("f1", {}).get(task, {})
+                old = f.get("f1") is not None and "positives" not in f
+                parts.append("–" if f.get("f1") is None else f"{100 * f['f1']:.1f}" + ("*" if old else ""))
         return " / ".join(parts)
 
     header = "| task | " + " | ".join(f"{NAMES[m]} {NAMES[s]}" for m, s in COLUMNS) + " |"
@@ -104,6 +105,9 @@ def report(*, results: list[str], out: str) -> list[Path]:
               "(resampling clouds) in the JSON.", "", header, "|" + "---|" * (len(COLUMNS) + 1)]
     for task in TASKS:
         lines.append(f"| {task} | " + " | ".join(cell(m, s, task, "f1") for m, s in COLUMNS) + " |")
+    if any("*" in line for line in lines[-len(TASKS):]):
+        lines += ["", "\\* measured before 2026-12-16's held-out protocol (a separate 60-cloud set per setting, "
+                      "negatives subsampled): not comparable across settings; evaluate again with `--data`."]
     lines += _f1_count_lines(cells)
     lines += _outcome_lines(cells)
     lines += _affordance_lines(cells)

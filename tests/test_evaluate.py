@@ -95,6 +95,32 @@ def test_critic_f1_counts_every_valid_trial_of_each_task(held_out):
             assert v["f1"] is None and v["ci95"] is None
 
 
+class _EvenPoints:
+    """A critic that calls a trial a success when its point index is even."""
+
+    class model:
+        @staticmethod
+        def encode(points):
+            return None
+
+        @staticmethod
+        def score(enc, cloud, point, R_WG, primitive):
+            return (point % 2 == 0).float()
+
+
+def test_critic_f1_interval_resamples_clouds(held_out):
+    r = critic_f1_per_task(policy=_EvenPoints(), data=held_out)
+    again = critic_f1_per_task(policy=_EvenPoints(), data=held_out)
+    assert r == again  # seeded
+    wide = [v for v in r.values() if v["f1"] is not None and v["units"] >= 4]
+    assert wide
+    for v in wide:
+        lo, hi = v["ci95"]
+        assert lo <= v["f1"] <= hi and lo < hi
+    with pytest.raises(ValueError, match="resamples=0"):
+        critic_f1_per_task(policy=_EvenPoints(), data=held_out, resamples=0)
+
+
 def test_eqvafford_critic_f1_is_the_same_in_z_and_so3(held_out):
     policy = Policy.from_checkpoint(ROOT / "models/eqvafford_pushpull_z/checkpoint.pt")
     z = critic_f1_per_task(policy=policy, data=held_out, setting="z")

@@ -101,10 +101,17 @@ def test_resume_after_kill(dataset, tmp_path):
 
 def test_evaluate_and_report(dataset, tmp_path):
     train(config=TrainConfig(data=str(dataset), **TINY), out=tmp_path / "run", progress=False)
+    held_out = tmp_path / "heldout"
+    collect(config=CollectConfig(split="test_shapes", observations=6, interactions=16, seed=4), out=held_out,
+            executor="serial", progress=False)
+    with pytest.raises(ValueError, match=r"--data=.*split \['test_shapes'\], not of --split=test-cats"):
+        evaluate(checkpoint=str(tmp_path / "run/checkpoint.pt"), setting="z", split="test-cats", episodes=1,
+                 data=str(held_out), progress=False)
     results = []
     for setting in ("z", "so3"):
         r = evaluate(checkpoint=str(tmp_path / "run/checkpoint.pt"), setting=setting, split="train-cats",
-                     episodes=2, data=str(dataset), out=str(tmp_path / f"eval_{setting}.json"), progress=False)
+                     episodes=2, data=str(held_out), out=str(tmp_path / f"eval_{setting}.json"), progress=False)
+        assert r.data == str(held_out)
         assert set(r.success) == {"push door", "pull door", "push drawer", "pull drawer"}
         for s in r.success.values():
             assert s["episodes"] == 2 and 0 <= s["successes"] <= 2 and s["ci95"][0] <= s["rate"] <= s["ci95"][1]
@@ -135,6 +142,13 @@ def test_report_says_when_cells_scored_different_held_out_sets(tmp_path):
         paths[-1].write_text(json.dumps(cell(setting, positives)))
     md = report(results=[str(p) for p in paths], out=str(tmp_path / "R"))[0].read_text()
     assert "push door 12 / 30 or 14 / 30" in md and "(**the cells scored different held-out sets**)" in md
+    assert "measured before" not in md
+    # A result from before the paired held-out sets is marked, not passed off as one of them.
+    old = cell("z", 12) | {"model": "where2act", "f1": {t: {"f1": 0.25, "interactions": 8} for t in TASKS}}
+    paths.append(tmp_path / "old.json")
+    paths[-1].write_text(json.dumps(old))
+    md = report(results=[str(p) for p in paths], out=str(tmp_path / "R"))[0].read_text()
+    assert "| push door | 25.0* / – | – / – | 50.0 / – | 50.0 / – |" in md and "measured before" in md
 
 
 def test_affordance_map_stats_tell_a_part_aware_map_from_a_blind_one(dataset):
