@@ -62,17 +62,15 @@ def test_held_out_units_show_the_same_trials_in_both_settings(held_out):
         next(held_out_units(data=held_out, setting="xy"))
 
 
-class _AlwaysYes:
-    """A critic that calls every trial a success."""
+def _critic(rule):
+    """A stand-in policy whose critic says yes where rule(point index tensor) holds."""
+    model = type("Model", (), {"encode": staticmethod(lambda points: None),
+                               "score": staticmethod(lambda enc, cloud, point, R_WG, primitive: rule(point).float())})
+    return type("Policy", (), {"model": model})()
 
-    class model:
-        @staticmethod
-        def encode(points):
-            return None
 
-        @staticmethod
-        def score(enc, cloud, point, R_WG, primitive):
-            return torch.ones(len(point))
+ALWAYS_YES = _critic(lambda point: torch.ones_like(point, dtype=torch.bool))
+EVEN_POINTS = _critic(lambda point: point % 2 == 0)
 
 
 def test_critic_f1_counts_every_valid_trial_of_each_task(held_out):
@@ -85,7 +83,7 @@ def test_critic_f1_counts_every_valid_trial_of_each_task(held_out):
                 np.array([c == KIND_CHAR[kind] for c in entry.kinds])
             expected[task][0] += int(inter["success"][sel].sum())
             expected[task][1] += int((~inter["success"][sel]).sum())
-    r = critic_f1_per_task(policy=_AlwaysYes(), data=held_out)
+    r = critic_f1_per_task(policy=ALWAYS_YES, data=held_out)
     assert {t: [v["positives"], v["negatives"]] for t, v in r.items()} == expected
     assert sum(n for n, _ in expected.values()) > 0
     for task, v in r.items():
@@ -95,22 +93,9 @@ def test_critic_f1_counts_every_valid_trial_of_each_task(held_out):
             assert v["f1"] is None and v["ci95"] is None
 
 
-class _EvenPoints:
-    """A critic that calls a trial a success when its point index is even."""
-
-    class model:
-        @staticmethod
-        def encode(points):
-            return None
-
-        @staticmethod
-        def score(enc, cloud, point, R_WG, primitive):
-            return (point % 2 == 0).float()
-
-
 def test_critic_f1_interval_resamples_clouds(held_out):
-    r = critic_f1_per_task(policy=_EvenPoints(), data=held_out)
-    again = critic_f1_per_task(policy=_EvenPoints(), data=held_out)
+    r = critic_f1_per_task(policy=EVEN_POINTS, data=held_out)
+    again = critic_f1_per_task(policy=EVEN_POINTS, data=held_out)
     assert r == again  # seeded
     wide = [v for v in r.values() if v["f1"] is not None and v["units"] >= 4]
     assert wide
@@ -118,7 +103,7 @@ def test_critic_f1_interval_resamples_clouds(held_out):
         lo, hi = v["ci95"]
         assert lo <= v["f1"] <= hi and lo < hi
     with pytest.raises(ValueError, match="resamples=0"):
-        critic_f1_per_task(policy=_EvenPoints(), data=held_out, resamples=0)
+        critic_f1_per_task(policy=EVEN_POINTS, data=held_out, resamples=0)
 
 
 def test_eqvafford_critic_f1_is_the_same_in_z_and_so3(held_out):
