@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
-# Reproduce the released checkpoints and table (models/). Long (about 6.5 h on 2 cores: the first
-# leg 2.5 h, scripts/pull_leg.sh 2 h, scripts/onpolicy_leg.sh 1.5 h, the baseline's retraining
-# and evaluation 0.5 h): run it in the background;
+# Reproduce the released checkpoints and table (models/). Long (about 7 h on 2 cores: the held-out
+# sets 0.5 h, the first leg 2.5 h, scripts/pull_leg.sh 2 h, scripts/onpolicy_leg.sh 1.5 h, the
+# baseline's retraining and evaluation 0.5 h): run it in the background;
 # every stage resumes after a kill (run the script again).
 #   scripts/release.sh [EPISODES_PER_TASK]   (default 200)
 set -euo pipefail
