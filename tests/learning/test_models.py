@@ -142,7 +142,7 @@ def test_affordance_loss_at_other_points():
     torch.manual_seed(5)
     default = losses(model, enc, cloud=cloud, point=point, R_WG=R, primitive=prim, label=label, proposals=4,
                      terms=("affordance",))["affordance"]
-    assert abs(float(default - got)) > 1e-6
+    assert abs(float((default - got).detach())) > 1e-6
     # The batch's own points given explicitly: the same draws, the same loss as the default.
     torch.manual_seed(5)
     same = losses(model, enc, cloud=cloud, point=point, R_WG=R, primitive=prim, label=label, proposals=4,
