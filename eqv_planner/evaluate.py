@@ -139,7 +139,7 @@ def task_success(*, policy: Policy, split: str, setting: str, task: str, episode
 HELD_OUT_STREAM = 2  # a held-out unit's pose stream: [seed, run, unit, 2] is no episode's [seed, task, i, 1]
 
 
-def held_out_units(*, data: str | Path, setting: str, seed: int = 0, max_units: int | None = None):
+def held_out_units(*, data: str | Path | Dataset, setting: str, seed: int = 0, max_units: int | None = None):
     """A held-out dataset's units as the model meets them in `setting`: each unit's object, and
     its camera with it, is moved to a pose drawn for the setting, seeded by the unit's identity
     (run, unit: not by the order in which workers finished), so z and SO(3) score the same trials
@@ -148,7 +148,7 @@ def held_out_units(*, data: str | Path, setting: str, seed: int = 0, max_units: 
     Yields (entry, observation, interactions with R_WG (K, 3, 3) and p_W (K, 3) moved along)."""
     if setting not in SETTINGS:
         raise ValueError(f"setting={setting!r}: allowed {list(SETTINGS)}")
-    ds = Dataset(data)
+    ds = data if isinstance(data, Dataset) else Dataset(data)
     for entry in sorted(ds.entries, key=lambda e: (e.run, e.unit))[:max_units]:
         unit = ds.load(entry)
         rng = np.random.default_rng([seed, entry.run, entry.unit, HELD_OUT_STREAM])
@@ -169,31 +169,25 @@ def balanced_f1(tp, positives, fp, negatives):
     return 2 * tp / np.maximum(2 * tp + (positives - tp) + fp_balanced, 1e-12)
 
 
-@torch.no_grad()
-def critic_f1_per_task(*, policy: Policy, data: str | Path, setting: str = "z", max_units: int | None = None,
-                       seed: int = 0, resamples: int = 1000, progress: bool = False) -> dict:
-    if resamples < 1:
-        raise ValueError(f"resamples={resamples}: must be >= 1")
-    """F1 (threshold 0.5) per task on a held-out dataset's valid trials (held_out_units), with a
-    95 % interval from resampling units (a cloud's trials are not independent of each other).
-    Per task: {"f1", "ci95", "positives", "negatives", "units"}; f1 None without both classes."""
-    model = policy.model
-    counts = {t: [] for t in TASKS}  # per unit with trials of the task: [tp, positives, fp, negatives]
-    units = held_out_units(data=data, setting=setting, seed=seed, max_units=max_units)
-    total = min(len(Dataset(data)), max_units or 1 << 62)
-    for entry, observation, inter in tqdm(units, total=total, disable=not progress, desc="critic F1", unit="cloud"):
-        enc = model.encode(torch.as_tensor(observation.p_W[None], dtype=torch.float32))
-        for task, (primitive, kind) in TASKS.items():
-            sel = np.flatnonzero(inter["valid"] & (inter["primitive"] == PRIMITIVES.index(primitive))
-                                 & np.array([c == KIND_CHAR[kind] for c in entry.kinds]))
-            if sel.size == 0:
-                continue
-            n = sel.size
-            s = model.score(enc, torch.zeros(n, dtype=torch.long), torch.as_tensor(inter["point_index"][sel]),
-                            torch.as_tensor(inter["R_WG"][sel], dtype=torch.float32),
-                            torch.full((n,), PRIMITIVES.index(primitive), dtype=torch.long)).numpy() > 0.5
-            y = inter["success"][sel].astype(bool)
-            counts[task].append([np.sum(s & y), np.sum(y), np.sum(s & ~y), np.sum(~y)])
+def _f1_counts(policy: Policy, enc, entry, inter) -> dict:
+    """One held-out unit's [tp, positives, fp, negatives] per task it has valid trials of."""
+    out = {}
+    for task, (primitive, kind) in TASKS.items():
+        sel = np.flatnonzero(inter["valid"] & (inter["primitive"] == PRIMITIVES.index(primitive))
+                             & np.array([c == KIND_CHAR[kind] for c in entry.kinds]))
+        if sel.size == 0:
+            continue
+        n = sel.size
+        s = policy.model.score(enc, torch.zeros(n, dtype=torch.long), torch.as_tensor(inter["point_index"][sel]),
+                               torch.as_tensor(inter["R_WG"][sel], dtype=torch.float32),
+                               torch.full((n,), PRIMITIVES.index(primitive), dtype=torch.long)).numpy() > 0.5
+        y = inter["success"][sel].astype(bool)
+        out[task] = [np.sum(s & y), np.sum(y), np.sum(s & ~y), np.sum(~y)]
+    return out
+
+
+def _f1_summary(counts: dict, *, seed: int, resamples: int) -> dict:
+    """Per task, from its units' counts: balanced F1 and a 95 % interval from resampling units."""
     rng = np.random.default_rng(seed)
     out = {}
     for task, rows in counts.items():
@@ -211,29 +205,70 @@ def critic_f1_per_task(*, policy: Policy, data: str | Path, setting: str = "z", 
     return out
 
 
+def _map_sums(policy: Policy, enc, observation, primitive: str) -> np.ndarray:
+    """One cloud's [movable mean, fixed mean, top point movable, movable share, 1]."""
+    movable = np.asarray(observation.movable, dtype=bool)
+    aff = policy.affordance(enc, primitive)
+    return np.array([aff[movable].mean(), aff[~movable].mean(), float(movable[int(np.argmax(aff))]),
+                     movable.mean(), 1.0])
+
+
+def _map_summary(sums: dict) -> dict:
+    out = {}
+    for p, (mov, fix, top, share, n) in sums.items():
+        out[p] = ({"mean_movable": mov / n, "mean_fixed": fix / n, "top_on_movable": top / n,
+                   "movable_share": share / n, "clouds": int(n)} if n else {"clouds": 0})
+    return out
+
+
 @torch.no_grad()
+def held_out_figures(*, policy: Policy, data: str | Path, setting: str = "z", seed: int = 0,
+                     max_units: int | None = None, f1: bool = True, affordance: bool = True, resamples: int = 1000,
+                     primitives=None, progress: bool = False) -> tuple[dict, dict]:
+    """The critic's F1 and the affordance map's statistics on a held-out set, in one pass over
+    held_out_units (each cloud encoded once). Returns (critic_f1_per_task's, affordance_map_stats'
+    figures); a figure not asked for is {}."""
+    if resamples < 1:
+        raise ValueError(f"resamples={resamples}: must be >= 1")
+    ds = Dataset(data)
+    primitives = primitives or sorted({p for p, _ in TASKS.values()})
+    counts = {t: [] for t in TASKS}  # per unit with trials of the task: [tp, positives, fp, negatives]
+    sums = {p: np.zeros(5) for p in primitives}
+    units = held_out_units(data=ds, setting=setting, seed=seed, max_units=max_units)
+    for entry, observation, inter in tqdm(units, total=len(ds.entries[:max_units]), disable=not progress,
+                                          desc="held-out clouds", unit="cloud"):
+        movable = np.asarray(observation.movable, dtype=bool)
+        mapped = affordance and movable.any() and not movable.all()  # the map's figures need both kinds of point
+        if not (f1 or mapped):
+            continue
+        enc = policy.encode(observation)
+        if f1:
+            for task, row in _f1_counts(policy, enc, entry, inter).items():
+                counts[task].append(row)
+        if mapped:
+            for p in primitives:
+                sums[p] += _map_sums(policy, enc, observation, p)
+    return (_f1_summary(counts, seed=seed, resamples=resamples) if f1 else {},
+            _map_summary(sums) if affordance else {})
+
+
+def critic_f1_per_task(*, policy: Policy, data: str | Path, setting: str = "z", max_units: int | None = None,
+                       seed: int = 0, resamples: int = 1000, progress: bool = False) -> dict:
+    """F1 (threshold 0.5) per task on a held-out dataset's valid trials (held_out_units), with a
+    95 % interval from resampling units (a cloud's trials are not independent of each other).
+    Per task: {"f1", "ci95", "positives", "negatives", "units"}; f1 None without both classes."""
+    return held_out_figures(policy=policy, data=data, setting=setting, seed=seed, max_units=max_units,
+                            affordance=False, resamples=resamples, progress=progress)[0]
+
+
 def affordance_map_stats(*, policy: Policy, data: str | Path, setting: str = "z", primitives=None,
                          max_units: int | None = None, seed: int = 0) -> dict:
     """Does the affordance map point at what moves? Per primitive, over a held-out dataset's
     clouds in `setting` (held_out_units; labels read only here): mean affordance on movable and on
     fixed points, and how often the top point (the one the policy acts at) is movable, against the
     share of movable points (what a map blind to parts would score)."""
-    primitives = primitives or sorted({p for p, _ in TASKS.values()})
-    sums = {p: np.zeros(5) for p in primitives}  # movable mean, fixed mean, top on movable, movable share, clouds
-    for _, obs, _ in held_out_units(data=data, setting=setting, seed=seed, max_units=max_units):
-        movable = np.asarray(obs.movable, dtype=bool)
-        if not movable.any() or movable.all():
-            continue
-        enc = policy.encode(obs)
-        for p in primitives:
-            aff = policy.affordance(enc, p)
-            sums[p] += [aff[movable].mean(), aff[~movable].mean(), float(movable[int(np.argmax(aff))]),
-                        movable.mean(), 1.0]
-    out = {}
-    for p, (mov, fix, top, share, n) in sums.items():
-        out[p] = ({"mean_movable": mov / n, "mean_fixed": fix / n, "top_on_movable": top / n,
-                   "movable_share": share / n, "clouds": int(n)} if n else {"clouds": 0})
-    return out
+    return held_out_figures(policy=policy, data=data, setting=setting, seed=seed, max_units=max_units, f1=False,
+                            primitives=primitives)[1]
 
 
 def evaluate(*, checkpoint: str, setting: str, split: str, episodes: int, seed: int = 0, data: str | None = None,
@@ -260,8 +295,8 @@ def evaluate(*, checkpoint: str, setting: str, split: str, episodes: int, seed: 
                                             episodes=episodes, seed=seed, progress=progress, files=files,
                                             oracle_points=oracle_points)
     if data:
-        result.f1 = critic_f1_per_task(policy=policy, data=data, setting=setting, seed=seed, progress=progress)
-        result.affordance = affordance_map_stats(policy=policy, data=data, setting=setting, seed=seed)
+        result.f1, result.affordance = held_out_figures(policy=policy, data=data, setting=setting, seed=seed,
+                                                        progress=progress)
     result.wall_time = time.perf_counter() - t0
     if out:
         write_json_atomic(out, asdict(result))

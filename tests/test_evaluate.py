@@ -64,9 +64,8 @@ def test_held_out_units_show_the_same_trials_in_both_settings(held_out):
 
 def _critic(rule):
     """A stand-in policy whose critic says yes where rule(point index tensor) holds."""
-    model = type("Model", (), {"encode": staticmethod(lambda points: None),
-                               "score": staticmethod(lambda enc, cloud, point, R_WG, primitive: rule(point).float())})
-    return type("Policy", (), {"model": model})()
+    model = type("Model", (), {"score": staticmethod(lambda enc, cloud, point, R_WG, primitive: rule(point).float())})
+    return type("Policy", (), {"model": model, "encode": lambda self, observation: None})()
 
 
 ALWAYS_YES = _critic(lambda point: torch.ones_like(point, dtype=torch.bool))
