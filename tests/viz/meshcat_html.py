@@ -2,7 +2,9 @@
 screenshot of a page. (Not a conftest.py: tests/data imports its own conftest by name.)"""
 
 import base64
+import os
 import re
+import signal
 import shutil
 import socket
 import subprocess
@@ -45,17 +47,43 @@ def animation_tracks(commands: list[dict]) -> dict[tuple[str, str], list]:
     return tracks
 
 
-def screenshot(url: str, out: Path, *, size=(800, 600), budget_ms: int = 6000) -> np.ndarray:
-    """Headless Chromium (software WebGL) renders `url`; returns the screenshot as (H, W, 3) uint8."""
+def screenshot(url: str, out: Path, *, size=(800, 600), budget_ms: int = 6000, attempts: int = 3,
+               timeout_s: float = 120.0) -> np.ndarray:
+    """Headless Chromium (software WebGL) renders `url`; returns the screenshot as (H, W, 3) uint8.
+
+    Takes 5-10 s here. Chromium has been seen to hang at start-up on CI (no output for 300 s,
+    never reproduced locally, even under full CPU load), so each attempt runs in its own process
+    group with a fresh profile, is killed as a whole group past `timeout_s`, and is tried again;
+    the picture's checks are the caller's and do not change."""
     if CHROMIUM is None:
         pytest.fail("chromium is not installed: run scripts/setup.sh --test (installs Debian's chromium)")
-    args = [CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--use-angle=swiftshader",
-            "--enable-unsafe-swiftshader", "--disable-quic", "--no-first-run", "--disable-background-networking",
-            "--disable-component-update", "--disable-sync", f"--user-data-dir={out.parent / 'chromium-profile'}",
-            f"--window-size={size[0]},{size[1]}", f"--virtual-time-budget={budget_ms}", f"--screenshot={out}", url]
-    # Generous: software WebGL on a loaded 2-core machine takes its time.
-    proc = subprocess.run(args, capture_output=True, text=True, timeout=300)
-    assert out.exists(), f"chromium wrote no screenshot (rc {proc.returncode}): {proc.stderr[-2000:]}"
+    failures = []
+    for attempt in range(attempts):
+        profile = out.parent / f"chromium-profile-{out.stem}-{attempt}"
+        log = out.parent / f"chromium-{out.stem}-{attempt}.log"
+        args = [CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--use-angle=swiftshader",
+                "--enable-unsafe-swiftshader", "--disable-dev-shm-usage", "--disable-quic", "--no-first-run",
+                "--disable-background-networking", "--disable-component-update", "--disable-sync",
+                f"--user-data-dir={profile}", f"--window-size={size[0]},{size[1]}",
+                f"--virtual-time-budget={budget_ms}", f"--screenshot={out}", url]
+        # Output to a file, not a pipe: a renderer left behind by a killed browser would hold a
+        # pipe open and block the read.
+        with open(log, "w") as f:
+            proc = subprocess.Popen(args, stdout=f, stderr=subprocess.STDOUT, start_new_session=True)
+            try:
+                rc = proc.wait(timeout=timeout_s)
+            except subprocess.TimeoutExpired:
+                rc = f"killed after {timeout_s:g} s"
+            finally:
+                try:
+                    os.killpg(proc.pid, signal.SIGKILL)  # the browser's helpers too
+                except ProcessLookupError:
+                    pass
+                proc.wait()
+        if out.exists():
+            break
+        failures.append(f"attempt {attempt + 1}: rc {rc}: {log.read_text()[-1500:]}")
+    assert out.exists(), "chromium wrote no screenshot:\n" + "\n".join(failures)
     import matplotlib.image
 
     img = matplotlib.image.imread(str(out))
