@@ -49,6 +49,10 @@ class TrainConfig:
     # targets, besides the batch's interaction points (0: those only, as Where2Act). The policy
     # takes its top point over the whole cloud, most of which no trial ever touched.
     affordance_points: int = 0
+    # Weight of the trials' own outcomes in the affordance targets at their points (the rest:
+    # the critic's score of proposals). 0 is Where2Act's affordance: the map then inherits every
+    # blind spot of the critic. The synthetic flipped negatives are not outcomes and stay out.
+    affordance_outcome_weight: float = 0.0
     flip_negatives: bool = True
     # Invalid trials (start pose in collision, strict-push contact errors, ...) as critic negatives,
     # as Where2Act keeps contact errors: the executed best action must not be one that collides.
@@ -82,6 +86,9 @@ class TrainConfig:
             raise ValueError(f"train.steps={self.steps}: {len(STAGES)} non-negative counts ({', '.join(STAGES)})")
         if self.affordance_target not in ("mean", "topk"):
             raise ValueError(f"train.affordance_target={self.affordance_target!r}: allowed ['mean', 'topk']")
+        w = self.affordance_outcome_weight
+        if isinstance(w, bool) or not isinstance(w, (int, float)) or not 0.0 <= w <= 1.0:
+            raise ValueError(f"train.affordance_outcome_weight={w!r}: must be a number in [0, 1]")
         if not (type(self.affordance_points) is int and self.affordance_points >= 0):
             raise ValueError(f"train.affordance_points={self.affordance_points!r}: must be an integer >= 0")
         if not isinstance(self.model_config, dict):
@@ -154,9 +161,10 @@ def _is_val(entry) -> bool:
 
 def to_tensors(batch: InteractionBatch, device) -> dict:
     t = lambda a, dtype: torch.as_tensor(a, dtype=dtype, device=device)  # noqa: E731
-    return dict(points=t(batch.points, torch.float32), cloud=t(batch.cloud_index, torch.long),
+    return dict(points=t(batch.points, torch.float32), normals=t(batch.normals, torch.float32), cloud=t(batch.cloud_index, torch.long),
                 point=t(batch.point_index, torch.long), R_WG=t(batch.R_WG, torch.float32),
-                primitive=t(batch.primitive, torch.long), label=t(batch.label, torch.float32))
+                primitive=t(batch.primitive, torch.long), label=t(batch.label, torch.float32),
+                flipped=t(batch.flipped, torch.bool))
 
 
 def f1_score(pred: np.ndarray, label: np.ndarray) -> float:
@@ -170,7 +178,7 @@ def critic_f1(model, batches: list[dict]) -> float:
     model.eval()
     preds, labels = [], []
     for b in batches:
-        enc = model.encode(b["points"])
+        enc = model.encode(b["points"], b["normals"])
         s = model.score(enc, b["cloud"], b["point"], b["R_WG"], b["primitive"])
         preds.append((s > 0.5).cpu().numpy())
         labels.append((b["label"] > 0.5).cpu().numpy())
@@ -185,7 +193,7 @@ def feature_spread(model, batch: dict) -> float:
     point looks alike to the heads (a collapsed encoder; the critic can then only read the
     action, and the affordance map is flat)."""
     model.eval()
-    f = model.encode(batch["points"]).per_point[0].flatten(2)
+    f = model.encode(batch["points"], batch["normals"]).per_point[0].flatten(2)
     model.train()
     return float(f.std(1).mean() / (f.abs().mean() + 1e-12))
 
@@ -308,14 +316,16 @@ def train(*, config: TrainConfig, out: str | Path, resume: bool = False, progres
         b = to_tensors(batches.batch(), device)
         frozen = stage in ("actor", "affordance")
         with torch.set_grad_enabled(not frozen):
-            enc = model.encode(b["points"])
+            enc = model.encode(b["points"], b["normals"])
         if frozen:
             enc = type(enc)(per_point=tuple(t.detach() for t in enc.per_point))
         terms = ("critic", "actor", "affordance") if stage == "joint" else (stage,)
         loss = losses(model, enc, cloud=b["cloud"], point=b["point"], R_WG=b["R_WG"], primitive=b["primitive"],
                       label=b["label"], proposals=config.proposals,
                       top_k=config.topk if config.affordance_target == "topk" else None, terms=terms,
-                      affordance_at=_affordance_points(b, config) if "affordance" in terms else None)
+                      affordance_at=_affordance_points(b, config) if "affordance" in terms else None,
+                      outcome=_trial_outcomes(b, config) if "affordance" in terms else None,
+                      outcome_weight=config.affordance_outcome_weight)
         objective = loss[stage] if stage != "joint" else loss["critic"] + loss["actor"] + 100.0 * loss["affordance"]
         optimizer.zero_grad()
         objective.backward()
@@ -368,6 +378,16 @@ def _affordance_points(b: dict, config: TrainConfig) -> tuple | None:
     return torch.cat([b["cloud"], cloud]), torch.cat([b["point"], point]), torch.cat([b["primitive"], primitive])
 
 
+def _trial_outcomes(b: dict, config: TrainConfig) -> torch.Tensor | None:
+    """(M [+ U A],) the labels of the batch's real trials at the affordance points, NaN at flipped
+    negatives and at the random extra points (None when the outcome weight is 0)."""
+    if not config.affordance_outcome_weight:
+        return None
+    y = torch.where(b["flipped"], torch.full_like(b["label"], float("nan")), b["label"])
+    extra = b["points"].shape[0] * config.affordance_points
+    return torch.cat([y, torch.full((extra,), float("nan"), dtype=y.dtype, device=y.device)])
+
+
 def _adaptive_round(*, model, config: TrainConfig, round_index: int, device) -> None:
     from eqv_planner.data.adaptive import collect_adaptive
     from eqv_planner.data.collect import CollectConfig
@@ -376,7 +396,7 @@ def _adaptive_round(*, model, config: TrainConfig, round_index: int, device) -> 
     def score_fn(obs, idx, R, primitive):
         model.eval()
         points = torch.as_tensor(obs.p_W[None], dtype=torch.float32, device=device)
-        enc = model.encode(points)
+        enc = model.encode(points, torch.as_tensor(obs.n_W[None], dtype=torch.float32, device=device))
         n = len(idx)
         s = model.score(enc, torch.zeros(n, dtype=torch.long, device=device), torch.as_tensor(idx, device=device),
                         torch.as_tensor(R, dtype=torch.float32, device=device),

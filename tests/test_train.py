@@ -66,6 +66,20 @@ def test_affordance_points_cover_the_whole_cloud():
         TrainConfig(affordance_points=-1)
 
 
+def test_trial_outcomes_leave_out_flipped_and_extra_points():
+    from eqv_planner.train import _trial_outcomes
+
+    b = {"points": torch.zeros(2, 40, 3), "label": torch.tensor([1.0, 0.0, 0.0, 1.0]),
+         "flipped": torch.tensor([False, True, False, False])}
+    assert _trial_outcomes(b, TrainConfig()) is None  # weight 0: Where2Act's affordance
+    y = _trial_outcomes(b, TrainConfig(affordance_outcome_weight=0.5, affordance_points=3))
+    assert y.shape == (4 + 2 * 3,)
+    assert y[[0, 2, 3]].tolist() == [1.0, 0.0, 1.0] and torch.isnan(y[1]) and torch.isnan(y[4:]).all()
+    for bad in (-0.1, 1.5, True, "half"):
+        with pytest.raises(ValueError, match=r"train\.affordance_outcome_weight"):
+            TrainConfig(affordance_outcome_weight=bad)
+
+
 def test_resume_after_kill(dataset, tmp_path):
     out = tmp_path / "run"
     config = tmp_path / "cfg.yaml"

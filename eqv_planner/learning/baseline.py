@@ -46,7 +46,9 @@ class Where2Act(AffordanceModel):
                  "actor": [self.actor_head], "affordance": [self.affordance_head], "joint": [self]}
         return [p for m in heads[stage] for p in m.parameters()]
 
-    def encode(self, points: torch.Tensor) -> Encoding:
+    def encode(self, points: torch.Tensor, normals: torch.Tensor | None = None) -> Encoding:
+        """points (U, N, 3) -> Encoding((f (U, N, F),)); the normals are ignored: the published
+        baseline reads xyz only."""
         check_points(points, k=3)  # 3-NN interpolation needs 3 points
         return Encoding(per_point=(self.backbone(points),))
 

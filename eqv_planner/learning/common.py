@@ -85,13 +85,16 @@ class AffordanceModel(nn.Module):
 
 def losses(model: AffordanceModel, enc: Encoding, *, cloud, point, R_WG, primitive, label, proposals: int = 16,
            top_k: int | None = None, terms=("critic", "actor", "affordance"),
-           affordance_at: tuple | None = None) -> dict[str, torch.Tensor]:
+           affordance_at: tuple | None = None, outcome: torch.Tensor | None = None,
+           outcome_weight: float = 0.0) -> dict[str, torch.Tensor]:
     """Where2Act's three losses on one batch (each module trained through its own head):
 
     critic: BCE of score(R_WG) vs label; actor: min over `proposals` samples of the geodesic
     angle to R_WG, on positives; affordance: L2 to the mean (or top-k mean) of the detached
     critic scores of proposals at the same points, or at affordance_at = (cloud (A,), point
-    (A,), primitive (A,)) where given. `terms`: which ones to compute.
+    (A,), primitive (A,)) where given; where `outcome` (A,) (or (M,) without affordance_at) holds
+    a trial's observed label (NaN elsewhere), the target is (1 - outcome_weight) x that + outcome_weight
+    x the label. `terms`: which ones to compute.
     """
     out = {}
     if "critic" in terms:
@@ -121,5 +124,9 @@ def losses(model: AffordanceModel, enc: Encoding, *, cloud, point, R_WG, primiti
             s = model.score(enc, rep(a_cloud), rep(a_point), R_prop.detach().reshape(-1, 3, 3), rep(a_prim))
             s = s.reshape(a_cloud.shape[0], proposals)
             target = s.topk(min(top_k, proposals), dim=1).values.mean(1) if top_k else s.mean(1)
+            if outcome is not None and outcome_weight > 0:
+                seen = ~torch.isnan(outcome)
+                target = torch.where(seen, (1 - outcome_weight) * target + outcome_weight * outcome.nan_to_num(0.0),
+                                     target)
         out["affordance"] = ((model.affordance_at(enc, a_cloud, a_point, a_prim) - target) ** 2).mean()
     return out

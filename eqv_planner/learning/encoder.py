@@ -1,6 +1,11 @@
 """VN-DGCNN segmentation encoder, channels-last, with exact SE(3) equivariance.
 
-points (B, N, 3) -> f_eqv (B, N, C, 3) equivariant, f_inv (B, N, 3C) invariant.
+points (B, N, 3) [, normals (B, N, 3)] -> f_eqv (B, N, C, 3) equivariant, f_inv (B, N, 3C) invariant.
+With `normals` on, each point enters as two vectors, its centred position and its unit normal.
+Vector neurons take no cross products, so every feature of a flat patch lies in the span of its
+in-plane edge vectors and the positions: the surface normal, which says which way is "into" a
+door and how steeply a gripper meets it, is otherwise out of reach of the local features. Normals
+rotate with the object and ignore translation, so equivariance stays exact.
 The cloud is centred inside forward (exact translation invariance); the kNN graph is built on
 the centred coordinates once (static, default) or recomputed on features in later blocks
 (dynamic, as published). Edge features [x_j - x_i, x_i] go through a linear map, which equals
@@ -24,8 +29,11 @@ class EncoderConfig:
     global_width: int = 96  # vector channels of the global (mean-pooled) feature
     out_width: int = 48  # vector channels of f_eqv; f_inv has 3x as many numbers
     dynamic_graph: bool = False
+    normals: bool = False  # the points' normals as a second input vector
 
     def __post_init__(self) -> None:
+        if not isinstance(self.normals, bool):
+            raise ValueError(f"encoder.normals={self.normals!r}: must be true or false")
         if not (isinstance(self.k, int) and 2 <= self.k <= 64):
             raise ValueError(f"encoder.k={self.k!r}: must be an integer in [2, 64]")
         if not self.widths or any(not (isinstance(w, int) and w >= 1) for w in self.widths):
@@ -47,6 +55,19 @@ def check_points(points: torch.Tensor, *, k: int) -> None:
         raise ValueError(f"points has N={points.shape[1]} points, fewer than k={k} neighbours")
     if not torch.isfinite(points).all():
         raise ValueError("points contain non-finite values (NaN or inf)")
+
+
+def check_normals(normals, points: torch.Tensor) -> None:
+    if normals is None:
+        raise ValueError("this encoder takes normals (encoder.normals: true): pass normals (B, N, 3) with the points")
+    if not isinstance(normals, torch.Tensor) or normals.shape != points.shape:
+        shape = tuple(normals.shape) if isinstance(normals, torch.Tensor) else type(normals).__name__
+        raise ValueError(f"normals has shape {shape}; expected the points' shape {tuple(points.shape)}")
+    if not torch.isfinite(normals).all():
+        raise ValueError("normals contain non-finite values (NaN or inf)")
+    norm = normals.norm(dim=-1)
+    if ((norm - 1).abs() > 1e-3).any():
+        raise ValueError(f"normals must be unit vectors; norms range over [{float(norm.min()):.4g}, {float(norm.max()):.4g}]")
 
 
 def knn(x: torch.Tensor, k: int, *, margin: int = 4) -> torch.Tensor:
@@ -99,19 +120,23 @@ class VNDGCNNEncoder(nn.Module):
         self.config = config
         widths = config.widths
         self.edges = nn.ModuleList(
-            [VNEdgeConv(1 if i == 0 else widths[i - 1], w) for i, w in enumerate(widths)]
+            [VNEdgeConv((2 if config.normals else 1) if i == 0 else widths[i - 1], w) for i, w in enumerate(widths)]
         )
         total = sum(widths)
         self.to_global = VNBlock(total, config.global_width)
         self.to_out = VNBlock(total + config.global_width, config.out_width)
         self.invariant = VNInvariant(config.out_width)
 
-    def forward(self, points: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        """points (B, N, 3) -> (f_inv (B, N, 3C), f_eqv (B, N, C, 3))."""
+    def forward(self, points: torch.Tensor, normals: torch.Tensor | None = None) -> tuple[torch.Tensor, torch.Tensor]:
+        """points (B, N, 3), normals (B, N, 3) unit (config.normals only) -> (f_inv (B, N, 3C), f_eqv (B, N, C, 3))."""
         check_points(points, k=self.config.k)
         x = points - points.mean(dim=1, keepdim=True)
         idx = knn(x, self.config.k)
-        h = x.unsqueeze(2)  # (B, N, 1, 3)
+        if self.config.normals:
+            check_normals(normals, points)
+            h = torch.stack([x, normals.to(x.dtype)], dim=2)  # (B, N, 2, 3)
+        else:
+            h = x.unsqueeze(2)  # (B, N, 1, 3)
         blocks = []
         for i, edge in enumerate(self.edges):
             if i > 0 and self.config.dynamic_graph:

@@ -49,8 +49,9 @@ def _rel(a: torch.Tensor, b: torch.Tensor) -> float:
 
 def check_equivariance(model, points: torch.Tensor, *, generator: torch.Generator | None = None,
                        translation_scale: float = 10.0, n_queries: int = 32, n_proposals: int = 4,
-                       parallel_cos: float = 0.999) -> EquivarianceReport:
-    """points (B, N, 3) in the model's dtype; the model in eval mode. Returns the report."""
+                       parallel_cos: float = 0.999, normals: torch.Tensor | None = None) -> EquivarianceReport:
+    """points (B, N, 3) in the model's dtype, normals (B, N, 3) unit (random ones if None: a
+    model reads them only when made to); the model in eval mode. Returns the report."""
     generator = generator or torch.Generator().manual_seed(0)
     dtype = points.dtype
     if dtype not in TOLERANCES:
@@ -62,6 +63,8 @@ def check_equivariance(model, points: torch.Tensor, *, generator: torch.Generato
     scale = float((points - points.mean(1, keepdim=True)).abs().max())
     t = (torch.rand(3, generator=generator, dtype=torch.float64) * 2 - 1).to(dtype) * translation_scale * scale
     moved = points @ R.T + t
+    normals = random_normals(points, generator) if normals is None else normals
+    moved_normals = normals @ R.T  # normals rotate, and translation leaves them alone
     cloud = torch.randint(0, B, (n_queries,), generator=generator)
     point = torch.randint(0, N, (n_queries,), generator=generator)
     primitive = torch.randint(0, 6, (n_queries,), generator=generator)
@@ -69,7 +72,7 @@ def check_equivariance(model, points: torch.Tensor, *, generator: torch.Generato
     R_query = torch.stack([random_rotation(generator, dtype) for _ in range(n_queries)])
     report = EquivarianceReport(dtype=str(dtype).replace("torch.", ""), tolerances=TOLERANCES[dtype])
     with torch.no_grad():
-        a, b = model.encode(points), model.encode(moved)
+        a, b = model.encode(points, normals), model.encode(moved, moved_normals)
         if hasattr(model, "encoder"):  # EqvAfford exposes its features
             report.errors["invariant:f_inv"] = _rel(b.per_point[0], a.per_point[0])
             report.errors["equivariant:f_eqv"] = _rel(b.per_point[1], a.per_point[1] @ R.T)
@@ -107,10 +110,17 @@ def permutation_check(model, points: torch.Tensor, *, generator: torch.Generator
     generator = generator or torch.Generator().manual_seed(1)
     perm = torch.randperm(points.shape[1], generator=generator)
     prim = torch.zeros(points.shape[0], dtype=torch.long)
+    normals = random_normals(points, generator)
     with torch.no_grad():
-        a = model.affordance(model.encode(points), prim)
-        b = model.affordance(model.encode(points[:, perm]), prim)
+        a = model.affordance(model.encode(points, normals), prim)
+        b = model.affordance(model.encode(points[:, perm], normals[:, perm]), prim)
     return float((b - a[:, perm]).abs().max())
+
+
+def random_normals(points: torch.Tensor, generator: torch.Generator | None = None) -> torch.Tensor:
+    """(B, N, 3) random unit vectors in the points' dtype (normals for a model that reads them)."""
+    n = torch.randn(points.shape, generator=generator, dtype=torch.float64)
+    return (n / n.norm(dim=-1, keepdim=True)).to(points.dtype)
 
 
 def random_cloud(*, n: int, batch: int = 1, dtype=torch.float64, seed: int = 0) -> torch.Tensor:

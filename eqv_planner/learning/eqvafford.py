@@ -57,9 +57,10 @@ class EqvAfford(AffordanceModel):
                  "actor": [self.gates, self.actor_vn], "affordance": [self.affordance_head], "joint": [self]}
         return [p for m in heads[stage] for p in m.parameters()]
 
-    def encode(self, points: torch.Tensor) -> Encoding:
-        """points (U, N, 3) -> Encoding((f_inv (U, N, 3C), f_eqv (U, N, C, 3)))."""
-        return Encoding(per_point=self.encoder(points))
+    def encode(self, points: torch.Tensor, normals: torch.Tensor | None = None) -> Encoding:
+        """points, normals (U, N, 3) -> Encoding((f_inv (U, N, 3C), f_eqv (U, N, C, 3))). The
+        normals are read only by an encoder made with encoder.normals."""
+        return Encoding(per_point=self.encoder(points, normals if self.config.encoder.normals else None))
 
     def proposal_vectors(self, enc, cloud, point, primitive, z):
         """z (M, K, latent) -> the two raw equivariant vectors (M, K, 2, 3) behind each proposal."""

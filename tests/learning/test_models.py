@@ -12,6 +12,7 @@ from eqv_planner.learning.equivariance import (
     check_equivariance,
     permutation_check,
     random_cloud,
+    random_normals,
     random_rotation,
 )
 
@@ -44,6 +45,43 @@ def test_eqvafford_is_se3_equivariant(dtype, seed):
 def test_dynamic_graph_is_equivariant_in_float64():
     model = _model(dynamic_graph=True)
     assert_equivariant(model, random_cloud(n=400, batch=1, seed=3))
+
+
+def test_normals_input_is_se3_equivariant_and_read(dtype):
+    """encoder.normals: the normals rotate with the cloud (exact equivariance) and change the
+    features (the input is read, not dropped); leaving them unrotated breaks the check."""
+    model = _model(dtype=dtype, normals=True)
+    points = random_cloud(n=500, batch=2, dtype=dtype, seed=11)
+    normals = random_normals(points, torch.Generator().manual_seed(11))
+    report = assert_equivariant(model, points, normals=normals, generator=torch.Generator().manual_seed(11))
+    if dtype == torch.float64:
+        assert max(report.errors.values()) < 1e-9
+    with torch.no_grad():
+        a = model.encode(points, normals).per_point[0]
+        b = model.encode(points, -normals).per_point[0]
+    assert float((a - b).abs().max() / a.abs().max()) > 1e-2
+    # Normals left unrotated while the cloud turns: the affordance map changes (they matter).
+    R = random_rotation(torch.Generator().manual_seed(12), dtype)
+    prim = torch.zeros(2, dtype=torch.long)
+    with torch.no_grad():
+        base = model.affordance(model.encode(points, normals), prim)
+        turned = model.affordance(model.encode(points @ R.T, normals @ R.T), prim)
+        stale = model.affordance(model.encode(points @ R.T, normals), prim)
+    assert float((turned - base).abs().max()) < (1e-9 if dtype == torch.float64 else 1e-4)
+    assert float((stale - base).abs().max()) > 100 * max(float((turned - base).abs().max()), 1e-6)
+
+
+def test_normals_input_errors():
+    model = _model(dtype=torch.float32, normals=True)
+    points = random_cloud(n=100, dtype=torch.float32)
+    with pytest.raises(ValueError, match="takes normals"):
+        model.encode(points)
+    with pytest.raises(ValueError, match="unit vectors"):
+        model.encode(points, 2 * random_normals(points))
+    with pytest.raises(ValueError, match="expected the points' shape"):
+        model.encode(points, random_normals(points)[:, :50])
+    with pytest.raises(ValueError, match="encoder.normals"):
+        EncoderConfig(normals="yes")
 
 
 def test_permutation_equivariance(dtype):
@@ -150,11 +188,41 @@ def test_affordance_loss_at_other_points():
     torch.testing.assert_close(same, default, rtol=0, atol=0)
 
 
+def test_affordance_target_mixes_trial_outcomes():
+    """outcome_weight w: at points with an observed outcome y the target is (1 - w) x the
+    critic's mean + w x y; at NaN points it stays the critic's mean."""
+    model = _model("eqvafford", torch.float64)
+    enc = model.encode(random_cloud(n=300, batch=2, seed=9))
+    M = 6
+    cloud, point, prim = torch.tensor([0, 0, 0, 1, 1, 1]), torch.arange(M) * 11, torch.tensor([0, 3, 0, 3, 0, 3])
+    R, label = torch.eye(3, dtype=torch.float64).expand(M, 3, 3), torch.zeros(M, dtype=torch.float64)
+    y = torch.tensor([1.0, 0.0, float("nan"), 1.0, float("nan"), 0.0], dtype=torch.float64)
+
+    def loss(**kw):
+        torch.manual_seed(3)
+        return losses(model, enc, cloud=cloud, point=point, R_WG=R, primitive=prim, label=label, proposals=4,
+                      terms=("affordance",), **kw)["affordance"]
+
+    torch.manual_seed(3)
+    z = torch.randn(M, 4, model.latent_dim, dtype=torch.float64)
+    R_prop = model.propose(enc, cloud, point, prim, z)
+    critic = model.score(enc, cloud.repeat_interleave(4), point.repeat_interleave(4), R_prop.reshape(-1, 3, 3),
+                         prim.repeat_interleave(4)).reshape(M, 4).mean(1)
+    aff = model.affordance_at(enc, cloud, point, prim)
+    for w in (0.25, 1.0):
+        target = torch.where(torch.isnan(y), critic, (1 - w) * critic + w * y.nan_to_num(0.0))
+        torch.testing.assert_close(loss(outcome=y, outcome_weight=w), ((aff - target) ** 2).mean())
+    torch.testing.assert_close(loss(outcome=y, outcome_weight=0.0), loss())
+    torch.testing.assert_close(loss(outcome=torch.full((M,), float("nan"), dtype=torch.float64), outcome_weight=1.0),
+                               loss())
+
+
 def test_feature_spread_tells_a_collapsed_encoder():
     from eqv_planner.train import COLLAPSED, feature_spread
 
     model = _model("where2act", torch.float32).train()
-    batch = {"points": random_cloud(n=300, batch=2, dtype=torch.float32, seed=8)}
+    points = random_cloud(n=300, batch=2, dtype=torch.float32, seed=8)
+    batch = {"points": points, "normals": random_normals(points, torch.Generator().manual_seed(8))}
     assert feature_spread(model, batch) > 10 * COLLAPSED
     norm = model.backbone.fp[-1].mlp[-2]  # the last LayerNorm: zero gain, every point gets its bias
     torch.nn.init.zeros_(norm.weight)
