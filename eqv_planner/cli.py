@@ -123,7 +123,8 @@ def _f1_text(f: dict) -> str:
         return ""
     ci = f" (95 % CI {f['ci95'][0]:.3f}-{f['ci95'][1]:.3f})" if f.get("ci95") else ""
     counts = f", {f['positives']} positive / {f['negatives']} negative" if "positives" in f else ""
-    return f"  F1 {f['f1']:.3f}{ci}{counts}"
+    ranking = f"  AUC {f['auc']:.3f}" if f.get("auc") is not None else ""
+    return f"  F1 {f['f1']:.3f}{ci}{ranking}{counts}"
 
 
 def _cmd_evaluate(args) -> int:

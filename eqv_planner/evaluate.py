@@ -169,8 +169,8 @@ def balanced_f1(tp, positives, fp, negatives):
     return 2 * tp / np.maximum(2 * tp + (positives - tp) + fp_balanced, 1e-12)
 
 
-def _f1_counts(policy: Policy, enc, entry, inter) -> dict:
-    """One held-out unit's [tp, positives, fp, negatives] per task it has valid trials of."""
+def _task_trials(policy: Policy, enc, entry, inter) -> dict:
+    """One held-out unit's valid trials per task it has any of: (critic scores (n,), success (n,) bool)."""
     out = {}
     for task, (primitive, kind) in TASKS.items():
         sel = np.flatnonzero(inter["valid"] & (inter["primitive"] == PRIMITIVES.index(primitive))
@@ -180,10 +180,47 @@ def _f1_counts(policy: Policy, enc, entry, inter) -> dict:
         n = sel.size
         s = policy.model.score(enc, torch.zeros(n, dtype=torch.long), torch.as_tensor(inter["point_index"][sel]),
                                torch.as_tensor(inter["R_WG"][sel], dtype=torch.float32),
-                               torch.full((n,), PRIMITIVES.index(primitive), dtype=torch.long)).numpy() > 0.5
-        y = inter["success"][sel].astype(bool)
-        out[task] = [np.sum(s & y), np.sum(y), np.sum(s & ~y), np.sum(~y)]
+                               torch.full((n,), PRIMITIVES.index(primitive), dtype=torch.long)).numpy()
+        out[task] = (s, inter["success"][sel].astype(bool))
     return out
+
+
+def _f1_counts(scores: np.ndarray, y: np.ndarray) -> list:
+    """[tp, positives, fp, negatives] at threshold 0.5."""
+    s = scores > 0.5
+    return [np.sum(s & y), np.sum(y), np.sum(s & ~y), np.sum(~y)]
+
+
+def auc(scores: np.ndarray, y: np.ndarray) -> float | None:
+    """Area under the ROC curve of scores for labels y (ties count half): the chance that a
+    positive outscores a negative. What best-of-K selection needs, whatever the calibration;
+    None without both classes."""
+    scores, y = np.asarray(scores, dtype=float), np.asarray(y, dtype=bool)
+    P, N = int(y.sum()), int((~y).sum())
+    if P == 0 or N == 0:
+        return None
+    order = np.sort(scores)
+    ranks = (np.searchsorted(order, scores, "left") + np.searchsorted(order, scores, "right") + 1) / 2.0
+    return float((ranks[y].sum() - P * (P + 1) / 2) / (P * N))
+
+
+def _auc_summary(trials: list, *, seed: int, resamples: int) -> dict:
+    """AUC over a task's units' trials, with a 95 % interval from resampling units."""
+    if not trials:
+        return {"auc": None, "auc_ci95": None}
+    s = np.concatenate([t[0] for t in trials])
+    y = np.concatenate([t[1] for t in trials])
+    value = auc(s, y)
+    if value is None:
+        return {"auc": None, "auc_ci95": None}
+    rng = np.random.default_rng([seed, 1])
+    boot = []
+    for pick in rng.integers(len(trials), size=(resamples, len(trials))):
+        a = auc(np.concatenate([trials[i][0] for i in pick]), np.concatenate([trials[i][1] for i in pick]))
+        if a is not None:
+            boot.append(a)
+    ci = [float(np.quantile(boot, 0.025)), float(np.quantile(boot, 0.975))] if boot else None
+    return {"auc": value, "auc_ci95": ci}
 
 
 def _f1_summary(counts: dict, *, seed: int, resamples: int) -> dict:
@@ -232,7 +269,7 @@ def held_out_figures(*, policy: Policy, data: str | Path, setting: str = "z", se
         raise ValueError(f"resamples={resamples}: must be >= 1")
     ds = Dataset(data)
     primitives = primitives or sorted({p for p, _ in TASKS.values()})
-    counts = {t: [] for t in TASKS}  # per unit with trials of the task: [tp, positives, fp, negatives]
+    trials = {t: [] for t in TASKS}  # per unit with valid trials of the task: (scores, success)
     sums = {p: np.zeros(5) for p in primitives}
     units = held_out_units(data=ds, setting=setting, seed=seed, max_units=max_units)
     for entry, observation, inter in tqdm(units, total=len(ds.entries[:max_units]), disable=not progress,
@@ -243,20 +280,26 @@ def held_out_figures(*, policy: Policy, data: str | Path, setting: str = "z", se
             continue
         enc = policy.encode(observation)
         if f1:
-            for task, row in _f1_counts(policy, enc, entry, inter).items():
-                counts[task].append(row)
+            for task, st in _task_trials(policy, enc, entry, inter).items():
+                trials[task].append(st)
         if mapped:
             for p in primitives:
                 sums[p] += _map_sums(policy, enc, observation, p)
-    return (_f1_summary(counts, seed=seed, resamples=resamples) if f1 else {},
-            _map_summary(sums) if affordance else {})
+    if not f1:
+        return {}, (_map_summary(sums) if affordance else {})
+    figures = _f1_summary({t: [_f1_counts(*st) for st in rows] for t, rows in trials.items()}, seed=seed,
+                          resamples=resamples)
+    for task in figures:
+        figures[task].update(_auc_summary(trials[task], seed=seed, resamples=resamples))
+    return figures, (_map_summary(sums) if affordance else {})
 
 
 def critic_f1_per_task(*, policy: Policy, data: str | Path, setting: str = "z", max_units: int | None = None,
                        seed: int = 0, resamples: int = 1000, progress: bool = False) -> dict:
     """F1 (threshold 0.5) per task on a held-out dataset's valid trials (held_out_units), with a
     95 % interval from resampling units (a cloud's trials are not independent of each other).
-    Per task: {"f1", "ci95", "positives", "negatives", "units"}; f1 None without both classes."""
+    Per task: {"f1", "ci95", "positives", "negatives", "units", "auc", "auc_ci95"}; f1 and auc None
+    without both classes."""
     return held_out_figures(policy=policy, data=data, setting=setting, seed=seed, max_units=max_units,
                             affordance=False, resamples=resamples, progress=progress)[0]
 

@@ -1,6 +1,6 @@
 """`eqv-planner report`: evaluation JSONs -> the layout of the paper's Tables 1 and 2.
 
-Rows: push door, pull door, push drawer, pull drawer (success, then F1). Columns: Where2Act z /
+Rows: push door, pull door, push drawer, pull drawer (success, then F1, then AUC). Columns: Where2Act z /
 SO(3), EqvAfford z / SO(3). Cells: train-cat test shapes / test cats, with episode counts; the
 JSON keeps the 95 % intervals; a bar chart shows the success rates with them.
 """
@@ -88,6 +88,9 @@ def report(*, results: list[str], out: str) -> list[Path]:
             elif what == "success":
                 s = r["success"][task]
                 parts.append(f"{100 * s['rate']:.1f}")
+            elif what == "auc":
+                a = r.get("f1", {}).get(task, {}).get("auc")
+                parts.append("–" if a is None else f"{100 * a:.1f}")
             else:
                 f = r.get("f1", {}).get(task, {})
                 old = f.get("f1") is not None and "positives" not in f
@@ -108,6 +111,13 @@ def report(*, results: list[str], out: str) -> list[Path]:
     if any("*" in line for line in lines[-len(TASKS):]):
         lines += ["", "\\* measured before 2026-12-16's held-out protocol (a separate 60-cloud set per setting, "
                       "negatives subsampled): not comparable across settings; evaluate again with `--data`."]
+    lines += ["", "## Critic AUC (the same held-out trials, no threshold)", "",
+              "The chance that the critic scores a successful trial above a failed one (50: it ranks "
+              "nothing). Best-of-K selection needs this ranking, not the calibration at 0.5 that F1 reads: "
+              "a critic that calls every trial a success has an F1 of 66.7 and an AUC of 50.", "", header,
+              "|" + "---|" * (len(COLUMNS) + 1)]
+    for task in TASKS:
+        lines.append(f"| {task} | " + " | ".join(cell(m, s, task, "auc") for m, s in COLUMNS) + " |")
     lines += _f1_count_lines(cells)
     lines += _outcome_lines(cells)
     lines += _affordance_lines(cells)

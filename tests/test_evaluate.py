@@ -9,7 +9,7 @@ import torch
 from eqv_planner.data.collect import CollectConfig
 from eqv_planner.data.dataset import Dataset
 from eqv_planner.data.run import collect
-from eqv_planner.evaluate import KIND_CHAR, TASKS, balanced_f1, critic_f1_per_task, held_out_units
+from eqv_planner.evaluate import KIND_CHAR, TASKS, auc, balanced_f1, critic_f1_per_task, held_out_units
 from eqv_planner.policy import Policy
 from eqv_planner.primitives import PRIMITIVES
 from eqv_planner.train import f1_score
@@ -37,6 +37,18 @@ def test_balanced_f1_is_the_f1_of_a_one_to_one_subsample():
     predicted = np.array([True] * 8 + [False] * 2 + [True] * 2 + [False] * 8)
     assert balanced_f1(8, 10, 20, 100) == pytest.approx(f1_score(predicted, y))
     np.testing.assert_allclose(balanced_f1(np.array([8, 10]), 10, np.array([20, 0]), 100), [f1_score(predicted, y), 1.0])
+
+
+def test_auc_is_the_share_of_positive_negative_pairs_ranked_right():
+    rng = np.random.default_rng(0)
+    scores = np.round(rng.random(60), 1)  # many ties
+    y = rng.random(60) < 0.4
+    pos, neg = scores[y], scores[~y]
+    pairs = (pos[:, None] > neg[None]).mean() + 0.5 * (pos[:, None] == neg[None]).mean()
+    assert auc(scores, y) == pytest.approx(pairs)
+    assert auc(y.astype(float), y) == 1.0 and auc(-y.astype(float), y) == 0.0
+    assert auc(np.ones(60), y) == 0.5  # a constant critic ranks nothing
+    assert auc(scores, np.ones(60, dtype=bool)) is None
 
 
 def test_held_out_units_show_the_same_trials_in_both_settings(held_out):
@@ -88,8 +100,9 @@ def test_critic_f1_counts_every_valid_trial_of_each_task(held_out):
     for task, v in r.items():
         if v["positives"] and v["negatives"]:  # all caught, as many false alarms: precision 1/2, recall 1
             assert v["f1"] == pytest.approx(2 / 3) and v["ci95"] == pytest.approx([2 / 3, 2 / 3])
+            assert v["auc"] == 0.5 and v["auc_ci95"] == [0.5, 0.5]  # the all-positive F1 of 2/3 ranks nothing
         else:
-            assert v["f1"] is None and v["ci95"] is None
+            assert v["f1"] is None and v["ci95"] is None and v["auc"] is None
 
 
 def test_critic_f1_interval_resamples_clouds(held_out):
@@ -101,6 +114,8 @@ def test_critic_f1_interval_resamples_clouds(held_out):
     for v in wide:
         lo, hi = v["ci95"]
         assert lo <= v["f1"] <= hi and lo < hi
+        lo, hi = v["auc_ci95"]
+        assert lo <= v["auc"] <= hi and lo < hi
     with pytest.raises(ValueError, match="resamples=0"):
         critic_f1_per_task(policy=EVEN_POINTS, data=held_out, resamples=0)
 
@@ -110,4 +125,8 @@ def test_eqvafford_critic_f1_is_the_same_in_z_and_so3(held_out):
     z = critic_f1_per_task(policy=policy, data=held_out, setting="z")
     so3 = critic_f1_per_task(policy=policy, data=held_out, setting="so3")
     assert any(v["f1"] is not None for v in z.values())
-    assert z == so3
+    assert {t: {k: x for k, x in v.items() if not k.startswith("auc")} for t, v in z.items()} == \
+        {t: {k: x for k, x in v.items() if not k.startswith("auc")} for t, v in so3.items()}
+    for task, v in z.items():  # the ranking too, up to float32 round-off of near-tied scores
+        if v["auc"] is not None:
+            assert so3[task]["auc"] == pytest.approx(v["auc"], abs=1e-3)

@@ -134,7 +134,9 @@ def test_evaluate_and_report(dataset, tmp_path):
     paths = report(results=results, out=str(tmp_path / "RESULTS"))
     md = paths[0].read_text()
     assert "| push door |" in md and "EqvAfford SO(3)" in md and "Where2Act z" in md
-    assert "## Episode outcomes" in md and "## Affordance map" in md
+    assert "## Episode outcomes" in md and "## Affordance map" in md and "## Critic AUC" in md
+    for task, f in r.f1.items():
+        assert f["auc"] is None or (0.0 <= f["auc"] <= 1.0 and f["auc_ci95"][0] <= f["auc"] <= f["auc_ci95"][1])
     assert md.count("| EqvAfford | ") == 8 + 4  # outcomes: 2 settings x 4 tasks; affordance: 2 x 2 primitives
     assert {p: a["clouds"] for p, a in r.affordance.items()} == {"pushing": 6, "pulling": 6}
     assert "- Held-out positives / negatives, train-category test shapes: push door " in md
@@ -147,7 +149,8 @@ def test_evaluate_and_report(dataset, tmp_path):
 def test_report_says_when_cells_scored_different_held_out_sets(tmp_path):
     def cell(setting, positives):
         task = {"successes": 1, "episodes": 2, "rate": 0.5, "ci95": [0.1, 0.9]}
-        f1 = {"f1": 0.5, "ci95": [0.4, 0.6], "positives": positives, "negatives": 30, "units": 9}
+        f1 = {"f1": 0.5, "ci95": [0.4, 0.6], "positives": positives, "negatives": 30, "units": 9, "auc": 0.61,
+              "auc_ci95": [0.5, 0.7]}
         return {"checkpoint": "c.pt", "model": "eqvafford", "setting": setting, "split": "train-cats", "episodes": 2,
                 "seed": 0, "wall_time": 1.0, "success": {t: task for t in TASKS}, "f1": {t: f1 for t in TASKS}}
     paths = []
@@ -163,6 +166,8 @@ def test_report_says_when_cells_scored_different_held_out_sets(tmp_path):
     paths[-1].write_text(json.dumps(old))
     md = report(results=[str(p) for p in paths], out=str(tmp_path / "R"))[0].read_text()
     assert "| push door | 25.0* / – | – / – | 50.0 / – | 50.0 / – |" in md and "measured before" in md
+    auc_table = md.split("## Critic AUC")[1].split("\n- ")[0]
+    assert "| push door | – / – | – / – | 61.0 / – | 61.0 / – |" in auc_table  # old results hold no AUC
 
 
 def test_affordance_map_stats_tell_a_part_aware_map_from_a_blind_one(dataset):
