@@ -75,8 +75,7 @@ class Policy:
 
     @torch.no_grad()
     def encode(self, observation: Observation):
-        return self.model.encode(torch.as_tensor(observation.p_W[None], dtype=torch.float32),
-                                 torch.as_tensor(observation.n_W[None], dtype=torch.float32))
+        return self.model.encode_observation(observation)
 
     @torch.no_grad()
     def affordance(self, enc, primitive: str) -> np.ndarray:

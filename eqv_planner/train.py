@@ -395,8 +395,7 @@ def _adaptive_round(*, model, config: TrainConfig, round_index: int, device) -> 
     @torch.no_grad()
     def score_fn(obs, idx, R, primitive):
         model.eval()
-        points = torch.as_tensor(obs.p_W[None], dtype=torch.float32, device=device)
-        enc = model.encode(points, torch.as_tensor(obs.n_W[None], dtype=torch.float32, device=device))
+        enc = model.encode_observation(obs, device=device)
         n = len(idx)
         s = model.score(enc, torch.zeros(n, dtype=torch.long, device=device), torch.as_tensor(idx, device=device),
                         torch.as_tensor(R, dtype=torch.float32, device=device),

@@ -53,7 +53,7 @@ def check_primitive_ids(primitive: torch.Tensor) -> None:
 class AffordanceModel(nn.Module):
     """The interface training and evaluation use, for EqvAfford and the baseline alike.
 
-    encode(points (U, N, 3)) -> Encoding
+    encode(points (U, N, 3), normals (U, N, 3) or None) -> Encoding; encode_observation(observation)
     affordance(enc, primitive (U,)) -> (U, N) in [0, 1]; affordance_at(enc, cloud, point,
     primitive) -> (M,) the same at chosen points (training batches mix primitives)
     propose(enc, cloud (M,), point (M,), primitive (M,), z (M, K, latent)) -> (M, K, 3, 3)
@@ -63,6 +63,11 @@ class AffordanceModel(nn.Module):
 
     kind = "abstract"
     latent_dim = 10
+
+    def encode_observation(self, observation, device=None) -> Encoding:
+        """One Observation's cloud (p_W and n_W as float32 on `device`) -> its Encoding (U = 1)."""
+        t = lambda a: torch.as_tensor(a[None], dtype=torch.float32, device=device)  # noqa: E731
+        return self.encode(t(observation.p_W), t(observation.n_W))
 
     def score(self, enc, cloud, point, R_WG, primitive):
         return torch.sigmoid(self.score_logits(enc, cloud, point, R_WG, primitive))

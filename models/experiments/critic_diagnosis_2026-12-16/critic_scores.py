@@ -5,14 +5,9 @@ import json, sys
 import numpy as np, torch
 torch.set_num_threads(2)
 from eqv_planner.policy import Policy
-from eqv_planner.evaluate import held_out_units, TASKS, KIND_CHAR
+from eqv_planner.evaluate import auc, held_out_units
 from eqv_planner.data.records import PRIMITIVES
 from eqv_planner.rollout import REASONS
-
-def auc(a, b):
-    if len(a) == 0 or len(b) == 0: return None
-    x = np.concatenate([a, b]); r = x.argsort().argsort() + 1.0
-    return float((r[:len(a)].sum() - len(a) * (len(a) + 1) / 2) / (len(a) * len(b)))
 
 policy = Policy.from_checkpoint(sys.argv[1])
 groups = {}
@@ -34,4 +29,4 @@ with torch.no_grad():
             groups.setdefault((p, kind), {}).setdefault(cls, []).append(float(s[i]))
 for (p, kind), g in sorted(groups.items()):
     line = {c: (len(v), round(float(np.mean(v)), 3), round(float(np.mean(np.array(v) > 0.5)), 2)) for c, v in sorted(g.items())}
-    print(p, kind, "AUC pos/neg", auc(np.array(g.get("pos", [])), np.array(g.get("neg", []))), json.dumps(line))
+    print(p, kind, "AUC pos/neg", auc(np.r_[g.get("pos", []), g.get("neg", [])], np.r_[np.ones(len(g.get("pos", [])), bool), np.zeros(len(g.get("neg", [])), bool)]), json.dumps(line))

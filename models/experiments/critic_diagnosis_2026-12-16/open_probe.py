@@ -5,6 +5,7 @@ held-out clouds. Label: the point's part is open by more than 10 % of its range.
 import sys, functools
 import numpy as np, torch
 torch.set_num_threads(2)
+from eqv_planner.evaluate import auc
 from eqv_planner.policy import Policy
 from eqv_planner.data.dataset import Dataset
 from eqv_planner.objects import ObjectSpec
@@ -28,10 +29,6 @@ def feats(policy, root, n_units, per=40, seed=0):
             f = policy.encode(obs).per_point[0][0].numpy()
         X.append(f[pick]); Y.append(frac[obs.joint_id[pick]] > 0.1)
     return np.concatenate(X), np.concatenate(Y)
-
-def auc(s, y):
-    r = s.argsort().argsort() + 1.0; a = y.sum(); b = len(y) - a
-    return float((r[y].sum() - a * (a + 1) / 2) / (a * b))
 
 for ck in sys.argv[1:]:
     pol = Policy.from_checkpoint(ck)
