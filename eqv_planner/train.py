@@ -73,7 +73,7 @@ class TrainConfig:
     # checkpoint's config (e.g. {backbone.point_input: none}), so a recipe keeps building the
     # architecture it was made with when a default changes. Empty with init_from: a warm start
     # keeps its own.
-    model_config: Dict[str, Union[bool, int, float, str]] = field(default_factory=dict)
+    model_config: Dict[str, Union[bool, int, float, str, List[Union[bool, int, float, str]]]] = field(default_factory=dict)
     seed: int = 0
 
     def __post_init__(self) -> None:
@@ -102,15 +102,29 @@ class TrainConfig:
             raise ValueError(f"train.batch_size={self.batch_size}, proposals={self.proposals}: must be >= 2 and >= 1")
 
 
+def _nested(v) -> bool:
+    """A list of lists or of groups: model_config sets only flat lists (e.g. encoder.widths)."""
+    return isinstance(v, list) and any(isinstance(x, (list, dict)) for x in v)
+
+
 def _settable(base: dict, prefix: str = "") -> list[str]:
-    """The dotted names of the single-value fields under `base` (lists cannot be set one by one)."""
+    """The dotted names of the fields under `base` that model_config can set: values and flat lists."""
     out = []
     for k, v in base.items():
         if isinstance(v, dict):
             out += _settable(v, f"{prefix}{k}.")
-        elif not isinstance(v, list):
+        elif not _nested(v):
             out.append(prefix + k)
     return sorted(out)
+
+
+def _typed(old, value, where: str):
+    """`value` as the type of the default `old` (a bool, int, float or str), or a ValueError."""
+    kinds = {bool: (bool,), int: (int,), float: (int, float), str: (str,)}[type(old)]
+    if not isinstance(value, kinds) or (isinstance(value, bool) and type(old) is not bool):
+        raise ValueError(f"{where}={value!r}: must be of type {type(old).__name__}, like its default {old!r} "
+                         "(YAML reads yes/no/on/off as booleans: quote strings)")
+    return type(old)(value)
 
 
 def _overlay(base: dict, key: str, value, full: str) -> dict:
@@ -126,14 +140,15 @@ def _overlay(base: dict, key: str, value, full: str) -> dict:
     old = base[head]
     if isinstance(old, dict):
         raise ValueError(f"{where}: {head!r} is a group of fields; settable: {_settable(old, full + '.')}")
-    if isinstance(old, list):
+    if _nested(old):
         parent = full[: -len(head)]
-        raise ValueError(f"{where}: {head!r} is a list, which model_config cannot set; settable: {_settable(base, parent)}")
-    kinds = {bool: (bool,), int: (int,), float: (int, float), str: (str,)}[type(old)]
-    if not isinstance(value, kinds) or (isinstance(value, bool) and type(old) is not bool):
-        raise ValueError(f"{where}={value!r}: must be of type {type(old).__name__}, like its default {old!r} "
-                         "(YAML reads yes/no/on/off as booleans: quote strings)")
-    return {**base, head: type(old)(value)}
+        raise ValueError(f"{where}: {head!r} is a list of lists, which model_config cannot set; "
+                         f"settable: {_settable(base, parent)}")
+    if isinstance(old, list):  # a whole flat list, each item of the default items' type (its length may differ)
+        if not isinstance(value, list) or not value:
+            raise ValueError(f"{where}={value!r}: must be a non-empty list, like its default {old!r}")
+        return {**base, head: [_typed(old[0], v, where) if old else v for v in value]}
+    return {**base, head: _typed(old, value, where)}
 
 
 def model_config_dict(config: TrainConfig) -> dict:

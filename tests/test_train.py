@@ -352,8 +352,13 @@ def test_model_config_sets_the_architecture_and_names_bad_fields(dataset, tmp_pa
     bad = [({"backbone.nope": 1}, r"\['backbone.nope'\]: no field 'nope'; allowed \['mlps'"),
            ({"hidden": "wide"}, r"\['hidden'\]='wide': must be of type int, like its default 128"),
            ({"hidden": True}, r"\['hidden'\]=True: must be of type int"),
-           ({"backbone": 3}, r"'backbone' is a group of fields; settable: \['backbone.out_dim', 'backbone.point_input'\]"),
-           ({"backbone.npoints": 3}, r"'npoints' is a list, which model_config cannot set; settable: \['backbone.out_dim'"),
+           ({"backbone": 3}, r"'backbone' is a group of fields; settable: \['backbone.npoints', 'backbone.nsamples', "
+                              r"'backbone.out_dim', 'backbone.point_input', 'backbone.radii'\]"),
+           ({"backbone.mlps": [[3]]}, r"'mlps' is a list of lists, which model_config cannot set; settable: "
+                                      r"\['backbone.npoints', 'backbone.nsamples', 'backbone.out_dim'"),
+           ({"backbone.npoints": 3}, r"\['backbone.npoints'\]=3: must be a non-empty list, like its default \[512"),
+           ({"backbone.npoints": []}, r"must be a non-empty list"),
+           ({"backbone.npoints": [64, "x"]}, r"\['backbone.npoints'\]='x': must be of type int"),
            ({7: 1}, r"key 7 is not a dotted field name"),
            ({"hidden": -5}, r"does not build a 'where2act' model: RuntimeError"),
            ({"backbone.point_input": "rgb"}, r"does not build a 'where2act' model: ValueError: pointnet2.point_input='rgb'")]
@@ -362,6 +367,17 @@ def test_model_config_sets_the_architecture_and_names_bad_fields(dataset, tmp_pa
             dataclasses.replace(cfg, model_config=model_config)
     with pytest.raises(ValueError, match="a warm start .* keeps its checkpoint's architecture"):
         dataclasses.replace(cfg, init_from=str(tmp_path / "a/checkpoint.pt"))
+
+
+def test_model_config_sets_a_flat_list_whole(dataset, tmp_path):
+    # The receptive field grows with the encoder's edge blocks: widths is a list.
+    cfg = TrainConfig(model="eqvafford", data=str(dataset), model_config={"encoder.widths": [8, 8, 8, 8]},
+                      **{**TINY, "steps": [1, 0, 0, 0]})
+    train(config=cfg, out=tmp_path / "a", progress=False)
+    model, _ = load_checkpoint(path=tmp_path / "a/checkpoint.pt")
+    assert model.config.encoder.widths == [8, 8, 8, 8] and len(model.encoder.edges) == 4
+    with pytest.raises(ValueError, match=r"does not build a 'eqvafford' model: ValueError: encoder.widths=\[8, 0\]"):
+        dataclasses.replace(cfg, model_config={"encoder.widths": [8, 0]})
 
 
 def test_model_config_leaves_the_seeded_weights_as_without_it(dataset, tmp_path):
