@@ -54,6 +54,10 @@ class TrainConfig:
     # blind spot of the critic. The synthetic flipped negatives are not outcomes and stay out.
     affordance_outcome_weight: float = 0.0
     flip_negatives: bool = True
+    # Share of a batch cloud's negative draws that are flipped positives (the rest: its real
+    # trials). Flips teach the critic which side to approach from; at 0.5 they crowd out the
+    # cloud's real failures (a push at a closed door, at the carcass), which are what ranks pushes.
+    flip_fraction: float = 0.5
     # Invalid trials (start pose in collision, strict-push contact errors, ...) as critic negatives,
     # as Where2Act keeps contact errors: the executed best action must not be one that collides.
     invalid_as_negative: bool = False
@@ -91,6 +95,11 @@ class TrainConfig:
             raise ValueError(f"train.affordance_outcome_weight={w!r}: must be a number in [0, 1]")
         if not (type(self.affordance_points) is int and self.affordance_points >= 0):
             raise ValueError(f"train.affordance_points={self.affordance_points!r}: must be an integer >= 0")
+        f = self.flip_fraction
+        if isinstance(f, bool) or not isinstance(f, (int, float)) or not 0.0 < f <= 1.0:
+            raise ValueError(f"train.flip_fraction={f!r}: must be a number in (0, 1]")
+        if f != 0.5 and not self.clouds_per_batch:
+            raise ValueError(f"train.flip_fraction={f!r}: applies to cloud batches; set train.clouds_per_batch > 0")
         if not isinstance(self.model_config, dict):
             raise ValueError(f"train.model_config={self.model_config!r}: must be a mapping of model config fields")
         if self.model_config:
@@ -285,7 +294,8 @@ def train(*, config: TrainConfig, out: str | Path, resume: bool = False, progres
     def loader(ds, seed, invalid_as_negative=False):
         return BalancedLoader(ds, batch_size=config.batch_size, primitives=config.primitives,
                               flip_negatives=config.flip_negatives, seed=seed, clouds_per_batch=config.clouds_per_batch,
-                              n_points=config.n_points, invalid_as_negative=invalid_as_negative)
+                              n_points=config.n_points, invalid_as_negative=invalid_as_negative,
+                              flip_fraction=config.flip_fraction)
 
     # Validation F1 on valid trials only, whatever the training negatives: comparable across runs.
     try:

@@ -80,6 +80,15 @@ def test_trial_outcomes_leave_out_flipped_and_extra_points():
             TrainConfig(affordance_outcome_weight=bad)
 
 
+def test_flip_fraction_is_checked_by_name():
+    for bad in (0.0, 1.5, True, "half"):
+        with pytest.raises(ValueError, match=rf"train\.flip_fraction={bad!r}: must be a number in \(0, 1\]"):
+            TrainConfig(flip_fraction=bad)
+    with pytest.raises(ValueError, match=r"train\.flip_fraction=0.2: applies to cloud batches"):
+        TrainConfig(flip_fraction=0.2, clouds_per_batch=0)
+    assert TrainConfig(flip_fraction=1).flip_fraction == 1
+
+
 def test_resume_after_kill(dataset, tmp_path):
     out = tmp_path / "run"
     config = tmp_path / "cfg.yaml"
@@ -471,3 +480,19 @@ def test_oracle_points_act_on_the_tasks_part_kind_and_stay_out_of_the_table(tmp_
     assert saved["oracle_points"] is True and all("oracle_fallback" in s for s in saved["success"].values())
     with pytest.raises(ValueError, match="oracle.json is an oracle-points diagnostic"):
         report(results=[str(tmp_path / "oracle.json")], out=str(tmp_path / "RESULTS"))
+
+
+def test_the_training_loader_takes_the_configs_flip_fraction(dataset, tmp_path, monkeypatch):
+    import eqv_planner.train as train_module
+
+    seen = []
+
+    class Recording(train_module.BalancedLoader):
+        def __init__(self, *args, **kwargs):
+            seen.append(kwargs.get("flip_fraction"))
+            super().__init__(*args, **kwargs)
+
+    monkeypatch.setattr(train_module, "BalancedLoader", Recording)
+    train(config=TrainConfig(data=str(dataset), flip_fraction=0.2, **{**TINY, "steps": [1, 0, 0, 0]}),
+          out=tmp_path / "a", progress=False)
+    assert seen and set(seen) == {0.2}

@@ -42,15 +42,22 @@ class BalancedLoader:
     positive_fraction: share of positives among the batch's interactions (default 1:1).
     primitives: restrict to these primitive names (None: all).
     flip_negatives: add each positive's flipped approach as a negative (counted as a negative).
+    flip_fraction: with flip_negatives and clouds_per_batch, the share of a cloud's negative draws
+    that are flipped positives (the rest are its real trials); 0.5 as before it could be set.
     invalid_as_negative: use invalid trials as negatives too (default: valid trials only).
     """
 
     def __init__(self, dataset: Dataset, *, batch_size: int = 64, positive_fraction: float = 0.5,
                  primitives: list[str] | None = None, flip_negatives: bool = False,
                  invalid_as_negative: bool = False, seed: int = 0, clouds_per_batch: int | None = None,
-                 n_points: int = 0) -> None:
+                 n_points: int = 0, flip_fraction: float = 0.5) -> None:
         if not 0.0 < positive_fraction < 1.0:
             raise ValueError(f"positive_fraction={positive_fraction!r}: must be in (0, 1)")
+        if isinstance(flip_fraction, bool) or not isinstance(flip_fraction, (int, float)) or not 0.0 < flip_fraction <= 1.0:
+            raise ValueError(f"flip_fraction={flip_fraction!r}: must be a number in (0, 1]")
+        if flip_fraction != 0.5 and not clouds_per_batch:
+            raise ValueError(f"flip_fraction={flip_fraction!r}: applies to cloud batches (clouds_per_batch > 0); "
+                             "without them each positive gets one flipped negative")
         if batch_size < 2:
             raise ValueError(f"batch_size={batch_size!r}: must be >= 2")
         allowed = set(range(len(PRIMITIVES)))
@@ -61,7 +68,7 @@ class BalancedLoader:
             allowed = {PRIMITIVES.index(p) for p in primitives}
         self.dataset, self.batch_size, self.positive_fraction = dataset, batch_size, positive_fraction
         self.clouds_per_batch, self.n_points = clouds_per_batch, n_points
-        self.flip_negatives, self.rng = flip_negatives, np.random.default_rng(seed)
+        self.flip_negatives, self.flip_fraction, self.rng = flip_negatives, float(flip_fraction), np.random.default_rng(seed)
         pos, neg = [], []
         neg_labels = "nx" if invalid_as_negative else "n"
         for u, e in enumerate(dataset.entries):
@@ -112,7 +119,7 @@ class BalancedLoader:
     def _cloud_batch(self) -> InteractionBatch:
         """clouds_per_batch clouds that hold positives, batch_size / clouds interactions each,
         balanced within each cloud (positives with replacement; negatives from the same cloud,
-        else flipped positives)."""
+        flipped positives in flip_fraction of the draws and where the cloud has none)."""
         rng = self.rng
         if not hasattr(self, "_pos_by_unit"):
             self._pos_by_unit = {}
@@ -129,7 +136,7 @@ class BalancedLoader:
             picks = [(int(u), pos[i], False) for i in rng.integers(len(pos), size=n_pos)]
             negs = self._neg_by_unit.get(int(u))
             for _ in range(per - n_pos):
-                if negs is not None and (not self.flip_negatives or rng.random() < 0.5):
+                if negs is not None and (not self.flip_negatives or rng.random() < 1.0 - self.flip_fraction):
                     items.append((int(u), int(negs[rng.integers(len(negs))]), False))
                 else:
                     items.append((int(u), pos[int(rng.integers(len(pos)))], True))

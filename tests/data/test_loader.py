@@ -100,3 +100,22 @@ def test_cloud_batches_with_subsampled_points(serial_dataset):
     np.testing.assert_allclose(b.points[b.cloud_index, b.point_index], b.p_W, atol=1e-6)
     for c in range(b.points.shape[0]):  # positives and negatives share their cloud
         assert set(b.label[b.cloud_index == c]) == {0.0, 1.0}
+
+
+def test_flip_fraction_sets_the_share_of_flipped_negatives_in_cloud_batches(serial_dataset):
+    def flipped_share(fraction, seed=0):
+        loader = BalancedLoader(serial_dataset, batch_size=64, clouds_per_batch=2, flip_negatives=True, seed=seed,
+                                invalid_as_negative=True, flip_fraction=fraction)
+        batches = [loader.batch() for _ in range(30)]
+        negatives = sum(int((b.label == 0).sum()) for b in batches)
+        return sum(int(b.flipped.sum()) for b in batches) / negatives
+
+    # Clouds without real negatives fall back to flips, so the share is at least the fraction.
+    low, default, high = flipped_share(0.1), flipped_share(0.5), flipped_share(1.0)
+    assert 0.05 < low < 0.25 and 0.4 < default < 0.65 and high == 1.0
+    for bad, message in ((0.0, r"flip_fraction=0.0: must be a number in \(0, 1\]"), (True, "flip_fraction=True"),
+                         (1.5, "flip_fraction=1.5")):
+        with pytest.raises(ValueError, match=message):
+            BalancedLoader(serial_dataset, batch_size=64, clouds_per_batch=2, flip_fraction=bad)
+    with pytest.raises(ValueError, match="applies to cloud batches"):
+        BalancedLoader(serial_dataset, batch_size=64, flip_fraction=0.2)

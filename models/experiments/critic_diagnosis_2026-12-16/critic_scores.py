@@ -3,7 +3,7 @@
 reason, per task; AUC of valid positives vs valid negatives (ranking, what best-of-K uses)."""
 import json, sys
 import numpy as np, torch
-torch.set_num_threads(2)
+torch.set_num_threads(int(__import__("os").environ.get("THREADS", "2")))
 from eqv_planner.policy import Policy
 from eqv_planner.evaluate import auc, held_out_units
 from eqv_planner.data.records import PRIMITIVES
