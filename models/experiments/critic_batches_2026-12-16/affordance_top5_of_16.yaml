@@ -1,0 +1,17 @@
+model: eqvafford
+data: data/pushpull_z
+init_from: models/eqvafford_pushpull_z/checkpoint.pt
+primitives: [pushing, pulling]
+steps: [0, 0, 600, 0]
+batch_size: 256
+clouds_per_batch: 8
+n_points: 1024
+checkpoint_every_s: 120
+val_every: 100
+invalid_as_negative: true
+adaptive_rounds: 0
+affordance_points: 32
+seed: 2
+affordance_target: topk
+topk: 5
+proposals: 16
