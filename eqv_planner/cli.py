@@ -97,14 +97,12 @@ def _cmd_collect(args) -> int:
 def _cmd_train(args) -> int:
     import dataclasses
 
-    from pydrake.common.yaml import yaml_load_typed
-
-    from eqv_planner.train import TrainConfig, train
+    from eqv_planner.train import TrainConfig, load_config, train
 
     config = TrainConfig()
     if args.config:
         try:
-            config = yaml_load_typed(schema=TrainConfig, filename=args.config)
+            config = load_config(args.config)
         except (RuntimeError, ValueError, TypeError) as err:
             raise ValueError(f"{args.config}: {err}") from None
     overrides = {k: v for k, v in (("data", args.data), ("model", args.model), ("seed", args.seed)) if v is not None}

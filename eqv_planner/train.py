@@ -111,6 +111,20 @@ class TrainConfig:
             raise ValueError(f"train.batch_size={self.batch_size}, proposals={self.proposals}: must be >= 2 and >= 1")
 
 
+def load_config(filename) -> TrainConfig:
+    """A TrainConfig from a YAML file. Drake's typed loader cannot read a list inside the
+    model_config mapping's Union (it takes an untagged sequence for the Union's first type), so
+    that mapping is read untyped and checked by TrainConfig itself (_overlay: each field's type)."""
+    from pydrake.common.yaml import yaml_dump, yaml_load, yaml_load_typed
+
+    raw = yaml_load(filename=str(filename)) or {}
+    if not isinstance(raw, dict):
+        raise ValueError(f"{filename}: a train config is a mapping of TrainConfig fields, not {type(raw).__name__}")
+    model_config = raw.pop("model_config", {})
+    config = yaml_load_typed(schema=TrainConfig, data=yaml_dump(raw)) if raw else TrainConfig()
+    return dataclasses.replace(config, model_config=model_config if model_config is not None else {})
+
+
 def _nested(v) -> bool:
     """A list of lists or of groups: model_config sets only flat lists (e.g. encoder.widths)."""
     return isinstance(v, list) and any(isinstance(x, (list, dict)) for x in v)

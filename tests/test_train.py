@@ -496,3 +496,23 @@ def test_the_training_loader_takes_the_configs_flip_fraction(dataset, tmp_path, 
     train(config=TrainConfig(data=str(dataset), flip_fraction=0.2, **{**TINY, "steps": [1, 0, 0, 0]}),
           out=tmp_path / "a", progress=False)
     assert seen and set(seen) == {0.2}
+
+
+def test_a_yaml_config_sets_a_list_in_model_config(tmp_path):
+    # Drake's typed loader reads an untagged sequence in a Union as its first type (bool), so
+    # `eqv-planner train --config` needs load_config for encoder.widths.
+    from eqv_planner.train import load_config
+
+    path = tmp_path / "c.yaml"
+    path.write_text("model: eqvafford\nbatch_size: 32\nmodel_config: {encoder.widths: [8, 8, 8, 8], encoder.k: 8}\n")
+    config = load_config(path)
+    assert config.batch_size == 32 and config.model_config == {"encoder.widths": [8, 8, 8, 8], "encoder.k": 8}
+    assert load_config(tmp_path / "c.yaml").steps == TrainConfig().steps  # the rest keeps its defaults
+    path.write_text("model_config: {encoder.widths: [8, x]}\n")
+    with pytest.raises(ValueError, match=r"\['encoder.widths'\]='x': must be of type int"):
+        load_config(path)
+    path.write_text("batch_sise: 32\n")
+    with pytest.raises(RuntimeError, match="batch_sise"):
+        load_config(path)
+    path.write_text("")
+    assert load_config(path) == TrainConfig()
