@@ -1,13 +1,12 @@
 """The shipped configs load with their schemas, and the two-leg release recipe hangs together."""
 
-import dataclasses
 from pathlib import Path
 
 import pytest
 from pydrake.common.yaml import yaml_load_typed
 
 from eqv_planner.data.collect import CollectConfig, load_collect_config
-from eqv_planner.train import TrainConfig
+from eqv_planner.train import load_config
 
 CONFIGS = Path(__file__).resolve().parent.parent / "configs"
 SHIPPED = CONFIGS.parent / "models" / "eqvafford_pushpull_z" / "checkpoint.pt"
@@ -16,8 +15,7 @@ SHIPPED = CONFIGS.parent / "models" / "eqvafford_pushpull_z" / "checkpoint.pt"
 @pytest.mark.parametrize("path", sorted(CONFIGS.glob("*.yaml")), ids=lambda p: p.name)
 def test_config_loads(path):
     if path.name.startswith("train_"):
-        config = yaml_load_typed(schema=TrainConfig, filename=str(path))
-        dataclasses.replace(config)  # YAML loading skips the checks; they run here
+        config = load_config(path)  # as `eqv-planner train --config` reads it, checks included
         assert config.data.startswith("data/") and config.steps[0] > 0
     else:
         # A policy checkpoint is made by an earlier step (runs/ is not in the repo): the shipped
@@ -33,7 +31,7 @@ def test_config_loads(path):
 ])
 def test_each_onpolicy_round_is_chosen_by_the_model_it_goes_on_from(round_, collect_name, train_name, chooser):
     collect = yaml_load_typed(schema=CollectConfig, filename=str(CONFIGS / f"collect_{collect_name}.yaml"))
-    train = yaml_load_typed(schema=TrainConfig, filename=str(CONFIGS / f"train_eqvafford_pushpull_z_{train_name}.yaml"))
+    train = load_config(CONFIGS / f"train_eqvafford_pushpull_z_{train_name}.yaml")
     earlier = ["pushpull_z", "pull_z_extra"] + ["onpolicy_z"] * (round_ > 1)
     seeds = {yaml_load_typed(schema=CollectConfig, filename=str(CONFIGS / f"collect_{n}.yaml")).seed for n in earlier}
     # scripts/release.sh trains the first leg into runs/eqvafford_z and scripts/onpolicy_leg.sh
@@ -48,8 +46,8 @@ def test_the_first_baseline_leg_builds_the_architecture_it_was_trained_with():
     from eqv_planner.learning.checkpoint import load_checkpoint
     from eqv_planner.train import model_config_dict
 
-    leg1 = yaml_load_typed(schema=TrainConfig, filename=str(CONFIGS / "train_where2act_pushpull_z.yaml"))
-    v2 = yaml_load_typed(schema=TrainConfig, filename=str(CONFIGS / "train_where2act_pushpull_z_v2.yaml"))
+    leg1 = load_config(CONFIGS / "train_where2act_pushpull_z.yaml")
+    v2 = load_config(CONFIGS / "train_where2act_pushpull_z_v2.yaml")
     shipped, _ = load_checkpoint(path=CONFIGS.parent / "models" / "where2act_pushpull_z" / "checkpoint.pt")
     # The shipped baseline is v2's; the first leg ran before point_input existed (built as "none")
     # and is otherwise the same architecture.
@@ -60,8 +58,8 @@ def test_the_first_baseline_leg_builds_the_architecture_it_was_trained_with():
 
 @pytest.mark.parametrize("model", ["eqvafford", "where2act"])
 def test_second_leg_goes_on_from_the_first(model):
-    leg1 = yaml_load_typed(schema=TrainConfig, filename=str(CONFIGS / f"train_{model}_pushpull_z.yaml"))
-    leg2 = yaml_load_typed(schema=TrainConfig, filename=str(CONFIGS / f"train_{model}_pushpull_z_r3.yaml"))
+    leg1 = load_config(CONFIGS / f"train_{model}_pushpull_z.yaml")
+    leg2 = load_config(CONFIGS / f"train_{model}_pushpull_z_r3.yaml")
     assert leg1.model == leg2.model == model and not leg1.init_from
     # scripts/release.sh trains leg 1 into runs/<model>_z; scripts/pull_leg.sh starts leg 2 from it.
     assert leg2.init_from == f"runs/{model}_z/checkpoint.pt"
