@@ -22,7 +22,7 @@ import torch
 from tqdm import tqdm
 
 from eqv_planner.data.dataset import Dataset
-from eqv_planner.data.loader import BalancedLoader, InteractionBatch
+from eqv_planner.data.loader import BalancedLoader, InteractionBatch, check_flip_fraction
 from eqv_planner.jsonio import write_bytes_atomic
 from eqv_planner.learning.checkpoint import MODELS, build_model, load_checkpoint, save_checkpoint
 from eqv_planner.learning.common import losses
@@ -95,11 +95,7 @@ class TrainConfig:
             raise ValueError(f"train.affordance_outcome_weight={w!r}: must be a number in [0, 1]")
         if not (type(self.affordance_points) is int and self.affordance_points >= 0):
             raise ValueError(f"train.affordance_points={self.affordance_points!r}: must be an integer >= 0")
-        f = self.flip_fraction
-        if isinstance(f, bool) or not isinstance(f, (int, float)) or not 0.0 < f <= 1.0:
-            raise ValueError(f"train.flip_fraction={f!r}: must be a number in (0, 1]")
-        if f != 0.5 and not self.clouds_per_batch:
-            raise ValueError(f"train.flip_fraction={f!r}: applies to cloud batches; set train.clouds_per_batch > 0")
+        check_flip_fraction(self.flip_fraction, clouds_per_batch=self.clouds_per_batch, prefix="train.")
         if not isinstance(self.model_config, dict):
             raise ValueError(f"train.model_config={self.model_config!r}: must be a mapping of model config fields")
         if self.model_config:

@@ -36,6 +36,16 @@ class InteractionBatch:
     flipped: np.ndarray
 
 
+def check_flip_fraction(value, *, clouds_per_batch, prefix: str = "") -> None:
+    """The one check of a flipped-negative share, for the loader and for TrainConfig (`prefix`
+    "train." names its fields)."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0.0 < value <= 1.0:
+        raise ValueError(f"{prefix}flip_fraction={value!r}: must be a number in (0, 1]")
+    if value != 0.5 and not clouds_per_batch:
+        raise ValueError(f"{prefix}flip_fraction={value!r}: applies to cloud batches ({prefix}clouds_per_batch > 0); "
+                         "without them each positive gets one flipped negative")
+
+
 class BalancedLoader:
     """Endless balanced batches: `next(iter(loader))`.
 
@@ -53,11 +63,7 @@ class BalancedLoader:
                  n_points: int = 0, flip_fraction: float = 0.5) -> None:
         if not 0.0 < positive_fraction < 1.0:
             raise ValueError(f"positive_fraction={positive_fraction!r}: must be in (0, 1)")
-        if isinstance(flip_fraction, bool) or not isinstance(flip_fraction, (int, float)) or not 0.0 < flip_fraction <= 1.0:
-            raise ValueError(f"flip_fraction={flip_fraction!r}: must be a number in (0, 1]")
-        if flip_fraction != 0.5 and not clouds_per_batch:
-            raise ValueError(f"flip_fraction={flip_fraction!r}: applies to cloud batches (clouds_per_batch > 0); "
-                             "without them each positive gets one flipped negative")
+        check_flip_fraction(flip_fraction, clouds_per_batch=clouds_per_batch)
         if batch_size < 2:
             raise ValueError(f"batch_size={batch_size!r}: must be >= 2")
         allowed = set(range(len(PRIMITIVES)))
