@@ -126,10 +126,12 @@ def _f1_text(f: dict) -> str:
 
 
 def _cmd_evaluate(args) -> int:
+    from eqv_planner.clearance import ClearanceConfig
     from eqv_planner.evaluate import evaluate
 
     r = evaluate(checkpoint=args.checkpoint, setting=args.setting, split=args.split, episodes=args.episodes,
-                 seed=args.seed, data=args.data, out=args.out, files=args.files, oracle_points=args.oracle_points)
+                 seed=args.seed, data=args.data, out=args.out, files=args.files, oracle_points=args.oracle_points,
+                 clearance=ClearanceConfig() if args.clearance else None)
     if r.oracle_points:
         print("oracle-points diagnostic: top points among the ground-truth points of each task's part kind "
               "(not the protocol; episodes with none in view used all points)")
@@ -255,6 +257,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--oracle-points", action="store_true",
                    help="diagnostic, not the protocol: take the top point among the ground-truth points of the "
                         "task's part kind, to tell the affordance map's cost from the proposals' (not tabulated)")
+    p.add_argument("--clearance", action="store_true",
+                   help="check each proposal's start pose (and a push's approach) against the observed cloud and "
+                        "execute the best clear one: a stated change of the protocol, tabulated apart")
     p.set_defaults(func=_cmd_evaluate)
 
     p = sub.add_parser("report", help="the paper's Tables 1-2 layout from evaluation JSONs (markdown, JSON, PNG)")

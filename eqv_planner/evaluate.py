@@ -26,6 +26,7 @@ import numpy as np
 import torch
 from tqdm import tqdm
 
+from eqv_planner.clearance import ClearanceConfig
 from eqv_planner.data.collect import OBSERVE_ATTEMPTS
 from eqv_planner.data.dataset import Dataset
 from eqv_planner.jsonio import write_json_atomic
@@ -69,16 +70,20 @@ class EvalResult:
     affordance: dict = field(default_factory=dict)  # primitive -> affordance_map_stats' figures
     wall_time: float = 0.0
     oracle_points: bool = False  # a diagnostic run (task_success), not the protocol
+    clearance: dict | None = None  # ClearanceConfig's fields when proposals were checked against the cloud
 
 
 def task_success(*, policy: Policy, split: str, setting: str, task: str, episodes: int, seed: int,
                  proposals: int = 100, progress: bool = False, files: list[str] | None = None,
-                 oracle_points: bool = False) -> dict:
+                 oracle_points: bool = False, clearance: ClearanceConfig | None = None) -> dict:
     """files: evaluate on these model files (bring your own objects) instead of the split.
     oracle_points: a diagnostic, never the protocol: the top point is taken among the observed
     points of the task's part kind (ground-truth labels), so the success rate tells the affordance
     map's cost apart from the proposals' and the critic's. Episodes where no such point is seen
-    use all points."""
+    use all points.
+    clearance: the proposals are checked against the observed cloud first (`eqv_planner.clearance`),
+    a stated change of the protocol: the best clear one is executed, the best of all where none is
+    clear (counted as `no_clear_proposal` in outcomes when it fails)."""
     primitive, kind = TASKS[task]
     pool = ([ObjectSpec(family="file", seed=0, params={"path": str(Path(f).resolve())}) for f in files]
             if files else load_split().specs(split))
@@ -125,11 +130,12 @@ def task_success(*, policy: Policy, split: str, setting: str, task: str, episode
             fallback += int(not candidates.any())
             candidates = candidates if candidates.any() else None
         best = policy.decide(observation=result.observation, primitive=primitive, proposals=proposals,
-                             seed=int(rng.integers(1 << 31)), candidates=candidates)[0]
+                             seed=int(rng.integers(1 << 31)), candidates=candidates, clearance=clearance)[0]
         outcome = execute(scene=scene, action=best.action, state=state)
         ok = outcome.success and outcome.target_kind == kind
         successes += int(ok)
-        count("success" if ok else (outcome.reason if not outcome.valid else
+        count("success" if ok else ("no_clear_proposal" if best.clear is False else
+                                   outcome.reason if not outcome.valid else
                                    ("moved_wrong_kind" if outcome.success else "no_motion")))
     low, high = wilson(successes, episodes)
     return {"successes": successes, "episodes": episodes, "rate": successes / max(episodes, 1), "ci95": [low, high],
@@ -316,7 +322,7 @@ def affordance_map_stats(*, policy: Policy, data: str | Path, setting: str = "z"
 
 def evaluate(*, checkpoint: str, setting: str, split: str, episodes: int, seed: int = 0, data: str | None = None,
              out: str | None = None, progress: bool = True, files: list[str] | None = None,
-             oracle_points: bool = False) -> EvalResult:
+             oracle_points: bool = False, clearance: ClearanceConfig | None = None) -> EvalResult:
     if setting not in SETTINGS:
         raise ValueError(f"--setting={setting!r}: allowed {list(SETTINGS)}")
     split_name = {"train-cats": "test_shapes", "test-cats": "test_cats"}.get(split, split)
@@ -332,11 +338,12 @@ def evaluate(*, checkpoint: str, setting: str, split: str, episodes: int, seed: 
     t0 = time.perf_counter()
     policy = Policy.from_checkpoint(checkpoint)
     result = EvalResult(checkpoint=str(checkpoint), model=policy.model.kind, setting=setting, split=split,
-                        episodes=episodes, seed=seed, oracle_points=oracle_points, data=data)
+                        episodes=episodes, seed=seed, oracle_points=oracle_points, data=data,
+                        clearance=None if clearance is None else asdict(clearance))
     for task in TASKS:
         result.success[task] = task_success(policy=policy, split=split_name, setting=setting, task=task,
                                             episodes=episodes, seed=seed, progress=progress, files=files,
-                                            oracle_points=oracle_points)
+                                            oracle_points=oracle_points, clearance=clearance)
     if data:
         result.f1, result.affordance = held_out_figures(policy=policy, data=data, setting=setting, seed=seed,
                                                         progress=progress)

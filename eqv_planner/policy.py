@@ -6,6 +6,7 @@ from dataclasses import dataclass
 import numpy as np
 import torch
 
+from eqv_planner.clearance import ClearanceConfig, blocked
 from eqv_planner.learning.checkpoint import load_checkpoint
 from eqv_planner.observation import Observation
 from eqv_planner.primitives import PRIMITIVES, check_primitive
@@ -18,6 +19,7 @@ class RankedAction:
     point_index: int
     affordance: float
     score: float
+    clear: bool | None = None  # the clearance check's verdict; None: not checked
 
 
 @dataclass(frozen=True)
@@ -41,15 +43,21 @@ class Policy:
         return cls(model)
 
     def decide(self, *, observation: Observation, primitive: str, top_points: int = 1, proposals: int = 100,
-               seed: int = 0, candidates: np.ndarray | None = None) -> list[RankedAction]:
+               seed: int = 0, candidates: np.ndarray | None = None,
+               clearance: ClearanceConfig | None = None) -> list[RankedAction]:
         """Ranked actions (best first) at the top_points highest-affordance points (among
-        `candidates`, an (N,) bool mask, when given)."""
+        `candidates`, an (N,) bool mask, when given). With `clearance`, the proposals whose gripper
+        would start among the observed points (a push's approach too) rank after all the others,
+        and where none of those points has a clear one, the next points by affordance are tried,
+        one at a time (seed + 1, + 2, ...), up to clearance.fallback_points points in all."""
         return self.decide_with_affordance(observation=observation, primitive=primitive, top_points=top_points,
-                                           proposals=proposals, seed=seed, candidates=candidates).ranked
+                                           proposals=proposals, seed=seed, candidates=candidates,
+                                           clearance=clearance).ranked
 
     @torch.no_grad()
     def decide_with_affordance(self, *, observation: Observation, primitive: str, top_points: int = 1,
-                               proposals: int = 100, seed: int = 0, candidates: np.ndarray | None = None) -> Decision:
+                               proposals: int = 100, seed: int = 0, candidates: np.ndarray | None = None,
+                               clearance: ClearanceConfig | None = None) -> Decision:
         """`decide`, with the affordance map it ranked the points by (for views and diagnostics)."""
         check_primitive(primitive)
         n = len(observation.p_W)
@@ -64,13 +72,28 @@ class Policy:
         order = np.argsort(-aff, kind="stable")
         if candidates is not None:
             order = order[candidates[order]]
-        top = order[:top_points]
-        R, s = self.score_proposals(enc, point_index=top, primitive=[primitive] * len(top), proposals=proposals,
-                                    seed=seed)
-        ranked = [(float(s[i, j]), int(k), R[i, j]) for i, k in enumerate(top) for j in range(proposals)]
-        ranked.sort(key=lambda r: -r[0])
+        # Points in affordance order: the top_points first, then (with clearance, while nothing
+        # proposed so far is clear) one more at a time, up to clearance.fallback_points in all.
+        groups = [order[:top_points]]
+        if clearance is not None:
+            groups += [order[i:i + 1] for i in range(top_points, min(clearance.fallback_points, len(order)))]
+        ranked = []
+        for g, top in enumerate(groups):
+            R, s = self.score_proposals(enc, point_index=top, primitive=[primitive] * len(top), proposals=proposals,
+                                        seed=seed + g)
+            clear = np.full(s.shape, None, dtype=object)
+            if clearance is not None:
+                for i, k in enumerate(top):
+                    clear[i] = ~blocked(p_W=observation.p_W, point_W=observation.p_W[k], R_WG=R[i],
+                                        primitive=primitive, config=clearance)
+            ranked += [(float(s[i, j]), int(k), R[i, j], clear[i, j]) for i, k in enumerate(top)
+                       for j in range(proposals)]
+            if clearance is None or any(bool(c) for c in clear.ravel()):
+                break
+        ranked.sort(key=lambda r: (r[3] is not None and not r[3], -r[0]))  # blocked ones last
         out = [RankedAction(action=Action(p_W=observation.p_W[k], R_WG=orthonormal(R_WG), primitive=primitive),
-                            point_index=k, affordance=float(aff[k]), score=score) for score, k, R_WG in ranked]
+                            point_index=k, affordance=float(aff[k]), score=score,
+                            clear=None if ok is None else bool(ok)) for score, k, R_WG, ok in ranked]
         return Decision(affordance=aff, ranked=out)
 
     @torch.no_grad()

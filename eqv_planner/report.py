@@ -16,14 +16,14 @@ COLUMNS = [("where2act", "z"), ("where2act", "so3"), ("eqvafford", "z"), ("eqvaf
 NAMES = {"where2act": "Where2Act", "eqvafford": "EqvAfford", "z": "z", "so3": "SO(3)"}
 
 
-def _outcome_lines(cells: dict) -> list[str]:
+def _outcome_lines(cells: dict, title: str = "Episode outcomes (counts)") -> list[str]:
     """Why episodes end as they do (evaluations that recorded it): one row per cell and task."""
     rows = [(key, task, r["success"][task]["outcomes"]) for key, r in sorted(cells.items())
             for task in TASKS if "outcomes" in r["success"].get(task, {})]
     if not rows:
         return []
     reasons = sorted({k for *_, o in rows for k in o}, key=lambda k: (k != "success", k))
-    lines = ["", "## Episode outcomes (counts)", "",
+    lines = ["", f"## {title}", "",
              "`no_motion`: valid, the part did not move as the rule asks; other columns: why a trial was invalid.",
              "", "| model | setting | split | task | " + " | ".join(reasons) + " |",
              "|" + "---|" * (len(reasons) + 4)]
@@ -68,21 +68,36 @@ def _affordance_lines(cells: dict) -> list[str]:
 
 
 def report(*, results: list[str], out: str) -> list[Path]:
+    """The protocol's cells, and apart from them the cells of `evaluate --clearance` (proposals
+    checked against the observed cloud first: a stated change of the protocol)."""
     cells: dict = {}
+    checked: dict = {}  # the --clearance cells
+    clearance: dict = {}  # its settings -> the first file that used them
     for path in results:
         r = json.loads(Path(path).read_text())
         if r.get("oracle_points"):
             raise ValueError(f"report: {path} is an oracle-points diagnostic (evaluate --oracle-points, ground-truth "
                              "points); the table holds the protocol's results only")
         split = "test_cats" if r["split"] in ("test-cats", "test_cats") else "train_cats"
-        cells[(r["model"], r["setting"], split)] = r
-    if not cells:
+        if r.get("clearance"):
+            clearance.setdefault(json.dumps(r["clearance"], sort_keys=True), path)
+            if len(clearance) > 1:
+                raise ValueError(f"report: {path} and {next(iter(clearance.values()))} checked proposals with different "
+                                 f"clearance settings ({' vs '.join(clearance)}); one table holds one setting")
+            checked[(r["model"], r["setting"], split)] = r
+        else:
+            cells[(r["model"], r["setting"], split)] = r
+    if not cells and not checked:
         raise ValueError("report: no evaluation results given")
 
-    def cell(model, setting, task, what):
+    def success_rows(table: dict) -> list[str]:
+        return [f"| {task} | " + " | ".join(cell(m, s, task, "success", table) for m, s in COLUMNS) + " |"
+                for task in TASKS]
+
+    def cell(model, setting, task, what, table=cells):
         parts = []
         for split in ("train_cats", "test_cats"):
-            r = cells.get((model, setting, split))
+            r = table.get((model, setting, split))
             if r is None:
                 parts.append("–")
             elif what == "success":
@@ -100,9 +115,14 @@ def report(*, results: list[str], out: str) -> list[Path]:
     header = "| task | " + " | ".join(f"{NAMES[m]} {NAMES[s]}" for m, s in COLUMNS) + " |"
     lines = ["# Results", "", "Cells: train-category test shapes / test categories (%). "
              "Episodes per cell and 95 % intervals in the JSON.", "", "## Task success rate", "", header,
-             "|" + "---|" * (len(COLUMNS) + 1)]
-    for task in TASKS:
-        lines.append(f"| {task} | " + " | ".join(cell(m, s, task, "success") for m, s in COLUMNS) + " |")
+             "|" + "---|" * (len(COLUMNS) + 1)] + success_rows(cells)
+    if checked:
+        lines += ["", "## Task success rate, proposals checked against the observed cloud (`evaluate --clearance`)",
+                  "", "A stated change of the protocol: each proposal's start pose (and a push's approach) is "
+                  "checked against the observed points (`eqv_planner.clearance`, settings "
+                  f"`{next(iter(clearance))}`), the best clear one is executed, and where the top point has "
+                  "none the next points by affordance are tried. The critic, and so its F1 and AUC, are "
+                  "unchanged.", "", header, "|" + "---|" * (len(COLUMNS) + 1)] + success_rows(checked)
     lines += ["", "## Critic F1 (threshold 0.5, held-out trials, negatives weighted to a 1:1 balance)", "",
               "Both settings score the same trials (each cloud moved to the setting's pose); 95 % intervals "
               "(resampling clouds) in the JSON.", "", header, "|" + "---|" * (len(COLUMNS) + 1)]
@@ -120,22 +140,26 @@ def report(*, results: list[str], out: str) -> list[Path]:
         lines.append(f"| {task} | " + " | ".join(cell(m, s, task, "auc") for m, s in COLUMNS) + " |")
     lines += _f1_count_lines(cells)
     lines += _outcome_lines(cells)
+    lines += _outcome_lines(checked, "Episode outcomes with the clearance check (counts)")
     lines += _affordance_lines(cells)
     lines += ["", "## Runs", ""]
-    for (model, setting, split), r in sorted(cells.items()):
-        n = sum(s["episodes"] for s in r["success"].values())
-        lines.append(f"- {NAMES[model]} {NAMES[setting]} {split}: {r['checkpoint']}, {r['episodes']} episodes per "
-                     f"task ({n} in all), seed {r['seed']}, {r['wall_time']:.0f} s")
+    for table, note in ((cells, ""), (checked, ", clearance check")):
+        for (model, setting, split), r in sorted(table.items()):
+            n = sum(s["episodes"] for s in r["success"].values())
+            lines.append(f"- {NAMES[model]} {NAMES[setting]} {split}{note}: {r['checkpoint']}, {r['episodes']} "
+                         f"episodes per task ({n} in all), seed {r['seed']}, {r['wall_time']:.0f} s")
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     md, js, png = out.with_suffix(".md"), out.with_suffix(".json"), out.with_suffix(".png")
     write_bytes_atomic(md, ("\n".join(lines) + "\n").encode())
-    write_json_atomic(js, {f"{m}/{s}/{sp}": r for (m, s, sp), r in cells.items()})
+    write_json_atomic(js, {**{f"{m}/{s}/{sp}": r for (m, s, sp), r in cells.items()},
+                           **{f"{m}/{s}/{sp}/clearance": r for (m, s, sp), r in checked.items()}})
     table = {}
     for task in TASKS:
         table[task] = {}
-        for (model, setting, split), r in cells.items():
-            s = r["success"][task]
-            table[task][f"{NAMES[model]} {NAMES[setting]} {split}"] = (s["rate"], *s["ci95"])
+        for cells_, note in ((cells, ""), (checked, " checked")):
+            for (model, setting, split), r in cells_.items():
+                s = r["success"][task]
+                table[task][f"{NAMES[model]} {NAMES[setting]} {split}{note}"] = (s["rate"], *s["ci95"])
     results_bars(table=table, path=png, title="task success rate (95 % Wilson intervals)")
     return [md, js, png]

@@ -516,3 +516,79 @@ def test_a_yaml_config_sets_a_list_in_model_config(tmp_path):
         load_config(path)
     path.write_text("")
     assert load_config(path) == TrainConfig()
+
+
+def test_report_tabulates_clearance_checked_cells_apart(tmp_path):
+    def cell(setting, rate, clearance=None):
+        task = {"successes": int(rate * 200), "episodes": 200, "rate": rate, "ci95": [rate - 0.05, rate + 0.05],
+                "outcomes": {"success": int(rate * 200), "no_motion": 200 - int(rate * 200)}}
+        return {"checkpoint": "c.pt", "model": "eqvafford", "setting": setting, "split": "train-cats",
+                "episodes": 200, "seed": 0, "wall_time": 1.0, "success": {t: task for t in TASKS}, "f1": {},
+                "clearance": clearance}
+    checked = {"margin": 0.005, "fallback_points": 10}
+    files = {"z": cell("z", 0.25), "so3": cell("so3", 0.26), "z_c": cell("z", 0.40, checked),
+             "so3_c": cell("so3", 0.41, checked)}
+    for name, r in files.items():
+        (tmp_path / f"{name}.json").write_text(json.dumps(r))
+    md = report(results=[str(tmp_path / f"{n}.json") for n in files], out=str(tmp_path / "R"))[0].read_text()
+    protocol, rest = md.split("## Task success rate, proposals checked against the observed cloud")
+    assert "| push door | – / – | – / – | 25.0 / – | 26.0 / – |" in protocol and "40.0" not in protocol
+    assert "| push door | – / – | – / – | 40.0 / – | 41.0 / – |" in rest.split("## Critic F1")[0]
+    assert "## Episode outcomes with the clearance check" in md and "train_cats, clearance check: c.pt" in md
+    saved = json.loads((tmp_path / "R.json").read_text())
+    assert saved["eqvafford/z/train_cats"]["success"]["push door"]["rate"] == 0.25
+    assert saved["eqvafford/z/train_cats/clearance"]["success"]["push door"]["rate"] == 0.40
+    # One table, one clearance setting.
+    (tmp_path / "other.json").write_text(json.dumps(cell("so3", 0.3, {**checked, "margin": 0.0})))
+    with pytest.raises(ValueError, match="other.json and .*z_c.json checked proposals with different clearance"):
+        report(results=[str(tmp_path / f"{n}.json") for n in ("z_c", "other")], out=str(tmp_path / "R"))
+
+
+def test_clearance_ranks_clear_proposals_first_and_falls_back_to_the_next_points(dataset, tmp_path, monkeypatch,
+                                                                                capsys):
+    import eqv_planner.policy as policy_module
+    from eqv_planner.clearance import ClearanceConfig
+    from eqv_planner.data.dataset import Dataset
+    from eqv_planner.policy import Policy
+
+    policy = Policy.from_checkpoint(SHIPPED)
+    ds = Dataset(dataset)
+    obs = ds.load(ds.entries[0]).observation
+    plain = policy.decide(observation=obs, primitive="pushing", top_points=2, proposals=8, seed=3)
+    checked = policy.decide(observation=obs, primitive="pushing", top_points=2, proposals=8, seed=3,
+                            clearance=ClearanceConfig())
+    assert all(r.clear is None for r in plain) and all(r.clear is not None for r in checked)
+    flags = [r.clear for r in checked]
+    assert flags == sorted(flags, reverse=True)  # every clear proposal before every blocked one
+    for group in (True, False):  # by score within each group, and the same proposals as unchecked
+        scores = [r.score for r in checked if r.clear is group]
+        assert scores == sorted(scores, reverse=True)
+    if any(flags):
+        assert sorted(r.score for r in checked) == sorted(r.score for r in plain)
+    # Where nothing at the top point is clear, the next points are tried, one at a time.
+    order = np.argsort(-policy.decide_with_affordance(observation=obs, primitive="pushing", proposals=1).affordance,
+                       kind="stable")
+    verdicts = {int(order[0]): False, int(order[1]): False, int(order[2]): True}
+    monkeypatch.setattr(policy_module, "blocked", lambda *, point_W, R_WG, **kw: np.full(
+        len(R_WG), not verdicts.get(int(np.flatnonzero((obs.p_W == point_W).all(1))[0]), True)))
+    ranked = policy.decide(observation=obs, primitive="pushing", proposals=4, clearance=ClearanceConfig())
+    assert [r.point_index for r in ranked[:4]] == [int(order[2])] * 4 and ranked[0].clear
+    assert {r.point_index for r in ranked} == {int(order[i]) for i in range(3)}  # tried, in that order, then stopped
+    ranked = policy.decide(observation=obs, primitive="pushing", proposals=4,
+                           clearance=ClearanceConfig(fallback_points=2))
+    assert {r.point_index for r in ranked} == {int(order[0]), int(order[1])} and ranked[0].clear is False
+    monkeypatch.undo()
+    # Through the CLI: the flag reaches the episodes and is recorded in the result.
+    import eqv_planner.evaluate as evaluate_module
+    from eqv_planner.cli import main
+
+    seen = []
+    real = evaluate_module.task_success
+    monkeypatch.setattr(evaluate_module, "task_success",
+                        lambda **kw: seen.append(kw["clearance"]) or real(**{**kw, "proposals": 4}))
+    assert main(["evaluate", "--checkpoint", str(SHIPPED), "--episodes", "1", "--clearance",
+                 "--out", str(tmp_path / "checked.json")]) == 0
+    assert seen == [ClearanceConfig()] * 4
+    saved = json.loads((tmp_path / "checked.json").read_text())
+    assert saved["clearance"] == dataclasses.asdict(ClearanceConfig())
+    assert sum(sum(s["outcomes"].values()) for s in saved["success"].values()) == 4
