@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
-# Reproduce the released checkpoints and table (models/). Long (about 7 h on 2 cores: the held-out
+# Reproduce the released checkpoints and table (models/). Long (about 7.5 h on 2 cores: the held-out
 # sets 0.5 h, the first leg 2.5 h, scripts/pull_leg.sh 2 h, scripts/onpolicy_leg.sh 1.5 h, the
-# baseline's retraining and evaluation 0.5 h): run it in the background;
+# baseline's retraining and evaluation 0.5 h, the clearance-checked cells 0.5 h): run it in the background;
 # every stage resumes after a kill (run the script again).
 #   scripts/release.sh [EPISODES_PER_TASK]   (default 200)
 set -euo pipefail
@@ -43,9 +43,15 @@ THREADS=2 leg where2act _v2
 mkdir -p runs/eval_v2
 evaluate_settings where2act _v2 "$episodes" runs/eval_v2
 
-# 5. Ship both and the table.
+# 5. Both shipped models with their proposals checked against the observed cloud (evaluate
+#    --clearance, a stated change of the protocol: its own table in the report), z and SO(3) at once.
+mkdir -p runs/eval_clearance
+evaluate_settings eqvafford _op "$episodes" runs/eval_clearance clearance
+evaluate_settings where2act _v2 "$episodes" runs/eval_clearance clearance
+
+# 6. Ship both and the table.
 ship eqvafford runs/eqvafford_z_op
 ship where2act runs/where2act_z_v2
 rm -f models/eval/*.json && mkdir -p models/eval
-cp runs/eval_op/eqvafford_*.json runs/eval_v2/where2act_*.json models/eval/
+cp runs/eval_op/eqvafford_*.json runs/eval_v2/where2act_*.json runs/eval_clearance/*.json models/eval/
 $bin report models/eval/*.json --out models/RESULTS

@@ -124,3 +124,20 @@ def test_onpolicy_rounds_refuse_a_bad_round_and_missing_legs_before_collecting(t
     r = _run_leg(root, "7")
     assert r.returncode == 2 and "round 1 needs runs/eqvafford_z" in r.stderr
     assert not (root / "calls.log").exists()  # nothing collected or trained
+
+
+def test_clearance_cells_are_evaluated_apart_without_held_out_data(tmp_path):
+    script = _script(tmp_path, stub='echo "$*" >> calls.log\n',
+                     run="mkdir -p ev && evaluate_settings eqvafford _op 5 ev clearance && evaluate eqvafford _op 5 ev z "
+                         "&& if evaluate eqvafford _op 5 ev z typo; then echo accepted; fi")
+    r = subprocess.run(["bash", "-c", script], cwd=tmp_path, capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0, r.stderr
+    assert "accepted" not in r.stdout and "6th argument 'typo': allowed 'clearance' or none" in r.stderr
+    calls = (tmp_path / "calls.log").read_text().splitlines()
+    checked = [c for c in calls if "--clearance" in c]
+    assert len(checked) == 4 and not any("--data" in c for c in checked)
+    assert sorted(c.split("--out ")[1] for c in checked) == sorted(
+        f"ev/eqvafford_{s}_{sp}_clearance.json" for s in ("z", "so3") for sp in ("train-cats", "test-cats"))
+    protocol = [c for c in calls if "--clearance" not in c]
+    assert len(protocol) == 2 and all("--data data/heldout_test_" in c for c in protocol)
+    assert all("--checkpoint runs/eqvafford_z_op/checkpoint.pt" in c and "--episodes 5" in c for c in calls)
