@@ -258,6 +258,7 @@ def bench_decide(*, repeats: int, seed: int, checkpoint: str | None = None) -> l
     """Decision latency: observe + infer (affordance, m x K proposals, scores) + plan, without
     execution, with the shipped checkpoint on the benchmark drawer chest in random SO(3) poses."""
     from eqv_planner.assets import models_dir
+    from eqv_planner.clearance import blocked
     from eqv_planner.observation import CameraConfig, observe, sample_camera_pose
     from eqv_planner.pipeline import DEFAULT_CHECKPOINT
     from eqv_planner.planner import plan
@@ -288,6 +289,17 @@ def bench_decide(*, repeats: int, seed: int, checkpoint: str | None = None) -> l
             lines.append(dict(bench="decide", metric="decision_ms", value=med["total"], unit="ms", n_points=n, m=m,
                               k=k, observe_ms=med["observe"], infer_ms=med["infer"], plan_ms=med["plan"],
                               repeats=repeats, seed=seed))
+        # What `decide(clearance=...)` adds per point: K proposals against the observed cloud.
+        for primitive in ("pushing", "pulling"):
+            ranked = policy.decide(observation=obs, primitive=primitive, proposals=100, seed=0)
+            R_WG = np.stack([r.action.R_WG for r in ranked])
+            times = []
+            for _ in range(repeats + 1):
+                t0 = time.perf_counter()
+                blocked(p_W=obs.p_W, point_W=ranked[0].action.p_W, R_WG=R_WG, primitive=primitive)
+                times.append(time.perf_counter() - t0)
+            lines.append(dict(bench="decide", metric="clearance_ms", value=round(float(np.median(times[1:])) * 1e3, 1),
+                              unit="ms", n_points=n, k=len(R_WG), primitive=primitive, repeats=repeats, seed=seed))
     return lines
 
 

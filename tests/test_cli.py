@@ -167,6 +167,11 @@ def test_bench_decide_prints_latencies():
     proc = cli("bench", "decide", "--repeats", "1")
     assert proc.returncode == 0, proc.stderr
     rows = [json.loads(line) for line in proc.stdout.splitlines()]
-    assert {(r["n_points"], r["m"], r["k"]) for r in rows} == {(n, m, 100) for n in (1024, 2048) for m in (1, 10)}
-    for r in rows:
-        assert r["metric"] == "decision_ms" and r["value"] >= r["infer_ms"] > 0
+    decision = [r for r in rows if r["metric"] == "decision_ms"]
+    assert {(r["n_points"], r["m"], r["k"]) for r in decision} == {(n, m, 100) for n in (1024, 2048) for m in (1, 10)}
+    for r in decision:
+        assert r["value"] >= r["infer_ms"] > 0
+    clearance = [r for r in rows if r["metric"] == "clearance_ms"]
+    assert {(r["n_points"], r["primitive"], r["k"]) for r in clearance} == {
+        (n, p, 100) for n in (1024, 2048) for p in ("pushing", "pulling")}
+    assert len(rows) == len(decision) + len(clearance) and all(r["value"] > 0 for r in clearance)
