@@ -5,12 +5,14 @@ puts them in the action's flight frame F (origin at the action point, axes of R_
 observed cloud. It needs no object model, so the policy can apply it wherever it acts (unlike
 `planner.check_action`, which queries the scene's geometry).
 
-Measured on 300 held-out clouds of random trials (`models/experiments/clearance_2026-12-17/`):
-the start-pose boxes, grown by 5 mm because 2048 points leave gaps of about a centimetre, flag
-92 % of the trials Drake finds in collision at the start and none of the successful ones. The
-push approach sweep flags 70 % of a push's unexpected contacts at 3 % of its successes. Pulls are
-not swept: their open fingers pass either side of a handle, which the cloud cannot resolve (the
-sweep flagged 26 % of successful pulls).
+Measured on the 1000 held-out clouds of random trials of train-category test shapes
+(`models/experiments/clearance_2026-12-16/`), with the defaults: the start-pose boxes, grown by
+5 mm because 2048 points leave gaps of about a centimetre, flag 91 % of the pulls that Drake
+finds in collision at the start and none of the successful pulls; with a push's approach swept
+too, 98 % of the pushes in collision at the start and 68 % of those with unexpected contact, at
+3.6 % of the successful pushes. The defaults are the largest margins that flag at most 5 % of
+either primitive's successful trials there. Pulls are not swept: their open fingers pass either
+side of a handle, which the cloud cannot resolve (the sweep flagged 26 % of successful pulls).
 """
 
 from dataclasses import dataclass
@@ -28,7 +30,7 @@ SWEEP_STEP = 0.01  # [m]
 class ClearanceConfig:
     margin: float = 0.005  # [m] the boxes grow by this: the sparse cloud has gaps between points
     sweep_pushes: bool = True  # also check a push's approach, start pose -> contact
-    sweep_margin: float = 0.0  # [m] the same for the approach's boxes (grown, they rub the target)
+    sweep_margin: float = 0.0  # [m] the same along the approach (3 mm already flags 8 % of good pushes)
     tip_tolerance: float = 0.02  # [m] the sweep ignores points this close behind the action point
     # Policy.decide: where no proposal at the top points is clear, the next points by affordance
     # are tried one at a time, up to this many points in all (1: the top point only).

@@ -35,24 +35,30 @@ def training_curves(*, rows: list[dict], path: str | Path) -> None:
 
 
 def results_bars(*, table: dict, path: str | Path, title: str) -> None:
-    """table: task -> column -> (rate, low, high) in [0, 1]; grouped bars with 95 % intervals."""
+    """table: task -> column -> (rate, low, high) in [0, 1]; grouped bars with 95 % intervals.
+    A column named "<base> checked" takes <base>'s colour, hatched, beside it."""
     import numpy as np
 
     tasks = list(table)
     columns = sorted({c for t in table.values() for c in t})
+    bases = sorted({c.removesuffix(" checked") for c in columns})
+    colours = {b: plt.get_cmap("tab10")(i % 10) for i, b in enumerate(bases)}
     width = 0.8 / max(len(columns), 1)
-    fig, ax = plt.subplots(figsize=(2 + 1.6 * len(tasks), 4))
+    fig, ax = plt.subplots(figsize=(4 + 1.6 * len(tasks) * max(1.0, len(columns) / 8), 4))
     for i, col in enumerate(columns):
         vals = [table[t].get(col, (np.nan, np.nan, np.nan)) for t in tasks]
         rate = np.array([v[0] for v in vals]) * 100
         err = np.array([[v[0] - v[1], v[2] - v[0]] for v in vals]).T * 100
-        ax.bar(np.arange(len(tasks)) + i * width, rate, width, yerr=err, capsize=3, label=col)
+        checked = col.endswith(" checked")
+        ax.bar(np.arange(len(tasks)) + i * width, rate, width, yerr=err, capsize=2, label=col,
+               color=colours[col.removesuffix(" checked")], hatch="//" if checked else None,
+               edgecolor="white" if checked else None)
     ax.set_xticks(np.arange(len(tasks)) + width * (len(columns) - 1) / 2, tasks)
     ax.set_xlabel("task (primitive, part kind)")
     ax.set_ylabel("success rate [%]")
     ax.set_ylim(0, 100)
     ax.set_title(title)
-    ax.legend(fontsize=8)
+    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
