@@ -31,23 +31,22 @@ class ClearanceConfig:
     margin: float = 0.005  # [m] the boxes grow by this: the sparse cloud has gaps between points
     sweep_pushes: bool = True  # also check a push's approach, start pose -> contact
     sweep_margin: float = 0.0  # [m] the same along the approach (3 mm already flags 8 % of good pushes)
-    tip_tolerance: float = 0.02  # [m] the sweep ignores points this close behind the action point
+    tip_tolerance: float = 0.02  # [m] the sweep ignores points less than this behind the action point's plane
     # Policy.decide: where no proposal at the top points is clear, the next points by affordance
     # are tried one at a time, up to this many points in all (1: the top point only).
     fallback_points: int = 10
 
     def __post_init__(self) -> None:
-        if not (np.isfinite(self.margin) and 0.0 <= self.margin <= 0.05):
-            raise ValueError(f"clearance.margin={self.margin!r}: must be in [0, 0.05] m")
-        if not (np.isfinite(self.sweep_margin) and 0.0 <= self.sweep_margin <= 0.05):
-            raise ValueError(f"clearance.sweep_margin={self.sweep_margin!r}: must be in [0, 0.05] m")
+        for name in ("margin", "sweep_margin", "tip_tolerance"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not (
+                    np.isfinite(value) and 0.0 <= value <= 0.05):
+                raise ValueError(f"clearance.{name}={value!r}: must be a number in [0, 0.05] m")
         if not (isinstance(self.fallback_points, int) and not isinstance(self.fallback_points, bool)
                 and 1 <= self.fallback_points <= 10_000):
             raise ValueError(f"clearance.fallback_points={self.fallback_points!r}: must be an integer in [1, 10000]")
         if not isinstance(self.sweep_pushes, bool):
             raise ValueError(f"clearance.sweep_pushes={self.sweep_pushes!r}: must be true or false")
-        if not (np.isfinite(self.tip_tolerance) and 0.0 <= self.tip_tolerance <= 0.05):
-            raise ValueError(f"clearance.tip_tolerance={self.tip_tolerance!r}: must be in [0, 0.05] m")
 
 
 @lru_cache(maxsize=8)
@@ -77,7 +76,10 @@ def gripper_boxes_G(finger_opening: float) -> tuple[tuple[np.ndarray, np.ndarray
         for gid in inspector.GetGeometries(plant.GetBodyFrameIdOrThrow(body.index()), Role.kProximity):
             obb = inspector.GetObbInGeometryFrame(gid)
             X_GB = X_GBody @ inspector.GetPoseInFrame(gid) @ obb.pose()
-            boxes.append((X_GB.rotation().matrix(), X_GB.translation(), np.asarray(obb.half_width())))
+            box = (X_GB.rotation().matrix(), X_GB.translation(), np.array(obb.half_width()))
+            for a in box:
+                a.flags.writeable = False  # cached: shared by every caller
+            boxes.append(box)
     return tuple(boxes)
 
 
@@ -93,8 +95,9 @@ def blocked(*, p_W: np.ndarray, point_W: np.ndarray, R_WG: np.ndarray, primitive
     boxes = gripper_boxes_G(float(start[6]))
     d_W = np.asarray(p_W, float) - np.asarray(point_W, float)
     # Only points within the hand's reach of the action point can be inside a box (any R_WG).
-    reach = max(np.linalg.norm(p_GB) + np.linalg.norm(half) for _, p_GB, half in boxes)
-    reach += max(abs(start[2]), abs(contact[2])) + max(config.margin, config.sweep_margin)
+    grown = max(config.margin, config.sweep_margin)
+    reach = max(np.linalg.norm(p_GB) + np.linalg.norm(half + grown) for _, p_GB, half in boxes)
+    reach += max(abs(start[2]), abs(contact[2]))
     d_W = d_W[np.einsum("nj,nj->n", d_W, d_W) <= reach * reach]
     p_F = np.einsum("nj,kji->kni", d_W, np.asarray(R_WG, float))
     # In F the hand keeps G's axes and moves along z_F only. The sweep places it every SWEEP_STEP
@@ -104,8 +107,8 @@ def blocked(*, p_W: np.ndarray, point_W: np.ndarray, R_WG: np.ndarray, primitive
         z = np.linspace(start[2], contact[2], int(np.ceil(abs(contact[2] - start[2]) / SWEEP_STEP)) + 1)
     out = np.zeros(len(p_F), dtype=bool)
     for i, z_FG in enumerate(z):
-        # Away from the start, the target surface itself is in reach: points just behind the
-        # action point are where the fingertips are meant to arrive.
+        # Away from the start, the target surface itself is in reach: points less than
+        # tip_tolerance behind the action point's plane (z_F = 0) are where the fingertips arrive.
         near = p_F[..., 2] < -config.tip_tolerance if i > 0 else True
         margin = config.sweep_margin if i > 0 else config.margin
         for R_GB, p_GB, half in boxes:

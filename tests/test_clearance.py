@@ -75,16 +75,16 @@ def test_a_rigid_motion_of_everything_changes_no_verdict():
         assert np.array_equal(moved, ref)
 
 
-@pytest.mark.parametrize("field,value", [("margin", -0.001), ("margin", float("nan")), ("sweep_margin", 0.2),
-                                         ("tip_tolerance", -1.0), ("sweep_pushes", "yes")])
+@pytest.mark.parametrize("field,value", [("margin", -0.001), ("margin", float("nan")), ("margin", "0.01"),
+                                         ("sweep_margin", 0.2), ("tip_tolerance", -1.0), ("sweep_pushes", "yes"),
+                                         ("fallback_points", 0), ("fallback_points", True), ("fallback_points", 1.5)])
 def test_bad_config_names_the_field(field, value):
     with pytest.raises(ValueError, match=f"clearance.{field}="):
         ClearanceConfig(**{field: value})
 
 
-def test_it_agrees_with_drakes_start_pose_check_on_a_rendered_cloud():
-    """Drake's verdict uses the object's true geometry; the check sees only the observed points,
-    so it may miss collisions behind the cloud, but a flagged start is one Drake finds too."""
+@pytest.fixture(scope="module")
+def cabinet_view():
     scene = Scene(object_model=build_object(spec=ObjectSpec(family="storage_cabinet", seed=3)), render=True)
     state = ObjectState(q={p.joint_name: 0.5 * p.upper for p in scene.object_model.movable_parts})
     rng = np.random.default_rng(7)
@@ -92,20 +92,37 @@ def test_it_agrees_with_drakes_start_pose_check_on_a_rendered_cloud():
     result = observe(scene=scene, state=state, X_OC=sample_camera_pose(scene=scene, config=camera, rng=rng),
                      config=camera, rng=rng)
     assert result.ok
-    obs = result.observation
-    config = PlannerConfig(approach_samples=2)  # start pose and contact-minus-clearance only
+    return scene, state, result.observation
+
+
+# Drake's verdicts: a pull's start pose (the cloud check's only test for pulls), a push's start
+# pose and approach. Pushes get Where2Act's into-the-surface orientations only: most random ones
+# collide. Drake's approach check stops 1 cm before contact and the sweep ignores the last 2 cm,
+# so a push may be flagged a little more often than Drake finds it blocked.
+CASES = {"pulling": (ClearanceConfig(margin=0.0), PlannerConfig(approach_samples=2), ("start_pose_in_collision",),
+                     0.05),
+         "pushing": (ClearanceConfig(), PlannerConfig(), ("start_pose_in_collision", "approach_in_collision"), 0.1)}
+
+
+@pytest.mark.parametrize("primitive", list(CASES))
+def test_it_agrees_with_drakes_check_on_a_rendered_cloud(cabinet_view, primitive):
+    """Drake's verdict uses the object's true geometry; the check sees only the observed points,
+    so it may miss collisions behind the cloud, but a flagged proposal is one Drake finds blocked too."""
+    scene, state, obs = cabinet_view
+    config, planner, drake_blocked, false_share = CASES[primitive]
+    rng = np.random.default_rng(11)
     drake, ours = [], []
-    for _ in range(150):
+    for _ in range(200):
         k = int(rng.integers(len(obs.p_W)))
-        R = where2act_rotation(n_W=obs.n_W[k], rng=rng) if rng.random() < 0.5 else random_rotation(rng)
-        action = Action(p_W=obs.p_W[k], R_WG=R, primitive="pulling")
-        reason = check_action(scene=scene, state=state, action=action, config=config)
+        R = where2act_rotation(n_W=obs.n_W[k], rng=rng) \
+            if primitive == "pushing" or rng.random() < 0.5 else random_rotation(rng)
+        reason = check_action(scene=scene, state=state, action=Action(p_W=obs.p_W[k], R_WG=R, primitive=primitive),
+                              config=planner)
         if reason == "point_not_on_object":
             continue
-        drake.append(reason == "start_pose_in_collision")
-        ours.append(blocked(p_W=obs.p_W, point_W=obs.p_W[k], R_WG=R[None], primitive="pulling",
-                            config=ClearanceConfig(margin=0.0))[0])
+        drake.append(reason in drake_blocked)
+        ours.append(blocked(p_W=obs.p_W, point_W=obs.p_W[k], R_WG=R[None], primitive=primitive, config=config)[0])
     drake, ours = np.array(drake), np.array(ours)
-    assert drake.sum() >= 30 and (~drake).sum() >= 30  # both kinds of start, so the test can fail
-    assert (ours & ~drake).sum() <= 0.05 * (~drake).sum()  # hardly a clear start flagged
-    assert (ours & drake).sum() >= 0.6 * drake.sum()  # most colliding starts caught from the cloud alone
+    assert drake.sum() >= 30 and (~drake).sum() >= 25  # both kinds, so the test can fail
+    assert (ours & ~drake).sum() <= false_share * (~drake).sum()  # hardly a clear proposal flagged
+    assert (ours & drake).sum() >= 0.6 * drake.sum()  # most blocked ones caught from the cloud alone

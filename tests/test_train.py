@@ -563,7 +563,7 @@ def test_clearance_ranks_clear_proposals_first_and_falls_back_to_the_next_points
     for group in (True, False):  # by score within each group, and the same proposals as unchecked
         scores = [r.score for r in checked if r.clear is group]
         assert scores == sorted(scores, reverse=True)
-    if any(flags):
+    if len(checked) == len(plain):  # a clear proposal at the top points: no fallback, the same proposals
         assert sorted(r.score for r in checked) == sorted(r.score for r in plain)
     # Where nothing at the top point is clear, the next points are tried, one at a time.
     order = np.argsort(-policy.decide_with_affordance(observation=obs, primitive="pushing", proposals=1).affordance,
