@@ -73,6 +73,10 @@ class TrainConfig:
     # A checkpoint of the same model kind whose weights this run starts from (warm start: e.g. a
     # release trained further on more data); empty: fresh weights. Optimizer state starts fresh.
     init_from: str = ""
+    # A checkpoint whose critic, scoring its own actor's proposals, gives the affordance targets
+    # instead of this model's (empty: this model's, as Where2Act). It lets a map on one encoder
+    # learn what another model's critic knows.
+    affordance_teacher: str = ""
     # Fields of the model's config that differ from its defaults, by dotted name as in a
     # checkpoint's config (e.g. {backbone.point_input: none}), so a recipe keeps building the
     # architecture it was made with when a default changes. Empty with init_from: a warm start
@@ -264,6 +268,16 @@ def train(*, config: TrainConfig, out: str | Path, resume: bool = False, progres
     # Which weights a warm start began from, recorded in every checkpoint (its path may not travel).
     init_sha = hashlib.sha256(Path(config.init_from).read_bytes()).hexdigest() \
         if config.init_from and Path(config.init_from).is_file() else ""
+    teacher = None
+    if config.affordance_teacher:
+        try:
+            teacher, _ = load_checkpoint(path=config.affordance_teacher)
+        except ValueError as err:
+            raise ValueError(f"train.affordance_teacher={config.affordance_teacher!r}: {err}") from None
+        teacher.to(device).eval()
+        for p in teacher.parameters():
+            p.requires_grad_(False)
+        teacher_sha = hashlib.sha256(Path(config.affordance_teacher).read_bytes()).hexdigest()
     cfg_dict = dataclasses.asdict(config)
     architecture = model_config_dict(config) if config.model_config else None  # None: the model's defaults
     if resume:
@@ -328,7 +342,9 @@ def train(*, config: TrainConfig, out: str | Path, resume: bool = False, progres
     def save(tag: str) -> None:
         save_checkpoint(path=ckpt_path, model=model, meta={"step": step, "stage": STAGES[min(stage_index, len(STAGES) - 1)],
                                                            "val_f1": f1, "train_config": cfg_dict, "tag": tag,
-                                                           "init_from_sha256": init_sha})
+                                                           "init_from_sha256": init_sha,
+                                                           **({"affordance_teacher_sha256": teacher_sha}
+                                                              if teacher is not None else {})})
         tmp = state_path.with_suffix(".tmp")
         torch.save({"step": step, "stage": stage_index, "adaptive_done": adaptive_done,
                     "optimizer": optimizer.state_dict() if optimizer else {}}, tmp)
@@ -360,7 +376,9 @@ def train(*, config: TrainConfig, out: str | Path, resume: bool = False, progres
                       top_k=config.topk if config.affordance_target == "topk" else None, terms=terms,
                       affordance_at=_affordance_points(b, config) if "affordance" in terms else None,
                       outcome=_trial_outcomes(b, config) if "affordance" in terms else None,
-                      outcome_weight=config.affordance_outcome_weight)
+                      outcome_weight=config.affordance_outcome_weight,
+                      teacher=(teacher, teacher.encode(b["points"], b["normals"]))
+                      if teacher is not None and "affordance" in terms else None)
         objective = loss[stage] if stage != "joint" else loss["critic"] + loss["actor"] + 100.0 * loss["affordance"]
         optimizer.zero_grad()
         objective.backward()

@@ -592,3 +592,40 @@ def test_clearance_ranks_clear_proposals_first_and_falls_back_to_the_next_points
     saved = json.loads((tmp_path / "checked.json").read_text())
     assert saved["clearance"] == dataclasses.asdict(ClearanceConfig())
     assert sum(sum(s["outcomes"].values()) for s in saved["success"].values()) == 4
+
+
+def test_an_affordance_teacher_gives_the_targets(dataset, tmp_path):
+    """The affordance stage regresses the teacher's critic scores of its own proposals: a teacher
+    whose critic says sigmoid(2) everywhere makes that the target, and its checksum is recorded."""
+    from eqv_planner.learning.checkpoint import save_checkpoint
+    from eqv_planner.learning.common import losses
+
+    student, _ = load_checkpoint(path=SHIPPED)
+    teacher, _ = load_checkpoint(path=SHIPPED)
+    last = teacher.critic_head[-1]
+    with torch.no_grad():
+        last.weight.zero_()
+        last.bias.fill_(2.0)
+    g = torch.Generator().manual_seed(0)
+    points, normals = torch.randn(2, 64, 3, generator=g), torch.randn(2, 64, 3, generator=g)
+    cloud, point = torch.tensor([0, 1, 1]), torch.tensor([3, 5, 7])
+    primitive = torch.tensor([0, 3, 3])
+    R_WG = torch.eye(3).expand(3, 3, 3).contiguous()
+    enc = student.encode(points, normals)
+    args = dict(cloud=cloud, point=point, R_WG=R_WG, primitive=primitive, label=torch.ones(3), proposals=4,
+                terms=("affordance",))
+    taught = losses(student, enc, teacher=(teacher, teacher.encode(points, normals)), **args)["affordance"]
+    expected = ((student.affordance_at(enc, cloud, point, primitive) - torch.sigmoid(torch.tensor(2.0))) ** 2).mean()
+    assert torch.allclose(taught, expected, atol=1e-6)
+    own = losses(student, enc, **args)["affordance"]
+    assert not torch.allclose(own, expected, atol=1e-4)  # without it, the student's own critic
+    # Through train(): the teacher is loaded, used in the affordance stage and recorded.
+    save_checkpoint(path=tmp_path / "teacher.pt", model=teacher)
+    config = TrainConfig(data=str(dataset), **{**TINY, "steps": [0, 0, 2, 0]}, init_from=str(SHIPPED),
+                         affordance_teacher=str(tmp_path / "teacher.pt"))
+    train(config=config, out=tmp_path / "run", progress=False)
+    _, meta = load_checkpoint(path=tmp_path / "run/checkpoint.pt")
+    import hashlib
+    assert meta["affordance_teacher_sha256"] == hashlib.sha256((tmp_path / "teacher.pt").read_bytes()).hexdigest()
+    with pytest.raises(ValueError, match="train.affordance_teacher='nope.pt': checkpoint nope.pt: no such file"):
+        train(config=dataclasses.replace(config, affordance_teacher="nope.pt"), out=tmp_path / "run2", progress=False)

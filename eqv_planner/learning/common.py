@@ -91,7 +91,7 @@ class AffordanceModel(nn.Module):
 def losses(model: AffordanceModel, enc: Encoding, *, cloud, point, R_WG, primitive, label, proposals: int = 16,
            top_k: int | None = None, terms=("critic", "actor", "affordance"),
            affordance_at: tuple | None = None, outcome: torch.Tensor | None = None,
-           outcome_weight: float = 0.0) -> dict[str, torch.Tensor]:
+           outcome_weight: float = 0.0, teacher: tuple | None = None) -> dict[str, torch.Tensor]:
     """Where2Act's three losses on one batch (each module trained through its own head):
 
     critic: BCE of score(R_WG) vs label; actor: min over `proposals` samples of the geodesic
@@ -99,7 +99,8 @@ def losses(model: AffordanceModel, enc: Encoding, *, cloud, point, R_WG, primiti
     critic scores of proposals at the same points, or at affordance_at = (cloud (A,), point
     (A,), primitive (A,)) where given; where `outcome` (A,) (or (M,) without affordance_at) holds
     a trial's observed label (NaN elsewhere), the target is (1 - outcome_weight) x that + outcome_weight
-    x the label. `terms`: which ones to compute.
+    x the label. teacher = (model, its Encoding of the same clouds): the affordance targets are
+    that model's critic scores of its own proposals instead. `terms`: which ones to compute.
     """
     out = {}
     if "critic" in terms:
@@ -122,11 +123,17 @@ def losses(model: AffordanceModel, enc: Encoding, *, cloud, point, R_WG, primiti
             out["actor"] = R_prop.sum() * 0.0
     if "affordance" in terms:
         a_cloud, a_point, a_prim = affordance_at if affordance_at is not None else (cloud, point, primitive)
-        if affordance_at is not None or "actor" not in terms:
+        scorer, scorer_enc = teacher if teacher is not None else (model, enc)
+        if teacher is not None:
+            with torch.no_grad():
+                z = torch.randn(a_cloud.shape[0], proposals, scorer.latent_dim, dtype=scorer_enc.per_point[0].dtype,
+                                device=a_cloud.device)
+                R_prop = scorer.propose(scorer_enc, a_cloud, a_point, a_prim, z)
+        elif affordance_at is not None or "actor" not in terms:
             R_prop = sample(a_cloud, a_point, a_prim)
         with torch.no_grad():
             rep = lambda t: t.unsqueeze(1).expand(-1, proposals).reshape(-1)  # noqa: E731
-            s = model.score(enc, rep(a_cloud), rep(a_point), R_prop.detach().reshape(-1, 3, 3), rep(a_prim))
+            s = scorer.score(scorer_enc, rep(a_cloud), rep(a_point), R_prop.detach().reshape(-1, 3, 3), rep(a_prim))
             s = s.reshape(a_cloud.shape[0], proposals)
             target = s.topk(min(top_k, proposals), dim=1).values.mean(1) if top_k else s.mean(1)
             if outcome is not None and outcome_weight > 0:
