@@ -109,9 +109,10 @@ def losses(model: AffordanceModel, enc: Encoding, *, cloud, point, R_WG, primiti
     if "actor" not in terms and "affordance" not in terms:
         return out
 
-    def sample(cloud, point, primitive):  # (M, K, 3, 3) actor proposals at M points
-        z = torch.randn(cloud.shape[0], proposals, model.latent_dim, dtype=enc.per_point[0].dtype, device=cloud.device)
-        return model.propose(enc, cloud, point, primitive, z)
+    def sample(cloud, point, primitive, proposer=model, proposer_enc=enc):  # (M, K, 3, 3) actor proposals at M points
+        z = torch.randn(cloud.shape[0], proposals, proposer.latent_dim, dtype=proposer_enc.per_point[0].dtype,
+                        device=cloud.device)
+        return proposer.propose(proposer_enc, cloud, point, primitive, z)
 
     if "actor" in terms:
         R_prop = sample(cloud, point, primitive)
@@ -126,9 +127,7 @@ def losses(model: AffordanceModel, enc: Encoding, *, cloud, point, R_WG, primiti
         scorer, scorer_enc = teacher if teacher is not None else (model, enc)
         if teacher is not None:
             with torch.no_grad():
-                z = torch.randn(a_cloud.shape[0], proposals, scorer.latent_dim, dtype=scorer_enc.per_point[0].dtype,
-                                device=a_cloud.device)
-                R_prop = scorer.propose(scorer_enc, a_cloud, a_point, a_prim, z)
+                R_prop = sample(a_cloud, a_point, a_prim, *teacher)
         elif affordance_at is not None or "actor" not in terms:
             R_prop = sample(a_cloud, a_point, a_prim)
         with torch.no_grad():
