@@ -1,5 +1,7 @@
-"""JSON written atomically (temp file + rename): a crash never leaves half a result."""
+"""JSON written atomically (temp file + rename): a crash never leaves half a result; files named
+by checksum."""
 
+import hashlib
 import json
 import os
 import tempfile
@@ -47,3 +49,8 @@ def write_bytes_atomic(path: str | Path, data: bytes) -> None:
 
 def write_json_atomic(path: str | Path, data) -> None:
     write_bytes_atomic(path, dumps(data).encode())
+
+
+def file_sha256(path: str | Path) -> str:
+    """A file's sha256 (hex): how a run names the weights it used, whatever their path."""
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()

@@ -10,7 +10,6 @@ the GPU when present.
 """
 
 import dataclasses
-import hashlib
 import json
 import time
 from dataclasses import dataclass, field
@@ -23,7 +22,7 @@ from tqdm import tqdm
 
 from eqv_planner.data.dataset import Dataset
 from eqv_planner.data.loader import BalancedLoader, InteractionBatch, check_flip_fraction
-from eqv_planner.jsonio import write_bytes_atomic
+from eqv_planner.jsonio import file_sha256, write_bytes_atomic
 from eqv_planner.learning.checkpoint import MODELS, build_model, load_checkpoint, save_checkpoint
 from eqv_planner.learning.common import losses
 from eqv_planner.primitives import PRIMITIVES
@@ -266,8 +265,7 @@ def train(*, config: TrainConfig, out: str | Path, resume: bool = False, progres
     torch.set_flush_denormal(True)
     state_path, ckpt_path, metrics_path = out / "train_state.pt", out / "checkpoint.pt", out / "metrics.jsonl"
     # Which weights a warm start began from, recorded in every checkpoint (its path may not travel).
-    init_sha = hashlib.sha256(Path(config.init_from).read_bytes()).hexdigest() \
-        if config.init_from and Path(config.init_from).is_file() else ""
+    init_sha = file_sha256(config.init_from) if config.init_from and Path(config.init_from).is_file() else ""
     teacher = None
     if config.affordance_teacher:
         try:
@@ -277,7 +275,7 @@ def train(*, config: TrainConfig, out: str | Path, resume: bool = False, progres
         teacher.to(device).eval()
         for p in teacher.parameters():
             p.requires_grad_(False)
-        teacher_sha = hashlib.sha256(Path(config.affordance_teacher).read_bytes()).hexdigest()
+        teacher_sha = file_sha256(config.affordance_teacher)
     cfg_dict = dataclasses.asdict(config)
     architecture = model_config_dict(config) if config.model_config else None  # None: the model's defaults
     if resume:

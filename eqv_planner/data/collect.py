@@ -109,9 +109,9 @@ def run_config(config: CollectConfig) -> dict:
     d = config_dict(config)
     if not config.policy:
         return {k: v for k, v in d.items() if k not in POLICY_FIELDS}
-    import hashlib
+    from eqv_planner.jsonio import file_sha256
 
-    return {**d, "policy_sha256": hashlib.sha256(Path(config.policy).read_bytes()).hexdigest()}
+    return {**d, "policy_sha256": file_sha256(config.policy)}
 
 
 @dataclass(frozen=True)
