@@ -48,6 +48,11 @@ class TrainConfig:
     # targets, besides the batch's interaction points (0: those only, as Where2Act). The policy
     # takes its top point over the whole cloud, most of which no trial ever touched.
     affordance_points: int = 0
+    # Each batch cloud's highest points on the model's current map, this many for each configured
+    # primitive, also in the affordance targets. The policy acts at the map's argmax, so the map
+    # must be right at its maxima; a handle holds ~2 % of a cloud's points, and random points
+    # and trial points rarely fall on it (models/experiments/handles_2026-12-17/).
+    affordance_top_points: int = 0
     # Weight of the trials' own outcomes in the affordance targets at their points (the rest:
     # the critic's score of proposals). 0 is Where2Act's affordance: the map then inherits every
     # blind spot of the critic. The synthetic flipped negatives are not outcomes and stay out.
@@ -96,8 +101,9 @@ class TrainConfig:
         w = self.affordance_outcome_weight
         if isinstance(w, bool) or not isinstance(w, (int, float)) or not 0.0 <= w <= 1.0:
             raise ValueError(f"train.affordance_outcome_weight={w!r}: must be a number in [0, 1]")
-        if not (type(self.affordance_points) is int and self.affordance_points >= 0):
-            raise ValueError(f"train.affordance_points={self.affordance_points!r}: must be an integer >= 0")
+        for name in ("affordance_points", "affordance_top_points"):
+            if not (type(getattr(self, name)) is int and getattr(self, name) >= 0):
+                raise ValueError(f"train.{name}={getattr(self, name)!r}: must be an integer >= 0")
         check_flip_fraction(self.flip_fraction, clouds_per_batch=self.clouds_per_batch, prefix="train.")
         if not isinstance(self.model_config, dict):
             raise ValueError(f"train.model_config={self.model_config!r}: must be a mapping of model config fields")
@@ -369,11 +375,12 @@ def train(*, config: TrainConfig, out: str | Path, resume: bool = False, progres
         if frozen:
             enc = type(enc)(per_point=tuple(t.detach() for t in enc.per_point))
         terms = ("critic", "actor", "affordance") if stage == "joint" else (stage,)
+        aff_at = _affordance_points(b, config, model=model, enc=enc) if "affordance" in terms else None
         loss = losses(model, enc, cloud=b["cloud"], point=b["point"], R_WG=b["R_WG"], primitive=b["primitive"],
                       label=b["label"], proposals=config.proposals,
                       top_k=config.topk if config.affordance_target == "topk" else None, terms=terms,
-                      affordance_at=_affordance_points(b, config) if "affordance" in terms else None,
-                      outcome=_trial_outcomes(b, config) if "affordance" in terms else None,
+                      affordance_at=aff_at,
+                      outcome=_trial_outcomes(b, config, aff_at) if "affordance" in terms else None,
                       outcome_weight=config.affordance_outcome_weight,
                       teacher=(teacher, teacher.encode(b["points"], b["normals"]))
                       if teacher is not None and "affordance" in terms else None)
@@ -413,29 +420,40 @@ def train(*, config: TrainConfig, out: str | Path, resume: bool = False, progres
     return TrainSummary(out=str(out), steps=step, final_val_f1=f1, wall_time=time.perf_counter() - t_start)
 
 
-def _affordance_points(b: dict, config: TrainConfig) -> tuple | None:
-    """(cloud, point, primitive), each (M + U A,), for the affordance loss: the batch's M
-    interaction points, then A = config.affordance_points random ones of each of its U clouds
-    (None when A is 0)."""
-    A = config.affordance_points
-    if not A:
+def _affordance_points(b: dict, config: TrainConfig, *, model=None, enc=None) -> tuple | None:
+    """(cloud, point, primitive), each (M + U A + U P T,), for the affordance loss: the batch's M
+    interaction points, then A = config.affordance_points random ones of each of its U clouds, then
+    the T = config.affordance_top_points highest of each cloud on `model`'s current map (from `enc`)
+    for each of the P configured primitives (None when A and T are 0)."""
+    A, T = config.affordance_points, config.affordance_top_points
+    if not A and not T:
         return None
     U, N = b["points"].shape[:2]
     device = b["points"].device
     ids = torch.tensor([PRIMITIVES.index(p) for p in config.primitives], device=device)
-    cloud = torch.arange(U, device=device).repeat_interleave(A)
-    point = torch.randint(N, (U * A,), device=device)
-    primitive = ids[torch.randint(len(ids), (U * A,), device=device)]
-    return torch.cat([b["cloud"], cloud]), torch.cat([b["point"], point]), torch.cat([b["primitive"], primitive])
+    parts = [(b["cloud"], b["point"], b["primitive"])]
+    if A:
+        parts.append((torch.arange(U, device=device).repeat_interleave(A), torch.randint(N, (U * A,), device=device),
+                      ids[torch.randint(len(ids), (U * A,), device=device)]))
+    if T:
+        if model is None or enc is None:
+            raise ValueError(f"train.affordance_top_points={T}: the top points need the model and its encoding")
+        with torch.no_grad():
+            for p in ids:
+                top = model.affordance(enc, p.repeat(U)).topk(min(T, N), dim=1).indices  # (U, T)
+                parts.append((torch.arange(U, device=device).repeat_interleave(top.shape[1]), top.reshape(-1),
+                              p.repeat(top.numel())))
+    return tuple(torch.cat(t) for t in zip(*parts))
 
 
-def _trial_outcomes(b: dict, config: TrainConfig) -> torch.Tensor | None:
-    """(M [+ U A],) the labels of the batch's real trials at the affordance points, NaN at flipped
-    negatives and at the random extra points (None when the outcome weight is 0)."""
+def _trial_outcomes(b: dict, config: TrainConfig, affordance_at: tuple | None = None) -> torch.Tensor | None:
+    """(M [+ extra],) the labels of the batch's real trials at the affordance points, NaN at flipped
+    negatives and at the extra points of `affordance_at` beyond the M trial points (None when the
+    outcome weight is 0)."""
     if not config.affordance_outcome_weight:
         return None
     y = torch.where(b["flipped"], torch.full_like(b["label"], float("nan")), b["label"])
-    extra = b["points"].shape[0] * config.affordance_points
+    extra = 0 if affordance_at is None else affordance_at[0].shape[0] - y.shape[0]
     return torch.cat([y, torch.full((extra,), float("nan"), dtype=y.dtype, device=y.device)])
 
 

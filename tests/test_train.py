@@ -66,13 +66,38 @@ def test_affordance_points_cover_the_whole_cloud():
         TrainConfig(affordance_points=-1)
 
 
+def test_affordance_top_points_are_each_clouds_maxima_of_the_current_map_per_primitive():
+    from eqv_planner.train import _affordance_points
+
+    class Map:  # a map that peaks at point 3 + primitive id + cloud (so each cloud and primitive differ)
+        def affordance(self, enc, primitive):
+            a = torch.zeros(primitive.shape[0], 40)
+            for u, p in enumerate(primitive.tolist()):
+                a[u, 3 + p + u], a[u, 30] = 1.0, 0.5
+            return a
+
+    config = TrainConfig(primitives=["pushing", "pulling"], affordance_points=2, affordance_top_points=2)
+    b = {"points": torch.zeros(2, 40, 3), "cloud": torch.tensor([0, 1]), "point": torch.tensor([7, 9]),
+         "primitive": torch.tensor([0, 3])}
+    cloud, point, primitive = _affordance_points(b, config, model=Map(), enc=object())
+    assert cloud.shape == point.shape == primitive.shape == (2 + 2 * 2 + 2 * 2 * 2,)
+    # After the trial points and the random ones: per primitive (pushing 0, pulling 3), each cloud's two highest.
+    assert cloud[6:].tolist() == [0, 0, 1, 1, 0, 0, 1, 1] and primitive[6:].tolist() == [0] * 4 + [3] * 4
+    assert point[6:].tolist() == [3, 30, 4, 30, 6, 30, 7, 30]
+    with pytest.raises(ValueError, match=r"train\.affordance_top_points=2: the top points need the model"):
+        _affordance_points(b, config)
+    with pytest.raises(ValueError, match=r"train\.affordance_top_points=-1: must be an integer >= 0"):
+        TrainConfig(affordance_top_points=-1)
+
+
 def test_trial_outcomes_leave_out_flipped_and_extra_points():
     from eqv_planner.train import _trial_outcomes
 
     b = {"points": torch.zeros(2, 40, 3), "label": torch.tensor([1.0, 0.0, 0.0, 1.0]),
          "flipped": torch.tensor([False, True, False, False])}
     assert _trial_outcomes(b, TrainConfig()) is None  # weight 0: Where2Act's affordance
-    y = _trial_outcomes(b, TrainConfig(affordance_outcome_weight=0.5, affordance_points=3))
+    at = (torch.zeros(4 + 2 * 3, dtype=torch.long),) * 3  # the 4 trial points, then 3 extra points per cloud
+    y = _trial_outcomes(b, TrainConfig(affordance_outcome_weight=0.5, affordance_points=3), at)
     assert y.shape == (4 + 2 * 3,)
     assert y[[0, 2, 3]].tolist() == [1.0, 0.0, 1.0] and torch.isnan(y[1]) and torch.isnan(y[4:]).all()
     for bad in (-0.1, 1.5, True, "half"):
@@ -629,3 +654,26 @@ def test_an_affordance_teacher_gives_the_targets(dataset, tmp_path):
     assert meta["affordance_teacher_sha256"] == hashlib.sha256((tmp_path / "teacher.pt").read_bytes()).hexdigest()
     with pytest.raises(ValueError, match="train.affordance_teacher='nope.pt': checkpoint nope.pt: no such file"):
         train(config=dataclasses.replace(config, affordance_teacher="nope.pt"), out=tmp_path / "run2", progress=False)
+
+
+def test_training_adds_the_maps_top_points_to_the_affordance_targets(dataset, tmp_path, monkeypatch):
+    import eqv_planner.train as train_module
+
+    seen, real = [], train_module.losses
+
+    def spy(model, enc, **kw):
+        if kw.get("affordance_at") is not None:
+            cloud, point, primitive = kw["affordance_at"]
+            U, P, T = enc.per_point[0].shape[0], 2, 3
+            top = point[-U * P * T:].reshape(P, U, T)
+            for k, p in enumerate((0, 3)):  # PRIMITIVES indices of pushing, pulling
+                best = model.affordance(enc, torch.full((U,), p)).topk(T, dim=1).indices
+                seen.append(bool((top[k] == best).all()) and bool((primitive[-U * P * T:].reshape(P, U, T)[k] == p).all()))
+            seen.append(len(point) == len(kw["point"]) + U * 4 + U * P * T)
+        return real(model, enc, **kw)
+
+    monkeypatch.setattr(train_module, "losses", spy)
+    config = TrainConfig(data=str(dataset), **{**TINY, "steps": [0, 0, 2, 0], "primitives": ["pushing", "pulling"]},
+                         affordance_points=4, affordance_top_points=3)
+    train(config=config, out=tmp_path / "run", progress=False)
+    assert len(seen) == 2 * 3 and all(seen)
