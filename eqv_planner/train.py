@@ -50,8 +50,8 @@ class TrainConfig:
     affordance_points: int = 0
     # Each batch cloud's highest points on the model's current map, this many for each configured
     # primitive, also in the affordance targets. The policy acts at the map's argmax, so the map
-    # must be right at its maxima; a handle holds ~2 % of a cloud's points, and random points
-    # and trial points rarely fall on it (models/experiments/handles_2026-12-17/).
+    # must be right at its maxima, where random points seldom fall. Tried on the release, it did
+    # not move the top point off the carcass (models/experiments/handles_2026-12-17/).
     affordance_top_points: int = 0
     # Weight of the trials' own outcomes in the affordance targets at their points (the rest:
     # the critic's score of proposals). 0 is Where2Act's affordance: the map then inherits every
