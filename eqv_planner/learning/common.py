@@ -125,12 +125,10 @@ def losses(model: AffordanceModel, enc: Encoding, *, cloud, point, R_WG, primiti
     if "affordance" in terms:
         a_cloud, a_point, a_prim = affordance_at if affordance_at is not None else (cloud, point, primitive)
         scorer, scorer_enc = teacher if teacher is not None else (model, enc)
-        if teacher is not None:
-            with torch.no_grad():
-                R_prop = sample(a_cloud, a_point, a_prim, *teacher)
-        elif affordance_at is not None or "actor" not in terms:
-            R_prop = sample(a_cloud, a_point, a_prim)
         with torch.no_grad():
+            # The actor's proposals at the batch's points serve again, unless the scorer or the points differ.
+            if teacher is not None or affordance_at is not None or "actor" not in terms:
+                R_prop = sample(a_cloud, a_point, a_prim, scorer, scorer_enc)
             rep = lambda t: t.unsqueeze(1).expand(-1, proposals).reshape(-1)  # noqa: E731
             s = scorer.score(scorer_enc, rep(a_cloud), rep(a_point), R_prop.detach().reshape(-1, 3, 3), rep(a_prim))
             s = s.reshape(a_cloud.shape[0], proposals)
