@@ -37,12 +37,25 @@ from eqv_planner.primitives import PRIMITIVES
 PROUD = 0.015  # [m]
 
 
-def handle_points(observation, part_mask):
-    """(N,) bool: the points of part_mask (one part) that stand proud of its front plane."""
-    n_front = np.median(observation.n_W[part_mask], axis=0)
-    n_front /= np.linalg.norm(n_front)
-    offset = observation.p_W @ n_front
-    return part_mask & (offset > np.median(offset[part_mask]) + PROUD)
+def handle_points(observation, mask):
+    """(N,) bool: the points of `mask` that stand proud of their own part's front plane."""
+    out = np.zeros(len(mask), dtype=bool)
+    for part in np.unique(observation.part_id[mask]):
+        on_part = mask & (observation.part_id == part)
+        n_front = np.median(observation.n_W[on_part], axis=0)
+        n_front /= np.linalg.norm(n_front)
+        offset = observation.p_W @ n_front
+        out |= on_part & (offset > np.median(offset[on_part]) + PROUD)
+    return out
+
+
+def held_out_clouds(policy, split, clouds):
+    """(index, observation, interactions, encoding) of the first `clouds` held-out clouds of
+    `split` (z) that show a door or drawer."""
+    for k, (_, observation, inter) in enumerate(ev.held_out_units(data=f"data/heldout_{split}", setting="z",
+                                                                    max_units=int(clouds))):
+        if observation.movable.any():
+            yield k, observation, inter, policy.encode(observation)
 
 
 def succeeded(inter, primitive):
@@ -68,9 +81,7 @@ def main(mode, task, split, episodes, checkpoint="models/eqvafford_pushpull_z/ch
     def decide_spy(*, observation, candidates=None, **kw):
         nonlocal narrowed
         if candidates is not None and mode.startswith("oracle-"):
-            handle = np.zeros_like(candidates)
-            for part in np.unique(observation.part_id[candidates]):
-                handle |= handle_points(observation, candidates & (observation.part_id == part))
+            handle = handle_points(observation, candidates)
             keep = handle if mode == "oracle-handle" else candidates & ~handle
             if keep.sum() >= 3:
                 candidates, narrowed = keep, narrowed + 1
@@ -98,13 +109,8 @@ def map_tops(split, clouds, checkpoint="models/eqvafford_pushpull_z/checkpoint.p
     policy = Policy.from_checkpoint(checkpoint)
     counts = {p: {"clouds": 0, "handle": 0, "part": 0, "fixed": 0} for p in ("pushing", "pulling")}
     handle_share, n = 0.0, 0
-    for _, observation, inter in ev.held_out_units(data=f"data/heldout_{split}", setting="z", max_units=int(clouds)):
-        if not observation.movable.any():
-            continue
-        handle = np.zeros(len(observation.p_W), dtype=bool)
-        for part in np.unique(observation.part_id[observation.part_id > 0]):
-            handle |= handle_points(observation, observation.part_id == part)
-        enc = policy.encode(observation)
+    for _, observation, inter, enc in held_out_clouds(policy, split, clouds):
+        handle = handle_points(observation, observation.part_id > 0)
         for p in [p for p in counts if succeeded(inter, p)]:
             counts[p]["clouds"] += 1
             i = int(np.argmax(policy.affordance(enc, p)))
@@ -118,12 +124,10 @@ def map_vs_critic(split, clouds, checkpoint="models/eqvafford_pushpull_z/checkpo
     policy = Policy.from_checkpoint(checkpoint)
     rows = {p: [] for p in ("pushing", "pulling")}  # per cloud with a carcass top point: a_top, s_top, a_mov, s_mov
     tops = {p: [0, 0] for p in rows}  # clouds, of them with the top point on the carcass
-    for k, (_, observation, inter) in enumerate(ev.held_out_units(data=f"data/heldout_{split}", setting="z",
-                                                                    max_units=int(clouds))):
-        movable = np.asarray(observation.movable, dtype=bool)
-        if not movable.any() or movable.all():
+    for k, observation, inter, enc in held_out_clouds(policy, split, clouds):
+        movable = observation.movable
+        if movable.all():
             continue
-        enc = policy.encode(observation)
         for p in [p for p in rows if succeeded(inter, p)]:
             a = policy.affordance(enc, p)
             i, j = int(np.argmax(a)), int(np.flatnonzero(movable)[np.argmax(a[movable])])
