@@ -11,7 +11,8 @@ Run from the repo root:
       architecture), or fresh and wider (widths 32, out 64, k 24);
   python models/experiments/segmentation_2026-12-17/segment.py report SEGMENTER TEST_CLOUDS
       the figures below for a saved segmenter;
-      (report and prior take --power=X anywhere: the map x P(kind)^X; default 1)
+      (report and prior take --power=X anywhere: the map x P(kind)^X, default 1; prior also
+      --setting=z|so3, default z)
   python models/experiments/segmentation_2026-12-17/segment.py prior SEGMENTER SPLIT EPISODES [TASK ...]
       evaluate's task success (z, seed 0: the release's episodes) with the release's map
       multiplied by a trained segmenter's P(the task's part kind) before the top point is taken
@@ -52,6 +53,7 @@ import handles  # noqa: E402  (the handle rule of the session before)
 
 RELEASE = "models/eqvafford_pushpull_z/checkpoint.pt"
 POWER = 1.0  # the prior's exponent (--power=X)
+SETTING = "z"  # prior's evaluation setting (--setting=z|so3)
 HERE = "models/experiments/segmentation_2026-12-17"
 
 
@@ -195,8 +197,8 @@ def prior(segmenter, split, episodes, tasks):
     for task in tasks or list(ev.TASKS):
         policy.kind = ev.TASKS[task][1]
         t0 = time.time()
-        r = ev.task_success(policy=policy, split=split, setting="z", task=task, episodes=episodes, seed=0)
-        print(json.dumps({"probe": "prior", "power": POWER, "segmenter": segmenter, "task": task, "split": split, "rate": r["rate"],
+        r = ev.task_success(policy=policy, split=split, setting=SETTING, task=task, episodes=episodes, seed=0)
+        print(json.dumps({"probe": "prior", "power": POWER, "setting": SETTING, "segmenter": segmenter, "task": task, "split": split, "rate": r["rate"],
                           "successes": r["successes"], "episodes": r["episodes"], "outcomes": r["outcomes"],
                           "wall_s": round(time.time() - t0)}), flush=True)
 
@@ -247,8 +249,9 @@ def density(split, clouds):
 if __name__ == "__main__":
     torch.manual_seed(0)
     torch.set_num_threads(1)
-    mode, args = sys.argv[1], [a for a in sys.argv[2:] if not a.startswith("--power=")]
-    POWER = float(([a for a in sys.argv[2:] if a.startswith("--power=")] or ["--power=1"])[-1].split("=")[1])
+    options = dict(a[2:].split("=", 1) for a in sys.argv[2:] if a.startswith("--"))
+    mode, args = sys.argv[1], [a for a in sys.argv[2:] if not a.startswith("--")]
+    POWER, SETTING = float(options.get("power", 1.0)), options.get("setting", "z")
     if mode == "frozen":
         frozen(int(args[0]), int(args[1]))
     elif mode in ("release", "fresh", "wide"):
