@@ -12,7 +12,7 @@ Run from the repo root:
   python models/experiments/segmentation_2026-12-17/segment.py report SEGMENTER TEST_CLOUDS
       the figures below for a saved segmenter;
       (report and prior take --power=X anywhere: the map x P(kind)^X, default 1; prior also
-      --setting=z|so3, default z)
+      --setting=z|so3, default z, and --clearance: evaluate --clearance's check of the proposals)
   python models/experiments/segmentation_2026-12-17/segment.py prior SEGMENTER SPLIT EPISODES [TASK ...]
       evaluate's task success (z, seed 0: the release's episodes) with the release's map
       multiplied by a trained segmenter's P(the task's part kind) before the top point is taken
@@ -40,6 +40,7 @@ import torch
 from torch import nn
 
 import eqv_planner.evaluate as ev
+from eqv_planner.clearance import ClearanceConfig
 from eqv_planner.data.dataset import Dataset
 from eqv_planner.learning.checkpoint import load_checkpoint
 from eqv_planner.learning.common import mlp
@@ -54,6 +55,7 @@ import handles  # noqa: E402  (the handle rule of the session before)
 RELEASE = "models/eqvafford_pushpull_z/checkpoint.pt"
 POWER = 1.0  # the prior's exponent (--power=X)
 SETTING = "z"  # prior's evaluation setting (--setting=z|so3)
+CLEARANCE = None  # prior: the proposals checked against the cloud (--clearance), as evaluate --clearance
 HERE = "models/experiments/segmentation_2026-12-17"
 
 
@@ -197,8 +199,9 @@ def prior(segmenter, split, episodes, tasks):
     for task in tasks or list(ev.TASKS):
         policy.kind = ev.TASKS[task][1]
         t0 = time.time()
-        r = ev.task_success(policy=policy, split=split, setting=SETTING, task=task, episodes=episodes, seed=0)
-        print(json.dumps({"probe": "prior", "power": POWER, "setting": SETTING, "segmenter": segmenter, "task": task, "split": split, "rate": r["rate"],
+        r = ev.task_success(policy=policy, split=split, setting=SETTING, task=task, episodes=episodes, seed=0,
+                            clearance=CLEARANCE)
+        print(json.dumps({"probe": "prior", "power": POWER, "setting": SETTING, "clearance": CLEARANCE is not None, "segmenter": segmenter, "task": task, "split": split, "rate": r["rate"],
                           "successes": r["successes"], "episodes": r["episodes"], "outcomes": r["outcomes"],
                           "wall_s": round(time.time() - t0)}), flush=True)
 
@@ -249,9 +252,10 @@ def density(split, clouds):
 if __name__ == "__main__":
     torch.manual_seed(0)
     torch.set_num_threads(1)
-    options = dict(a[2:].split("=", 1) for a in sys.argv[2:] if a.startswith("--"))
+    options = {k: v for k, _, v in (a[2:].partition("=") for a in sys.argv[2:] if a.startswith("--"))}
     mode, args = sys.argv[1], [a for a in sys.argv[2:] if not a.startswith("--")]
     POWER, SETTING = float(options.get("power", 1.0)), options.get("setting", "z")
+    CLEARANCE = ClearanceConfig() if "clearance" in options else None
     if mode == "frozen":
         frozen(int(args[0]), int(args[1]))
     elif mode in ("release", "fresh", "wide"):
