@@ -41,6 +41,7 @@ from eqv_planner.split import SETTINGS, load_split, sample_object_pose
 TASKS = {"push door": ("pushing", "door"), "pull door": ("pulling", "door"),
          "push drawer": ("pushing", "drawer"), "pull drawer": ("pulling", "drawer")}
 KIND_CHAR = {"door": "d", "drawer": "r"}
+CLI_SPLITS = {"train-cats": "test_shapes", "test-cats": "test_cats"}  # --split's names -> split.SPLITS names
 # The object pose's seed stream within an episode (settings are paired by it). Not 0: numpy
 # seeds [s, t, i, 0] and [s, t, i] alike, which would be the main stream again.
 POSE_STREAM = 1
@@ -325,7 +326,7 @@ def evaluate(*, checkpoint: str, setting: str, split: str, episodes: int, seed: 
              oracle_points: bool = False, clearance: ClearanceConfig | None = None) -> EvalResult:
     if setting not in SETTINGS:
         raise ValueError(f"--setting={setting!r}: allowed {list(SETTINGS)}")
-    split_name = {"train-cats": "test_shapes", "test-cats": "test_cats"}.get(split, split)
+    split_name = CLI_SPLITS.get(split, split)
     if split_name not in ("test_shapes", "test_cats", "train"):
         raise ValueError(f"--split={split!r}: allowed ['train-cats', 'test-cats']")
     if episodes < 1:

@@ -53,9 +53,6 @@ sys.path.insert(0, "models/experiments/handles_2026-12-17")
 import handles  # noqa: E402  (the handle rule of the session before)
 
 RELEASE = "models/eqvafford_pushpull_z/checkpoint.pt"
-POWER = 1.0  # the prior's exponent (--power=X)
-SETTING = "z"  # prior's evaluation setting (--setting=z|so3)
-CLEARANCE = None  # prior: the proposals checked against the cloud (--clearance), as evaluate --clearance
 HERE = "models/experiments/segmentation_2026-12-17"
 
 
@@ -71,13 +68,25 @@ def right_kind_clouds(observation, inter, primitive, k):
                  & (observation.part_kind[inter["point_index"]] == k)).any())
 
 
+def kind_head(width):
+    """The per-point fixed / door / drawer head on `width` invariant features."""
+    return mlp([width, 128, 64, 3])
+
+
+def tally(t, observation, i, k, prefix=""):
+    """Count the top point i (on kind k's part, on the carcass) into t[prefix + ...]."""
+    t[prefix + "right_kind"] += int(observation.part_kind[i] == k)
+    t[prefix + "fixed"] += int(observation.part_kind[i] == 0)
+
+
 def segmenter_probs(encoder, head):
     """observation -> (N, 3) P(fixed, door, drawer) of a segmenter (encoder, head)."""
     return lambda o: torch.softmax(head(encoder(torch.as_tensor(o.p_W[None], dtype=torch.float32))[0][0]), -1).numpy()
 
 
-def report(kind_probs, test_clouds, tag):
-    """kind_probs(observation) -> (N, 3) P(fixed, door, drawer). Prints the recall and top-point figures."""
+def report(kind_probs, test_clouds, tag, power=1.0):
+    """kind_probs(observation) -> (N, 3) P(fixed, door, drawer). Prints the recall and top-point
+    figures, the weighted ones for the map x P(kind)^power."""
     policy = Policy.from_checkpoint(RELEASE)
     for split in ("test_shapes", "test_cats"):
         conf, conf_open = np.zeros((3, 3), int), np.zeros((3, 3), int)
@@ -98,17 +107,15 @@ def report(kind_probs, test_clouds, tag):
                 if not right_kind_clouds(o, inter, primitive, k):
                     continue
                 a = policy.affordance(enc, primitive)
-                i0, i1 = int(np.argmax(a)), int(np.argmax(a * P[:, k] ** POWER))
+                i0, i1 = int(np.argmax(a)), int(np.argmax(a * P[:, k] ** power))
                 t = tops[task]
                 t["clouds"] += 1
-                t["right_kind"] += int(o.part_kind[i0] == k)
-                t["weighted_right_kind"] += int(o.part_kind[i1] == k)
-                t["fixed"] += int(o.part_kind[i0] == 0)
-                t["weighted_fixed"] += int(o.part_kind[i1] == 0)
+                tally(t, o, i0, k)
+                tally(t, o, i1, k, "weighted_")
                 t["handle"] += int(handle[i0] and o.part_kind[i0] == k)
                 t["weighted_handle"] += int(handle[i1] and o.part_kind[i1] == k)
         recall = lambda c: (c.diagonal() / np.maximum(c.sum(1), 1)).round(3).tolist()  # noqa: E731
-        print(json.dumps({"probe": tag, "power": POWER, "split": split, "confusion": conf.tolist(), "recall": recall(conf),
+        print(json.dumps({"probe": tag, "power": power, "split": split, "confusion": conf.tolist(), "recall": recall(conf),
                           "recall_push_success_clouds": recall(conf_open), "top_points": tops}), flush=True)
 
 
@@ -123,7 +130,7 @@ def frozen(train_clouds, test_clouds):
         F.append(f[sel])
         Y.append(torch.as_tensor(o.part_kind[sel].astype(np.int64)))
     F, Y = torch.cat(F), torch.cat(Y)
-    head = mlp([F.shape[1], 128, 64, 3])
+    head = kind_head(F.shape[1])
     opt = torch.optim.Adam(head.parameters(), 1e-3, weight_decay=1e-5)
     for step in range(3000):
         b = torch.randint(len(F), (4096,))
@@ -142,7 +149,7 @@ def trained(mode, minutes, test_clouds):
     if mode == "wide":
         cfg.encoder.widths, cfg.encoder.out_width, cfg.encoder.k = [32, 32, 32], 64, 24
     encoder = (release if mode == "release" else EqvAfford(cfg)).encoder.train()
-    head = mlp([3 * cfg.encoder.out_width, 128, 64, 3])
+    head = kind_head(3 * cfg.encoder.out_width)
     opt = torch.optim.Adam(list(encoder.parameters()) + list(head.parameters()), 1e-3, weight_decay=1e-5)
     ds, entries, rng = training_clouds(1)
     t0, step, losses = time.time(), 0, []
@@ -163,8 +170,7 @@ def trained(mode, minutes, test_clouds):
     head.eval()
     torch.save({"mode": mode, "steps": step, "config": cfg.to_dict(), "encoder": encoder.state_dict(),
                 "head": head.state_dict()}, f"{HERE}/segmenter_{mode}.pt")
-    report(segmenter_probs(encoder, head),
-           test_clouds, mode)
+    report(segmenter_probs(encoder, head), test_clouds, mode)
 
 
 def load_segmenter(path):
@@ -172,7 +178,7 @@ def load_segmenter(path):
     model = EqvAfford(EqvAffordConfig.from_dict(saved["config"]))
     encoder = model.encoder
     encoder.load_state_dict(saved["encoder"])
-    head = mlp([3 * model.config.encoder.out_width, 128, 64, 3])
+    head = kind_head(3 * model.config.encoder.out_width)
     head.load_state_dict(saved["head"])
     return encoder.eval(), head.eval()
 
@@ -180,28 +186,29 @@ def load_segmenter(path):
 class KindPriorPolicy(Policy):
     """The release's policy, its map multiplied by the segmenter's P(kind) of the observed cloud."""
 
-    def __init__(self, model, encoder, head):
+    def __init__(self, model, encoder, head, power):
         super().__init__(model)
-        self.segmenter, self.head, self.kind, self.p_kind = encoder, head, None, None
+        self.kind_probs, self.power, self.kind, self.p_kind = segmenter_probs(encoder, head), power, None, None
 
     @torch.no_grad()
     def encode(self, observation):
-        self.p_kind = segmenter_probs(self.segmenter, self.head)(observation)
+        self.p_kind = self.kind_probs(observation)
         return super().encode(observation)
 
     def affordance(self, enc, primitive):
-        return super().affordance(enc, primitive) * self.p_kind[:, PART_KINDS.index(self.kind)] ** POWER
+        return super().affordance(enc, primitive) * self.p_kind[:, PART_KINDS.index(self.kind)] ** self.power
 
 
-def prior(segmenter, split, episodes, tasks):
+def prior(segmenter, split, episodes, tasks, *, power, setting, clearance):
     model, _ = load_checkpoint(path=RELEASE)
-    policy = KindPriorPolicy(model, *load_segmenter(segmenter))
+    policy = KindPriorPolicy(model, *load_segmenter(segmenter), power)
     for task in tasks or list(ev.TASKS):
         policy.kind = ev.TASKS[task][1]
         t0 = time.time()
-        r = ev.task_success(policy=policy, split=split, setting=SETTING, task=task, episodes=episodes, seed=0,
-                            clearance=CLEARANCE)
-        print(json.dumps({"probe": "prior", "power": POWER, "setting": SETTING, "clearance": CLEARANCE is not None, "segmenter": segmenter, "task": task, "split": split, "rate": r["rate"],
+        r = ev.task_success(policy=policy, split=split, setting=setting, task=task, episodes=episodes, seed=0,
+                            clearance=clearance)
+        print(json.dumps({"probe": "prior", "power": power, "setting": setting, "clearance": clearance is not None,
+                          "segmenter": segmenter, "task": task, "split": split, "rate": r["rate"],
                           "successes": r["successes"], "episodes": r["episodes"], "outcomes": r["outcomes"],
                           "wall_s": round(time.time() - t0)}), flush=True)
 
@@ -233,19 +240,16 @@ def density(split, clouds):
             for task, (primitive, kind) in ev.TASKS.items():
                 k = PART_KINDS.index(kind)
                 if right_kind_clouds(sub, it, primitive, k):
-                    i = int(np.argmax(policy.affordance(enc, primitive)))
-                    t = tops[n][task]
-                    t["clouds"] += 1
-                    t["right_kind"] += int(sub.part_kind[i] == k)
-                    t["fixed"] += int(sub.part_kind[i] == 0)
+                    tops[n][task]["clouds"] += 1
+                    tally(tops[n][task], sub, int(np.argmax(policy.affordance(enc, primitive))), k)
     out = {"probe": "density", "split": split, "clouds": clouds}
     for n in sizes:
         out[n] = {}
         for task in ev.TASKS:
             s, y = (np.concatenate(x) for x in trials[n][task])
             a = ev.auc(s, y)
-            out[n][task] = {"auc": None if a is None else round(a, 3), "f1": round(float(ev.balanced_f1(*ev._f1_counts(s, y))), 3),
-                            "top_point": tops[n][task]}
+            out[n][task] = {"auc": None if a is None else round(a, 3),
+                            "f1": round(float(ev.balanced_f1(*ev._f1_counts(s, y))), 3), "top_point": tops[n][task]}
     print(json.dumps(out))
 
 
@@ -254,19 +258,17 @@ if __name__ == "__main__":
     torch.set_num_threads(1)
     options = {k: v for k, _, v in (a[2:].partition("=") for a in sys.argv[2:] if a.startswith("--"))}
     mode, args = sys.argv[1], [a for a in sys.argv[2:] if not a.startswith("--")]
-    POWER, SETTING = float(options.get("power", 1.0)), options.get("setting", "z")
-    CLEARANCE = ClearanceConfig() if "clearance" in options else None
+    power = float(options.get("power", 1.0))
     if mode == "frozen":
         frozen(int(args[0]), int(args[1]))
     elif mode in ("release", "fresh", "wide"):
         trained(mode, float(args[0]), int(args[1]))
     elif mode == "report":
         encoder, head = load_segmenter(args[0])
-        report(segmenter_probs(encoder, head),
-               int(args[1]), args[0])
+        report(segmenter_probs(encoder, head), int(args[1]), args[0], power)
     elif mode == "prior":
-        prior(args[0], {"train-cats": "test_shapes", "test-cats": "test_cats"}.get(args[1], args[1]), int(args[2]),
-              args[3:])
+        prior(args[0], ev.CLI_SPLITS.get(args[1], args[1]), int(args[2]), args[3:], power=power,
+              setting=options.get("setting", "z"), clearance=ClearanceConfig() if "clearance" in options else None)
     elif mode == "density":
         with torch.no_grad():
             density(args[0], int(args[1]))
