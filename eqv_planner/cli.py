@@ -112,7 +112,10 @@ def _cmd_train(args) -> int:
         torch.set_num_threads(args.threads)
     config = dataclasses.replace(config, **overrides)
     summary = train(config=config, out=args.out, resume=args.resume)
-    print(f"{summary.out}: {summary.steps} steps, validation F1 {summary.final_val_f1:.3f}, {summary.wall_time:.0f} s")
+    kinds = "" if summary.part_kind_recall is None else ", part-kind recall " + " / ".join(
+        f"{k} {v:.3f}" for k, v in summary.part_kind_recall.items())
+    print(f"{summary.out}: {summary.steps} steps, validation F1 {summary.final_val_f1:.3f}{kinds}, "
+          f"{summary.wall_time:.0f} s")
     return 0
 
 
@@ -131,7 +134,9 @@ def _cmd_evaluate(args) -> int:
 
     r = evaluate(checkpoint=args.checkpoint, setting=args.setting, split=args.split, episodes=args.episodes,
                  seed=args.seed, data=args.data, out=args.out, files=args.files, oracle_points=args.oracle_points,
-                 clearance=ClearanceConfig() if args.clearance else None)
+                 clearance=ClearanceConfig() if args.clearance else None, kind_prior=args.kind_prior)
+    if r.kind_prior is not None:
+        print(f"part-kind prior: the map x P(the task's part kind)^{r.kind_prior} (a stated change of the protocol)")
     if r.oracle_points:
         print("oracle-points diagnostic: top points among the ground-truth points of each task's part kind "
               "(not the protocol; episodes with none in view used all points)")
@@ -260,6 +265,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--clearance", action="store_true",
                    help="check each proposal's start pose (and a push's approach) against the observed cloud and "
                         "execute the best clear one: a stated change of the protocol, tabulated apart")
+    p.add_argument("--kind-prior", type=float, metavar="POWER",
+                   help="multiply the affordance map by the checkpoint's part-kind head's P(the task's part "
+                        "kind)^POWER before the top point is taken (0.25 is the chosen power; a checkpoint trained "
+                        "with train.part_kind_steps): a stated change of the protocol, tabulated apart")
     p.set_defaults(func=_cmd_evaluate)
 
     p = sub.add_parser("report", help="the paper's Tables 1-2 layout from evaluation JSONs (markdown, JSON, PNG)")

@@ -30,6 +30,7 @@ from eqv_planner.clearance import ClearanceConfig
 from eqv_planner.data.collect import OBSERVE_ATTEMPTS
 from eqv_planner.data.dataset import Dataset
 from eqv_planner.jsonio import write_json_atomic
+from eqv_planner.learning.part_kind import KindPrior
 from eqv_planner.objects import ObjectSpec, build_object, sample_initial_q
 from eqv_planner.observation import PART_KINDS, CameraConfig, observe, sample_camera_pose
 from eqv_planner.policy import Policy
@@ -72,11 +73,13 @@ class EvalResult:
     wall_time: float = 0.0
     oracle_points: bool = False  # a diagnostic run (task_success), not the protocol
     clearance: dict | None = None  # ClearanceConfig's fields when proposals were checked against the cloud
+    kind_prior: float | None = None  # the part-kind prior's power where the map was weighted by it
 
 
 def task_success(*, policy: Policy, split: str, setting: str, task: str, episodes: int, seed: int,
                  proposals: int = 100, progress: bool = False, files: list[str] | None = None,
-                 oracle_points: bool = False, clearance: ClearanceConfig | None = None) -> dict:
+                 oracle_points: bool = False, clearance: ClearanceConfig | None = None,
+                 kind_prior: float | None = None) -> dict:
     """files: evaluate on these model files (bring your own objects) instead of the split.
     oracle_points: a diagnostic, never the protocol: the top point is taken among the observed
     points of the task's part kind (ground-truth labels), so the success rate tells the affordance
@@ -84,8 +87,11 @@ def task_success(*, policy: Policy, split: str, setting: str, task: str, episode
     use all points.
     clearance: the proposals are checked against the observed cloud first (`eqv_planner.clearance`),
     a stated change of the protocol: the best clear one is executed, the best of all where none is
-    clear (counted as `no_clear_proposal` in outcomes when it fails)."""
+    clear (counted as `no_clear_proposal` in outcomes when it fails).
+    kind_prior: a power X; the map is multiplied by the policy's part-kind head's P(the task's part
+    kind)^X before the top point is taken (learning/part_kind.KindPrior), another stated change."""
     primitive, kind = TASKS[task]
+    prior = None if kind_prior is None else KindPrior(part_kind=kind, power=kind_prior)
     pool = ([ObjectSpec(family="file", seed=0, params={"path": str(Path(f).resolve())}) for f in files]
             if files else load_split().specs(split))
     specs = [s for s in pool if any(p.kind == kind for p in build_object(spec=s).parts)]
@@ -131,7 +137,8 @@ def task_success(*, policy: Policy, split: str, setting: str, task: str, episode
             fallback += int(not candidates.any())
             candidates = candidates if candidates.any() else None
         best = policy.decide(observation=result.observation, primitive=primitive, proposals=proposals,
-                             seed=int(rng.integers(1 << 31)), candidates=candidates, clearance=clearance)[0]
+                             seed=int(rng.integers(1 << 31)), candidates=candidates, clearance=clearance,
+                             kind_prior=prior)[0]
         outcome = execute(scene=scene, action=best.action, state=state)
         ok = outcome.success and outcome.target_kind == kind
         successes += int(ok)
@@ -323,7 +330,8 @@ def affordance_map_stats(*, policy: Policy, data: str | Path, setting: str = "z"
 
 def evaluate(*, checkpoint: str, setting: str, split: str, episodes: int, seed: int = 0, data: str | None = None,
              out: str | None = None, progress: bool = True, files: list[str] | None = None,
-             oracle_points: bool = False, clearance: ClearanceConfig | None = None) -> EvalResult:
+             oracle_points: bool = False, clearance: ClearanceConfig | None = None,
+             kind_prior: float | None = None) -> EvalResult:
     if setting not in SETTINGS:
         raise ValueError(f"--setting={setting!r}: allowed {list(SETTINGS)}")
     split_name = CLI_SPLITS.get(split, split)
@@ -331,6 +339,11 @@ def evaluate(*, checkpoint: str, setting: str, split: str, episodes: int, seed: 
         raise ValueError(f"--split={split!r}: allowed ['train-cats', 'test-cats']")
     if episodes < 1:
         raise ValueError(f"--episodes={episodes}: must be >= 1")
+    if kind_prior is not None:
+        try:
+            KindPrior(part_kind="door", power=kind_prior)
+        except ValueError:
+            raise ValueError(f"--kind-prior={kind_prior!r}: the power must be a finite number > 0") from None
     if data:  # before the episodes, which take minutes
         splits = {e.split for e in Dataset(data).entries}
         if splits != {split_name}:
@@ -338,13 +351,16 @@ def evaluate(*, checkpoint: str, setting: str, split: str, episodes: int, seed: 
                              f"({split_name!r}); collect one held-out set per split (configs/heldout.yaml)")
     t0 = time.perf_counter()
     policy = Policy.from_checkpoint(checkpoint)
+    if kind_prior is not None and not policy.model.has_part_kind():
+        raise ValueError(f"--kind-prior={kind_prior}: {checkpoint} has no part-kind head (a {policy.model.kind!r} "
+                         "checkpoint trained without train.part_kind_steps)")
     result = EvalResult(checkpoint=str(checkpoint), model=policy.model.kind, setting=setting, split=split,
                         episodes=episodes, seed=seed, oracle_points=oracle_points, data=data,
-                        clearance=None if clearance is None else asdict(clearance))
+                        clearance=None if clearance is None else asdict(clearance), kind_prior=kind_prior)
     for task in TASKS:
         result.success[task] = task_success(policy=policy, split=split_name, setting=setting, task=task,
                                             episodes=episodes, seed=seed, progress=progress, files=files,
-                                            oracle_points=oracle_points, clearance=clearance)
+                                            oracle_points=oracle_points, clearance=clearance, kind_prior=kind_prior)
     if data:
         result.f1, result.affordance = held_out_figures(policy=policy, data=data, setting=setting, seed=seed,
                                                         progress=progress)

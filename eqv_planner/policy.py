@@ -8,6 +8,7 @@ import torch
 
 from eqv_planner.clearance import ClearanceConfig, blocked
 from eqv_planner.learning.checkpoint import load_checkpoint
+from eqv_planner.learning.part_kind import KindPrior
 from eqv_planner.observation import Observation
 from eqv_planner.primitives import PRIMITIVES, check_primitive
 from eqv_planner.rollout import Action
@@ -24,10 +25,13 @@ class RankedAction:
 
 @dataclass(frozen=True)
 class Decision:
-    """affordance (N,) over the observed points; ranked: best first."""
+    """affordance (N,) over the observed points (times the kind prior's weight where one was
+    given: the map the points were ranked by); ranked: best first; part_kind_probs (N, 3)
+    P(fixed, door, drawer) of each point where a kind prior was given, else None."""
 
     affordance: np.ndarray
     ranked: list
+    part_kind_probs: np.ndarray | None = None
 
 
 class Policy:
@@ -44,22 +48,30 @@ class Policy:
 
     def decide(self, *, observation: Observation, primitive: str, top_points: int = 1, proposals: int = 100,
                seed: int = 0, candidates: np.ndarray | None = None,
-               clearance: ClearanceConfig | None = None) -> list[RankedAction]:
+               clearance: ClearanceConfig | None = None, kind_prior: KindPrior | None = None) -> list[RankedAction]:
         """Ranked actions (best first) at the top_points highest-affordance points (among
         `candidates`, an (N,) bool mask, when given). With `clearance`, the proposals whose gripper
         would start among the observed points (a push's approach too) rank after all the others,
         and where none of those points has a clear one, the next points by affordance are tried,
-        one at a time (seed + 1, + 2, ...), up to clearance.fallback_points points in all."""
+        one at a time (seed + 1, + 2, ...), up to clearance.fallback_points points in all. With
+        `kind_prior`, the points are ranked by the map times the model's part-kind head's
+        P(kind_prior.part_kind)^kind_prior.power (a checkpoint trained with train.part_kind_steps)."""
         return self.decide_with_affordance(observation=observation, primitive=primitive, top_points=top_points,
                                            proposals=proposals, seed=seed, candidates=candidates,
-                                           clearance=clearance).ranked
+                                           clearance=clearance, kind_prior=kind_prior).ranked
 
     @torch.no_grad()
     def decide_with_affordance(self, *, observation: Observation, primitive: str, top_points: int = 1,
                                proposals: int = 100, seed: int = 0, candidates: np.ndarray | None = None,
-                               clearance: ClearanceConfig | None = None) -> Decision:
+                               clearance: ClearanceConfig | None = None,
+                               kind_prior: KindPrior | None = None) -> Decision:
         """`decide`, with the affordance map it ranked the points by (for views and diagnostics)."""
         check_primitive(primitive)
+        if kind_prior is not None and not isinstance(kind_prior, KindPrior):
+            raise ValueError(f"kind_prior={kind_prior!r}: expected a KindPrior or None")
+        if kind_prior is not None and not self.model.has_part_kind():
+            raise ValueError(f"kind_prior={kind_prior}: this {self.model.kind!r} checkpoint has no part-kind head "
+                             "(train one with train.part_kind_steps > 0)")
         n = len(observation.p_W)
         if candidates is not None:
             candidates = np.asarray(candidates)
@@ -69,6 +81,10 @@ class Policy:
                                  f"expected an ({n},) bool mask with at least one true")
         enc = self.encode(observation)
         aff = self.affordance(enc, primitive)
+        probs = None
+        if kind_prior is not None:
+            probs = self.model.part_kind_probs(observation)
+            aff = aff * kind_prior.weight(probs)
         order = np.argsort(-aff, kind="stable")
         if candidates is not None:
             order = order[candidates[order]]
@@ -94,7 +110,7 @@ class Policy:
         out = [RankedAction(action=Action(p_W=observation.p_W[k], R_WG=orthonormal(R_WG), primitive=primitive),
                             point_index=k, affordance=float(aff[k]), score=score,
                             clear=None if ok is None else bool(ok)) for score, k, R_WG, ok in ranked]
-        return Decision(affordance=aff, ranked=out)
+        return Decision(affordance=aff, ranked=out, part_kind_probs=probs)
 
     @torch.no_grad()
     def encode(self, observation: Observation):

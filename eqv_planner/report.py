@@ -2,10 +2,12 @@
 
 Rows: push door, pull door, push drawer, pull drawer (success, then F1, then AUC). Columns: Where2Act z /
 SO(3), EqvAfford z / SO(3). Cells: train-cat test shapes / test cats, with episode counts; the
-JSON keeps the 95 % intervals; a bar chart shows the success rates with them.
+JSON keeps the 95 % intervals; a bar chart shows the success rates with them. Evaluations that
+changed the protocol (the clearance check, the part-kind prior, both) get success tables of their own.
 """
 
 import json
+from dataclasses import dataclass
 from pathlib import Path
 
 from eqv_planner.evaluate import TASKS
@@ -67,27 +69,64 @@ def _affordance_lines(cells: dict) -> list[str]:
     return lines
 
 
+@dataclass(frozen=True)
+class Variant:
+    """A table besides the protocol's, for a stated change of it: `key` the evaluations' variant
+    (_variant), `name` in headings, `note` in the runs list, `bar` in the bar chart's labels."""
+
+    key: str
+    name: str
+    note: str
+    bar: str
+    title: str
+    text: str
+
+
+VARIANTS = [
+    Variant("clearance", "the clearance check", ", clearance check", " checked",
+            "proposals checked against the observed cloud (`evaluate --clearance`)",
+            "A stated change of the protocol: each proposal's start pose (and a push's approach) is checked against "
+            "the observed points (`eqv_planner.clearance`, settings `{clearance}`), the best clear one is executed, "
+            "and where the top point has none the next points by affordance are tried."),
+    Variant("kind_prior", "the part-kind prior", ", kind prior", " prior",
+            "the part-kind prior (`evaluate --kind-prior`)",
+            "A stated change of the protocol: the affordance map is multiplied by the checkpoint's part-kind head's "
+            "P(the task's part kind)^{kind_prior} before the top point is taken (`eqv_planner.learning.part_kind`; "
+            "the head learned the training clouds' per-point labels and reads none at evaluation)."),
+    Variant("kind_prior+clearance", "the part-kind prior and the clearance check", ", kind prior + clearance check",
+            " prior+checked", "the part-kind prior and the clearance check",
+            "Both changes above at once (`evaluate --kind-prior {kind_prior} --clearance`)."),
+]
+
+
+def _variant(r: dict) -> str:
+    """Which table an evaluation belongs in: "" (the protocol) or one of VARIANTS' keys."""
+    parts = [k for k in ("kind_prior", "clearance") if r.get(k)]
+    return "+".join(parts)
+
+
 def report(*, results: list[str], out: str) -> list[Path]:
-    """The protocol's cells, and apart from them the cells of `evaluate --clearance` (proposals
-    checked against the observed cloud first: a stated change of the protocol)."""
-    cells: dict = {}
-    checked: dict = {}  # the --clearance cells
-    clearance: dict = {}  # its settings -> the first file that used them
+    """The protocol's cells, and apart from them the cells of each stated change of it (VARIANTS:
+    `evaluate --clearance`, `--kind-prior`, both); one setting of each change in all files."""
+    tables: dict = {"": {}, **{v.key: {} for v in VARIANTS}}
+    settings: dict = {"clearance": {}, "kind_prior": {}}  # a change's settings -> the first file that used them
     for path in results:
         r = json.loads(Path(path).read_text())
         if r.get("oracle_points"):
             raise ValueError(f"report: {path} is an oracle-points diagnostic (evaluate --oracle-points, ground-truth "
                              "points); the table holds the protocol's results only")
         split = "test_cats" if r["split"] in ("test-cats", "test_cats") else "train_cats"
-        if r.get("clearance"):
-            clearance.setdefault(json.dumps(r["clearance"], sort_keys=True), path)
-            if len(clearance) > 1:
-                raise ValueError(f"report: {path} and {next(iter(clearance.values()))} checked proposals with different "
-                                 f"clearance settings ({' vs '.join(clearance)}); one table holds one setting")
-            checked[(r["model"], r["setting"], split)] = r
-        else:
-            cells[(r["model"], r["setting"], split)] = r
-    if not cells and not checked:
+        for name, seen in settings.items():
+            if r.get(name):
+                seen.setdefault(json.dumps(r[name], sort_keys=True), path)
+                if len(seen) > 1:
+                    what = "checked proposals with different clearance settings" if name == "clearance" else \
+                        "used different kind-prior powers"
+                    raise ValueError(f"report: {path} and {next(iter(seen.values()))} {what} "
+                                     f"({' vs '.join(seen)}); one table holds one setting")
+        tables[_variant(r)][(r["model"], r["setting"], split)] = r
+    cells = tables[""]
+    if not any(tables.values()):
         raise ValueError("report: no evaluation results given")
 
     def success_rows(table: dict) -> list[str]:
@@ -116,13 +155,12 @@ def report(*, results: list[str], out: str) -> list[Path]:
     lines = ["# Results", "", "Cells: train-category test shapes / test categories (%). "
              "Episodes per cell and 95 % intervals in the JSON.", "", "## Task success rate", "", header,
              "|" + "---|" * (len(COLUMNS) + 1)] + success_rows(cells)
-    if checked:
-        lines += ["", "## Task success rate, proposals checked against the observed cloud (`evaluate --clearance`)",
-                  "", "A stated change of the protocol: each proposal's start pose (and a push's approach) is "
-                  "checked against the observed points (`eqv_planner.clearance`, settings "
-                  f"`{next(iter(clearance))}`), the best clear one is executed, and where the top point has "
-                  "none the next points by affordance are tried. The critic, and so its F1 and AUC, are "
-                  "unchanged.", "", header, "|" + "---|" * (len(COLUMNS) + 1)] + success_rows(checked)
+    fill = {name: next(iter(seen), "") for name, seen in settings.items()}
+    for v in VARIANTS:
+        if tables[v.key]:
+            lines += ["", f"## Task success rate, {v.title}", "", v.text.format(**fill) + " The critic, and so its "
+                      "F1 and AUC, are unchanged.", "", header, "|" + "---|" * (len(COLUMNS) + 1)] + \
+                success_rows(tables[v.key])
     lines += ["", "## Critic F1 (threshold 0.5, held-out trials, negatives weighted to a 1:1 balance)", "",
               "Both settings score the same trials (each cloud moved to the setting's pose); 95 % intervals "
               "(resampling clouds) in the JSON.", "", header, "|" + "---|" * (len(COLUMNS) + 1)]
@@ -140,24 +178,27 @@ def report(*, results: list[str], out: str) -> list[Path]:
         lines.append(f"| {task} | " + " | ".join(cell(m, s, task, "auc") for m, s in COLUMNS) + " |")
     lines += _f1_count_lines(cells)
     lines += _outcome_lines(cells)
-    lines += _outcome_lines(checked, "Episode outcomes with the clearance check (counts)")
+    for v in VARIANTS:
+        lines += _outcome_lines(tables[v.key], f"Episode outcomes with {v.name} (counts)")
     lines += _affordance_lines(cells)
     lines += ["", "## Runs", ""]
-    for table, note in ((cells, ""), (checked, ", clearance check")):
+    notes = {"": "", **{v.key: v.note for v in VARIANTS}}
+    for key, table in tables.items():
         for (model, setting, split), r in sorted(table.items()):
             n = sum(s["episodes"] for s in r["success"].values())
-            lines.append(f"- {NAMES[model]} {NAMES[setting]} {split}{note}: {r['checkpoint']}, {r['episodes']} "
-                         f"episodes per task ({n} in all), seed {r['seed']}, {r['wall_time']:.0f} s")
+            lines.append(f"- {NAMES[model]} {NAMES[setting]} {split}{notes[key]}: {r['checkpoint']}, "
+                         f"{r['episodes']} episodes per task ({n} in all), seed {r['seed']}, {r['wall_time']:.0f} s")
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     md, js, png = out.with_suffix(".md"), out.with_suffix(".json"), out.with_suffix(".png")
     write_bytes_atomic(md, ("\n".join(lines) + "\n").encode())
-    write_json_atomic(js, {**{f"{m}/{s}/{sp}": r for (m, s, sp), r in cells.items()},
-                           **{f"{m}/{s}/{sp}/clearance": r for (m, s, sp), r in checked.items()}})
+    write_json_atomic(js, {f"{m}/{s}/{sp}" + (f"/{key}" if key else ""): r
+                           for key, table in tables.items() for (m, s, sp), r in table.items()})
     table = {}
     for task in TASKS:
         table[task] = {}
-        for cells_, note in ((cells, ""), (checked, " checked")):
+        for key, cells_ in tables.items():
+            note = {"": "", **{v.key: v.bar for v in VARIANTS}}[key]
             for (model, setting, split), r in cells_.items():
                 s = r["success"][task]
                 table[task][f"{NAMES[model]} {NAMES[setting]} {split}{note}"] = (s["rate"], *s["ci95"])

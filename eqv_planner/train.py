@@ -5,6 +5,7 @@ proposals of the geodesic distance on positives), stage 3 affordance (L2 to the 
 critic score of K proposals), optional joint fine-tuning; encoder frozen after stage 1 so the
 critic the later stages learn from stays fixed. Online adaptive collection can be interleaved
 in stage 1 (the current critic picks new rollouts). One encoded cloud serves many interactions.
+An optional last stage trains a part-kind head (learning/part_kind.py) on the clouds' labels.
 Progress bar, metrics.jsonl, PNG curves, checkpoints every few minutes, --resume, fixed seeds;
 the GPU when present.
 """
@@ -21,13 +22,16 @@ import torch
 from tqdm import tqdm
 
 from eqv_planner.data.dataset import Dataset
-from eqv_planner.data.loader import BalancedLoader, InteractionBatch, check_flip_fraction
+from eqv_planner.data.loader import BalancedLoader, CloudBatch, CloudLoader, InteractionBatch, check_flip_fraction
 from eqv_planner.jsonio import file_sha256, write_bytes_atomic
 from eqv_planner.learning.checkpoint import MODELS, build_model, load_checkpoint, save_checkpoint
 from eqv_planner.learning.common import losses
+from eqv_planner.learning.part_kind import confusion, part_kind_loss, recall
 from eqv_planner.primitives import PRIMITIVES
 
-STAGES = ("critic", "actor", "affordance", "joint")
+# The policy's stages (train.steps), then the part-kind head's (train.part_kind_steps).
+POLICY_STAGES = ("critic", "actor", "affordance", "joint")
+STAGES = POLICY_STAGES + ("part_kind",)
 
 
 @dataclass
@@ -86,6 +90,11 @@ class TrainConfig:
     # architecture it was made with when a default changes. Empty with init_from: a warm start
     # keeps its own.
     model_config: Dict[str, Union[bool, int, float, str, List[Union[bool, int, float, str]]]] = field(default_factory=dict)
+    # Steps of the last stage: a part-kind head (P(fixed, door, drawer) per point, with an encoder
+    # of its own copied from the model's when the stage starts) learns the observations' labels,
+    # clouds_per_batch whole clouds of n_points a step, drawn uniformly; nothing else changes.
+    # Policy's kind prior reads it (eqvafford only; 0: no head).
+    part_kind_steps: int = 0
     seed: int = 0
 
     def __post_init__(self) -> None:
@@ -94,8 +103,14 @@ class TrainConfig:
         bad = [p for p in self.primitives if p not in PRIMITIVES]
         if bad or not self.primitives:
             raise ValueError(f"train.primitives={self.primitives}: each one of {list(PRIMITIVES)}")
-        if len(self.steps) != len(STAGES) or any(s < 0 for s in self.steps):
-            raise ValueError(f"train.steps={self.steps}: {len(STAGES)} non-negative counts ({', '.join(STAGES)})")
+        if len(self.steps) != len(POLICY_STAGES) or any(s < 0 for s in self.steps):
+            raise ValueError(f"train.steps={self.steps}: {len(POLICY_STAGES)} non-negative counts "
+                             f"({', '.join(POLICY_STAGES)})")
+        if not (type(self.part_kind_steps) is int and self.part_kind_steps >= 0):
+            raise ValueError(f"train.part_kind_steps={self.part_kind_steps!r}: must be an integer >= 0")
+        if self.part_kind_steps and self.model != "eqvafford":
+            raise ValueError(f"train.part_kind_steps={self.part_kind_steps}: a part-kind head is built for "
+                             f"train.model='eqvafford' only, not {self.model!r}")
         if self.affordance_target not in ("mean", "topk"):
             raise ValueError(f"train.affordance_target={self.affordance_target!r}: allowed ['mean', 'topk']")
         w = self.affordance_outcome_weight
@@ -258,6 +273,7 @@ class TrainSummary:
     steps: int
     final_val_f1: float
     wall_time: float
+    part_kind_recall: dict | None = None  # the part-kind head's last validation recall per kind
 
 
 def train(*, config: TrainConfig, out: str | Path, resume: bool = False, progress: bool = True) -> TrainSummary:
@@ -296,7 +312,9 @@ def train(*, config: TrainConfig, out: str | Path, resume: bool = False, progres
             raise ValueError(f"--resume: {out} was trained with another configuration (train_config.json); "
                              f"differing fields (saved, given): {diff}")
         model, meta = load_checkpoint(path=ckpt_path)
-        if architecture is not None and model.config.to_dict() != architecture:
+        # The part-kind stage adds its head to the architecture it began with.
+        built = lambda d: {k: v for k, v in d.items() if k != "part_kind"}  # noqa: E731
+        if architecture is not None and built(model.config.to_dict()) != built(architecture):
             raise ValueError(f"--resume: {out} holds a {model.kind!r} model built as {model.config.to_dict()}; "
                              f"train.model_config={config.model_config!r} builds {architecture}")
         state = torch.load(state_path, weights_only=True)
@@ -325,21 +343,27 @@ def train(*, config: TrainConfig, out: str | Path, resume: bool = False, progres
                               n_points=config.n_points, invalid_as_negative=invalid_as_negative,
                               flip_fraction=config.flip_fraction)
 
-    # Validation F1 on valid trials only, whatever the training negatives: comparable across runs.
-    try:
-        val_loader = loader(val_set, config.seed + 1)
-    except ValueError:  # too small a dataset to hold out both labels: validate on training units
-        val_loader = loader(train_set, config.seed + 1)
-    val_batches = [to_tensors(val_loader.batch(), device) for _ in range(config.val_batches)]
     step, stage_index = (int(state["step"]), int(state["stage"])) if state else (0, 0)
-    # A resumed run draws fresh batches.
-    batches = loader(train_set, config.seed + 100 + step, config.invalid_as_negative)
-    total = sum(config.steps)
+    # A part-kind stage alone reads the clouds' labels, not their trials: no interaction batches
+    # (and no critic F1: the critic does not change).
+    batches, val_batches = None, []
+    if any(config.steps):
+        # Validation F1 on valid trials only, whatever the training negatives: comparable across runs.
+        try:
+            val_loader = loader(val_set, config.seed + 1)
+        except ValueError:  # too small a dataset to hold out both labels: validate on training units
+            val_loader = loader(train_set, config.seed + 1)
+        val_batches = [to_tensors(val_loader.batch(), device) for _ in range(config.val_batches)]
+        # A resumed run draws fresh batches.
+        batches = loader(train_set, config.seed + 100 + step, config.invalid_as_negative)
+    stage_steps = list(config.steps) + [config.part_kind_steps]
+    total = sum(stage_steps)
+    clouds = val_clouds = None  # the part-kind stage's batches, made when it starts
     rows = [json.loads(line) for line in metrics_path.read_text().splitlines()] if metrics_path.exists() else []
     if len(rows) > step:  # steps logged after the last checkpoint of a killed run are redone
         rows = [r for r in rows if r["step"] <= step]
         write_bytes_atomic(metrics_path, "".join(json.dumps(r) + "\n" for r in rows).encode())
-    t_start, t_ckpt, f1 = time.perf_counter(), time.perf_counter(), float("nan")
+    t_start, t_ckpt, f1, kind_recall = time.perf_counter(), time.perf_counter(), float("nan"), None
     bar = tqdm(total=total, initial=step, disable=not progress, unit="step", dynamic_ncols=True)
     optimizer = None
 
@@ -359,32 +383,28 @@ def train(*, config: TrainConfig, out: str | Path, resume: bool = False, progres
     warned_collapse = False
     while stage_index < len(STAGES):
         stage = STAGES[stage_index]
-        stage_end = sum(config.steps[: stage_index + 1])
+        stage_end = sum(stage_steps[: stage_index + 1])
         if step >= stage_end:
             stage_index += 1
             optimizer = None
             continue
+        if stage == "part_kind" and clouds is None:
+            model.add_part_kind_head()
+            n = config.clouds_per_batch or 8
+            clouds = CloudLoader(train_set, clouds=n, n_points=config.n_points, seed=config.seed + 200 + step)
+            val_clouds = [_cloud_tensors(b, device) for b in _val_cloud_batches(val_set, train_set, config, n)]
         if optimizer is None:
             optimizer = torch.optim.Adam(model.stage_parameters(stage), lr=config.lr, weight_decay=config.weight_decay)
             if state and state.get("stage") == stage_index and state.get("optimizer"):
                 optimizer.load_state_dict(state["optimizer"])
-        b = to_tensors(batches.batch(), device)
-        frozen = stage in ("actor", "affordance")
-        with torch.set_grad_enabled(not frozen):
-            enc = model.encode(b["points"], b["normals"])
-        if frozen:
-            enc = type(enc)(per_point=tuple(t.detach() for t in enc.per_point))
-        terms = ("critic", "actor", "affordance") if stage == "joint" else (stage,)
-        aff_at = _affordance_points(b, config, model=model, enc=enc) if "affordance" in terms else None
-        loss = losses(model, enc, cloud=b["cloud"], point=b["point"], R_WG=b["R_WG"], primitive=b["primitive"],
-                      label=b["label"], proposals=config.proposals,
-                      top_k=config.topk if config.affordance_target == "topk" else None, terms=terms,
-                      affordance_at=aff_at,
-                      outcome=_trial_outcomes(b, config, aff_at) if "affordance" in terms else None,
-                      outcome_weight=config.affordance_outcome_weight,
-                      teacher=(teacher, teacher.encode(b["points"], b["normals"]))
-                      if teacher is not None and "affordance" in terms else None)
-        objective = loss[stage] if stage != "joint" else loss["critic"] + loss["actor"] + 100.0 * loss["affordance"]
+        if stage == "part_kind":
+            b = _cloud_tensors(clouds.batch(), device)
+            loss = {"part_kind": part_kind_loss(model.part_kind_logits(b["points"], b["normals"]), b["part_kind"])}
+            objective = loss["part_kind"]
+        else:
+            b = to_tensors(batches.batch(), device)
+            loss = _policy_losses(model, b, stage, config, teacher)
+            objective = loss[stage] if stage != "joint" else loss["critic"] + loss["actor"] + 100.0 * loss["affordance"]
         optimizer.zero_grad()
         objective.backward()
         optimizer.step()
@@ -392,13 +412,17 @@ def train(*, config: TrainConfig, out: str | Path, resume: bool = False, progres
         row = {"step": step, "stage": stage, **{k: float(v.detach()) for k, v in loss.items()},
                "time": round(time.perf_counter() - t_start, 2)}
         if step % config.val_every == 0 or step == stage_end:
-            f1 = critic_f1(model, val_batches)
-            row["val_f1"] = f1
-            row["feature_spread"] = spread = feature_spread(model, val_batches[0])
-            if spread < COLLAPSED and not warned_collapse:
-                warned_collapse = True
-                tqdm.write(f"step {step}: the encoder's per-point features have collapsed (spread over points "
-                           f"{spread:.1e}): every point looks alike to the heads")
+            if val_batches:
+                f1 = critic_f1(model, val_batches)
+                row["val_f1"] = f1
+                row["feature_spread"] = spread = feature_spread(model, val_batches[0])
+                if spread < COLLAPSED and not warned_collapse:
+                    warned_collapse = True
+                    tqdm.write(f"step {step}: the encoder's per-point features have collapsed (spread over points "
+                               f"{spread:.1e}): every point looks alike to the heads")
+            if stage == "part_kind":
+                kind_recall = part_kind_recall(model, val_clouds)
+                row.update({f"val_recall_{k}": v for k, v in kind_recall.items()})
         rows.append(row)
         with open(metrics_path, "a") as fh:
             fh.write(json.dumps(row) + "\n")
@@ -417,7 +441,50 @@ def train(*, config: TrainConfig, out: str | Path, resume: bool = False, progres
     bar.close()
     if optimizer is None and step == 0:
         save("empty")
-    return TrainSummary(out=str(out), steps=step, final_val_f1=f1, wall_time=time.perf_counter() - t_start)
+    return TrainSummary(out=str(out), steps=step, final_val_f1=f1, wall_time=time.perf_counter() - t_start,
+                        part_kind_recall=kind_recall)
+
+
+def _policy_losses(model, b: dict, stage: str, config: TrainConfig, teacher) -> dict:
+    """The policy stages' losses on one interaction batch (the encoder frozen for actor and affordance)."""
+    frozen = stage in ("actor", "affordance")
+    with torch.set_grad_enabled(not frozen):
+        enc = model.encode(b["points"], b["normals"])
+    if frozen:
+        enc = type(enc)(per_point=tuple(t.detach() for t in enc.per_point))
+    terms = ("critic", "actor", "affordance") if stage == "joint" else (stage,)
+    aff_at = _affordance_points(b, config, model=model, enc=enc) if "affordance" in terms else None
+    return losses(model, enc, cloud=b["cloud"], point=b["point"], R_WG=b["R_WG"], primitive=b["primitive"],
+                  label=b["label"], proposals=config.proposals,
+                  top_k=config.topk if config.affordance_target == "topk" else None, terms=terms,
+                  affordance_at=aff_at,
+                  outcome=_trial_outcomes(b, config, aff_at) if "affordance" in terms else None,
+                  outcome_weight=config.affordance_outcome_weight,
+                  teacher=(teacher, teacher.encode(b["points"], b["normals"]))
+                  if teacher is not None and "affordance" in terms else None)
+
+
+def _cloud_tensors(batch: CloudBatch, device) -> dict:
+    return dict(points=torch.as_tensor(batch.points, device=device), normals=torch.as_tensor(batch.normals, device=device),
+                part_kind=torch.as_tensor(batch.part_kind, device=device))
+
+
+def _val_cloud_batches(val_set, train_set, config: TrainConfig, clouds: int) -> list[CloudBatch]:
+    """The part-kind head's fixed validation clouds: the held-out tenth (its training units where
+    that is empty, as the critic's F1 does)."""
+    source = val_set if len(val_set) else train_set
+    loader = CloudLoader(source, clouds=clouds, n_points=config.n_points, seed=config.seed + 2)
+    return [loader.batch() for _ in range(config.val_batches)]
+
+
+@torch.no_grad()
+def part_kind_recall(model, batches: list[dict]) -> dict:
+    """Per-kind recall of the part-kind head's argmax over the batches' points."""
+    model.eval()
+    conf = sum(confusion(model.part_kind_logits(b["points"], b["normals"]).argmax(-1).cpu().numpy(),
+                         b["part_kind"].cpu().numpy()) for b in batches)
+    model.train()
+    return recall(conf)
 
 
 def _affordance_points(b: dict, config: TrainConfig, *, model=None, enc=None) -> tuple | None:

@@ -182,3 +182,36 @@ class BalancedLoader:
             cloud_index=cloud_index,
             point_index=point_index, p_W=p_W, R_WG=R_WG, primitive=primitive, label=label, flipped=flipped,
         )
+
+
+@dataclass
+class CloudBatch:
+    """points, normals (U, N, 3) float32; part_kind (U, N) int64 PART_KINDS codes (labels: the
+    part-kind head's supervision)."""
+
+    points: np.ndarray
+    normals: np.ndarray
+    part_kind: np.ndarray
+
+
+class CloudLoader:
+    """Endless batches of whole labelled clouds for the part-kind head: `clouds` units a batch,
+    uniform over the dataset (no trials needed, and none favoured), each cut to n_points random
+    points (0: all; clouds of different sizes need n_points)."""
+
+    def __init__(self, dataset: Dataset, *, clouds: int, n_points: int, seed: int) -> None:
+        if not len(dataset):
+            raise ValueError(f"{dataset.root}: no units to draw clouds from")
+        if not (type(clouds) is int and clouds >= 1):
+            raise ValueError(f"clouds={clouds!r}: must be an integer >= 1")
+        self.dataset, self.clouds, self.n_points = dataset, min(clouds, len(dataset)), n_points
+        self.rng = np.random.default_rng(seed)
+
+    def batch(self) -> CloudBatch:
+        units = self.rng.choice(len(self.dataset), size=self.clouds, replace=False)
+        obs = [self.dataset.load(self.dataset.entries[int(u)]).observation for u in units]
+        keep = [np.sort(self.rng.choice(len(o.p_W), size=self.n_points, replace=False))
+                if self.n_points and self.n_points < len(o.p_W) else np.arange(len(o.p_W)) for o in obs]
+        return CloudBatch(points=np.stack([o.p_W[k] for o, k in zip(obs, keep)]).astype(np.float32),
+                          normals=np.stack([o.n_W[k] for o, k in zip(obs, keep)]).astype(np.float32),
+                          part_kind=np.stack([o.part_kind[k] for o, k in zip(obs, keep)]).astype(np.int64))

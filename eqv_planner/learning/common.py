@@ -2,6 +2,7 @@
 
 from dataclasses import dataclass
 
+import numpy as np
 import torch
 from torch import nn
 
@@ -68,6 +69,22 @@ class AffordanceModel(nn.Module):
         """One Observation's cloud (p_W and n_W as float32 on `device`) -> its Encoding (U = 1)."""
         t = lambda a: torch.as_tensor(a[None], dtype=torch.float32, device=device)  # noqa: E731
         return self.encode(t(observation.p_W), t(observation.n_W))
+
+    def has_part_kind(self) -> bool:
+        return getattr(self, "part_kind_head", None) is not None
+
+    def add_part_kind_head(self) -> None:
+        raise ValueError(f"a part-kind head is built for 'eqvafford' models only; this one is {self.kind!r}")
+
+    def part_kind_logits(self, points: torch.Tensor, normals: torch.Tensor | None = None) -> torch.Tensor:
+        raise ValueError(f"a {self.kind!r} model has no part-kind head")
+
+    @torch.no_grad()
+    def part_kind_probs(self, observation, device=None) -> np.ndarray:
+        """One Observation -> (N, len(PART_KINDS)) float64 P(kind) of each point."""
+        t = lambda a: torch.as_tensor(a[None], dtype=torch.float32, device=device)  # noqa: E731
+        logits = self.part_kind_logits(t(observation.p_W), t(observation.n_W))[0]
+        return torch.softmax(logits.double(), -1).cpu().numpy()
 
     def score(self, enc, cloud, point, R_WG, primitive):
         return torch.sigmoid(self.score_logits(enc, cloud, point, R_WG, primitive))

@@ -17,6 +17,7 @@ from torch import nn
 
 from .common import NUM_PRIMITIVES, AffordanceModel, Encoding, check_primitive_ids, gram_schmidt, mlp
 from .encoder import EncoderConfig, VNDGCNNEncoder
+from .part_kind import PartKindHead
 from .vn import VNBlock, VNLinear
 
 
@@ -26,6 +27,9 @@ class EqvAffordConfig:
     primitive_dim: int = 16
     hidden: int = 128
     latent_dim: int = 10
+    # A part-kind head with its own encoder (learning/part_kind.py), trained by train's part_kind
+    # stage; off in checkpoints made before it.
+    part_kind: bool = False
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -50,12 +54,35 @@ class EqvAfford(AffordanceModel):
         self.gates = mlp([D + P + config.latent_dim, H, C])
         self.actor_vn = nn.Sequential(VNBlock(C, C, batch_norm=False), VNLinear(C, 2))
         self.critic_head = mlp([D + 3 * C + P, H, H // 2, 1])
+        self.part_kind_head = PartKindHead(config.encoder) if config.part_kind else None
 
     def stage_parameters(self, stage: str) -> list:
-        """Parameters trained in each stage: the critic stage trains the encoder with it."""
+        """Parameters trained in each stage: the critic stage trains the encoder with it; joint
+        fine-tuning leaves the part-kind head alone (its loss is not in it)."""
+        policy = [self.encoder, self.primitive_embedding, self.affordance_head, self.gates, self.actor_vn,
+                  self.critic_head]
         heads = {"critic": [self.encoder, self.primitive_embedding, self.critic_head],
-                 "actor": [self.gates, self.actor_vn], "affordance": [self.affordance_head], "joint": [self]}
+                 "actor": [self.gates, self.actor_vn], "affordance": [self.affordance_head], "joint": policy,
+                 "part_kind": [self.part_kind_head] if self.part_kind_head is not None else []}
         return [p for m in heads[stage] for p in m.parameters()]
+
+    def add_part_kind_head(self) -> None:
+        """A part-kind head whose encoder starts as a copy of this model's (the warm start that
+        learned fastest: models/experiments/segmentation_2026-12-17/). No-op when it has one."""
+        if self.part_kind_head is not None:
+            return
+        self.config.part_kind = True
+        head = PartKindHead(self.config.encoder)
+        head.encoder.load_state_dict(self.encoder.state_dict())
+        p = next(self.parameters())
+        self.part_kind_head = head.to(device=p.device, dtype=p.dtype)
+
+    def part_kind_logits(self, points: torch.Tensor, normals: torch.Tensor | None = None) -> torch.Tensor:
+        """points, normals (U, N, 3) -> (U, N, len(PART_KINDS)) logits, invariant under SE(3)."""
+        if self.part_kind_head is None:
+            raise ValueError("this model has no part-kind head (config part_kind: false): train one with "
+                             "train.part_kind_steps > 0")
+        return self.part_kind_head(points, normals)
 
     def encode(self, points: torch.Tensor, normals: torch.Tensor | None = None) -> Encoding:
         """points, normals (U, N, 3) -> Encoding((f_inv (U, N, 3C), f_eqv (U, N, C, 3))). The

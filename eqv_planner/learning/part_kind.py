@@ -1,0 +1,76 @@
+"""A per-point part-kind head: P(fixed, door, drawer) of each observed point, SE(3)-invariant.
+
+The critic's batches never ask the shared encoder which part a point is on, and it holds little
+of that (models/experiments/segmentation_2026-12-17/: a head on its frozen features finds 53 % of
+door points on training-category shapes, 16 % on test categories). Supervised per point on the
+observation's labels (free in simulation), a copy of the encoder learns it; multiplied into the
+affordance map as a prior it moves the top point off the carcass. Its own encoder, so training it
+leaves the critic, the actor and the map exactly as they were. Invariant by construction: the
+MLP reads only the encoder's invariant features.
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+from torch import nn
+
+from eqv_planner.observation import PART_KINDS
+
+from .common import mlp
+from .encoder import EncoderConfig, VNDGCNNEncoder
+
+
+class PartKindHead(nn.Module):
+    """points (U, N, 3) [, normals] -> logits (U, N, len(PART_KINDS))."""
+
+    def __init__(self, encoder_config: EncoderConfig) -> None:
+        super().__init__()
+        self.encoder = VNDGCNNEncoder(encoder_config)
+        self.head = mlp([3 * encoder_config.out_width, 128, 64, len(PART_KINDS)])
+
+    def forward(self, points: torch.Tensor, normals: torch.Tensor | None = None) -> torch.Tensor:
+        f_inv, _ = self.encoder(points, normals if self.encoder.config.normals else None)
+        return self.head(f_inv)
+
+
+def part_kind_loss(logits: torch.Tensor, part_kind: torch.Tensor) -> torch.Tensor:
+    """Cross-entropy over all points: logits (U, N, K), part_kind (U, N) int64 PART_KINDS codes."""
+    return nn.functional.cross_entropy(logits.reshape(-1, logits.shape[-1]), part_kind.reshape(-1))
+
+
+def confusion(pred: np.ndarray, part_kind: np.ndarray) -> np.ndarray:
+    """(K, K) counts, rows the true kind, columns the predicted one."""
+    K = len(PART_KINDS)
+    out = np.zeros((K, K), dtype=np.int64)
+    np.add.at(out, (np.asarray(part_kind).ravel(), np.asarray(pred).ravel()), 1)
+    return out
+
+
+def recall(conf: np.ndarray) -> dict:
+    """Per-kind share of its points predicted as that kind (NaN for a kind with no points)."""
+    n = conf.sum(1)
+    return {k: float(conf[i, i] / n[i]) if n[i] else float("nan") for i, k in enumerate(PART_KINDS)}
+
+
+@dataclass(frozen=True)
+class KindPrior:
+    """The affordance map multiplied by P(part_kind)^power before the top points are taken.
+
+    power 0.25 was chosen on held-out clouds before any episode ran
+    (models/experiments/segmentation_2026-12-17/RESULTS.md 3b): at 1 the prior pulls pulls off
+    their handles (the head sees handles as carcass as often as not)."""
+
+    part_kind: str
+    power: float = 0.25
+
+    def __post_init__(self) -> None:
+        if self.part_kind not in PART_KINDS[1:]:
+            raise ValueError(f"kind_prior.part_kind={self.part_kind!r}: allowed {list(PART_KINDS[1:])}")
+        p = self.power
+        if isinstance(p, bool) or not isinstance(p, (int, float)) or not (np.isfinite(p) and p > 0):
+            raise ValueError(f"kind_prior.power={p!r}: must be a finite number > 0")
+
+    def weight(self, probs: np.ndarray) -> np.ndarray:
+        """probs (N, K) -> (N,) P(part_kind)^power."""
+        return probs[:, PART_KINDS.index(self.part_kind)] ** self.power

@@ -1,0 +1,111 @@
+"""The part-kind head: invariant P(kind) under SE(3) (float64 and float32), a warm start that
+copies the model's encoder, a checkpoint round trip, and the kind prior's bad values named."""
+
+import numpy as np
+import pytest
+import torch
+
+from eqv_planner.learning.checkpoint import build_model, load_checkpoint, save_checkpoint
+from eqv_planner.learning.equivariance import assert_equivariant, random_cloud, random_rotation
+from eqv_planner.learning.part_kind import KindPrior, confusion, part_kind_loss, recall
+from eqv_planner.observation import PART_KINDS
+
+
+def _model_with_head(dtype=torch.float64):
+    torch.manual_seed(0)
+    model = build_model(kind="eqvafford")
+    model.add_part_kind_head()
+    # A trained head's encoder differs from the policy's: perturb it so the check sees a head of its own.
+    with torch.no_grad():
+        for p in model.part_kind_head.parameters():
+            p.add_(0.05 * torch.randn_like(p))
+    return model.to(dtype).eval()
+
+
+@pytest.mark.parametrize("dtype", [torch.float64, torch.float32], ids=["float64", "float32"])
+def test_part_kind_probabilities_are_se3_invariant(dtype):
+    model = _model_with_head(dtype)
+    points = random_cloud(n=600, batch=2, dtype=dtype, seed=0)
+    report = assert_equivariant(model, points, generator=torch.Generator().manual_seed(0))
+    assert "invariant:part_kind" in report.errors
+    if dtype == torch.float64:
+        assert report.errors["invariant:part_kind"] < 1e-9
+    # The check can fail: probabilities of a cloud deformed (not moved) differ.
+    with torch.no_grad():
+        a = torch.softmax(model.part_kind_logits(points), -1)
+        R = random_rotation(torch.Generator().manual_seed(1), dtype)
+        b = torch.softmax(model.part_kind_logits(points @ R.T * torch.tensor([1.0, 1.0, 1.5], dtype=dtype)), -1)
+    assert float((a - b).abs().max()) > 1e-3
+
+
+def test_the_head_starts_from_the_models_encoder_and_trains_alone():
+    torch.manual_seed(0)
+    model = build_model(kind="eqvafford")
+    assert not model.has_part_kind()
+    with pytest.raises(ValueError, match="no part-kind head"):
+        model.part_kind_logits(random_cloud(n=64, dtype=torch.float32))
+    model.add_part_kind_head()
+    assert model.has_part_kind() and model.config.part_kind
+    ref = model.encoder.state_dict()
+    assert all(torch.equal(v, ref[k]) for k, v in model.part_kind_head.encoder.state_dict().items())
+    head = {id(p) for p in model.part_kind_head.parameters()}
+    assert {id(p) for p in model.stage_parameters("part_kind")} == head
+    for stage in ("critic", "actor", "affordance", "joint"):
+        assert not head & {id(p) for p in model.stage_parameters(stage)}, stage
+    # The head is not a view of the policy's encoder: training it leaves that alone.
+    before = {k: v.clone() for k, v in model.encoder.state_dict().items()}
+    model.train()
+    points = random_cloud(n=128, batch=2, dtype=torch.float32, seed=1)
+    labels = torch.randint(len(PART_KINDS), (2, 128))
+    opt = torch.optim.Adam(model.stage_parameters("part_kind"), 1e-2)
+    for _ in range(3):
+        loss = part_kind_loss(model.part_kind_logits(points), labels)
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+    assert all(torch.equal(v, before[k]) for k, v in model.encoder.state_dict().items())
+    assert not torch.equal(model.part_kind_head.encoder.edges[0].feat_nb.weight, before["edges.0.feat_nb.weight"])
+
+
+def test_a_checkpoint_keeps_the_head_and_old_ones_load_without(tmp_path):
+    model = _model_with_head(torch.float32)
+    save_checkpoint(path=tmp_path / "c.pt", model=model)
+    loaded, _ = load_checkpoint(path=tmp_path / "c.pt")
+    assert loaded.has_part_kind()
+    points = random_cloud(n=200, dtype=torch.float32, seed=2)
+    with torch.no_grad():
+        assert torch.equal(loaded.part_kind_logits(points), model.part_kind_logits(points))
+    plain = build_model(kind="eqvafford")
+    payload = plain.config.to_dict()
+    del payload["part_kind"]  # a checkpoint written before the field existed
+    assert not build_model(kind="eqvafford", config=payload).has_part_kind()
+    with pytest.raises(ValueError, match="'eqvafford' models only; this one is 'where2act'"):
+        build_model(kind="where2act").add_part_kind_head()
+
+
+def test_confusion_and_recall_count_per_kind():
+    truth = np.array([0, 0, 1, 1, 1, 2])
+    pred = np.array([0, 1, 1, 1, 0, 0])
+    conf = confusion(pred, truth)
+    assert conf.tolist() == [[1, 1, 0], [1, 2, 0], [1, 0, 0]]
+    r = recall(conf)
+    assert r == {"fixed": 0.5, "door": pytest.approx(2 / 3), "drawer": 0.0}
+    assert np.isnan(recall(confusion(np.array([0]), np.array([0])))["door"])
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    (dict(part_kind="fixed"), r"kind_prior.part_kind='fixed': allowed \['door', 'drawer'\]"),
+    (dict(part_kind="door", power=0), "kind_prior.power=0: must be a finite number > 0"),
+    (dict(part_kind="door", power=-1.0), "kind_prior.power=-1.0"),
+    (dict(part_kind="door", power=float("nan")), "kind_prior.power=nan"),
+    (dict(part_kind="door", power=True), "kind_prior.power=True"),
+])
+def test_kind_prior_names_bad_values(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        KindPrior(**kwargs)
+
+
+def test_kind_prior_weight_is_the_kinds_probability_to_the_power():
+    probs = np.array([[0.5, 0.25, 0.25], [0.0, 1.0, 0.0], [0.2, 0.0, 0.8]])
+    assert KindPrior(part_kind="door", power=0.5).weight(probs) == pytest.approx([0.5, 1.0, 0.0])
+    assert KindPrior(part_kind="drawer", power=2).weight(probs) == pytest.approx([0.0625, 0.0, 0.64])

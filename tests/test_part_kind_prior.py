@@ -1,0 +1,209 @@
+"""The part-kind stage of `eqv-planner train` on a tiny real dataset, the kind prior in Policy and
+through `evaluate --kind-prior`, its own table in the report, and the shipped part-kind head."""
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from eqv_planner.data.collect import CollectConfig
+from eqv_planner.data.dataset import Dataset
+from eqv_planner.data.loader import CloudLoader
+from eqv_planner.data.run import collect
+from eqv_planner.evaluate import TASKS
+from eqv_planner.learning.checkpoint import load_checkpoint, save_checkpoint
+from eqv_planner.learning.part_kind import KindPrior
+from eqv_planner.observation import PART_KINDS
+from eqv_planner.policy import Policy
+from eqv_planner.report import report
+from eqv_planner.train import TrainConfig, train
+
+ROOT = Path(__file__).resolve().parent.parent
+SHIPPED = ROOT / "models/eqvafford_pushpull_z/checkpoint.pt"
+SHIPPED_HEAD = ROOT / "models/eqvafford_pushpull_z_part_kind/checkpoint.pt"
+TINY = dict(batch_size=16, clouds_per_batch=2, n_points=256, val_every=5, val_batches=1, proposals=4)
+
+
+@pytest.fixture(scope="module")
+def dataset(tmp_path_factory):
+    out = tmp_path_factory.mktemp("part_kind") / "ds"
+    collect(config=CollectConfig(observations=8, interactions=8, seed=5), out=out, executor="serial", progress=False)
+    return out
+
+
+@pytest.fixture(scope="module")
+def head_run(dataset, tmp_path_factory):
+    """The shipped release, warm-started, with 20 part-kind steps and no policy step."""
+    out = tmp_path_factory.mktemp("part_kind_run") / "run"
+    cfg = TrainConfig(data=str(dataset), init_from=str(SHIPPED), steps=[0, 0, 0, 0], part_kind_steps=20,
+                      checkpoint_every_s=0.0, lr=3e-3, **TINY)
+    train(config=cfg, out=out, progress=False)
+    return out, cfg
+
+
+def test_cloud_loader_draws_whole_labelled_clouds(dataset):
+    ds = Dataset(dataset)
+    batch = CloudLoader(ds, clouds=3, n_points=300, seed=0).batch()
+    assert batch.points.shape == batch.normals.shape == (3, 300, 3) and batch.part_kind.shape == (3, 300)
+    assert batch.points.dtype == np.float32 and batch.part_kind.dtype == np.int64
+    # Each point keeps its own label: look every batch point up in the clouds it may come from.
+    clouds = [ds.load(e).observation for e in ds.entries]
+    for points, kinds in zip(batch.points, batch.part_kind):
+        o = next(o for o in clouds if np.isin(points[:5, 0], o.p_W[:, 0].astype(np.float32)).all())
+        lookup = {tuple(p): k for p, k in zip(o.p_W.astype(np.float32), o.part_kind)}
+        assert [lookup[tuple(p)] for p in points] == kinds.tolist()
+    assert CloudLoader(ds, clouds=100, n_points=0, seed=0).batch().points.shape[0] == len(ds)
+    with pytest.raises(ValueError, match="clouds=0: must be an integer >= 1"):
+        CloudLoader(ds, clouds=0, n_points=10, seed=0)
+
+
+def test_the_part_kind_stage_trains_the_head_alone_and_logs_it(head_run):
+    out, cfg = head_run
+    rows = [json.loads(line) for line in (out / "metrics.jsonl").read_text().splitlines()]
+    assert [r["step"] for r in rows] == list(range(1, 21)) and {r["stage"] for r in rows} == {"part_kind"}
+    losses = [r["part_kind"] for r in rows]
+    assert np.mean(losses[-5:]) < np.mean(losses[:5])  # it learns the labels
+    val = [r for r in rows if "val_recall_door" in r]
+    assert [r["step"] for r in val] == [5, 10, 15, 20]
+    assert all(0 <= r[f"val_recall_{k}"] <= 1 or np.isnan(r[f"val_recall_{k}"]) for r in val for k in PART_KINDS)
+    model, meta = load_checkpoint(path=out / "checkpoint.pt")
+    release, _ = load_checkpoint(path=SHIPPED)
+    assert model.has_part_kind() and meta["stage"] == "part_kind" and meta["step"] == 20
+    # The policy is the release's, bit for bit; the head's encoder has moved off the copy it started as.
+    sr, sm = release.state_dict(), model.state_dict()
+    assert all(torch.equal(sr[k], sm[k]) for k in sr)
+    assert set(sm) - set(sr) == {k for k in sm if k.startswith("part_kind_head.")}
+    assert not torch.equal(sm["part_kind_head.encoder.edges.0.feat_nb.weight"], sr["encoder.edges.0.feat_nb.weight"])
+
+
+def test_a_killed_part_kind_stage_resumes_from_its_head(dataset, head_run, tmp_path, monkeypatch):
+    import eqv_planner.train as train_module
+
+    cfg = TrainConfig(data=str(dataset), init_from=str(SHIPPED), steps=[0, 0, 0, 0], part_kind_steps=6,
+                      checkpoint_every_s=0.0, **TINY)
+    real, calls = train_module.part_kind_loss, []
+
+    def dies_at_step_4(*args):
+        calls.append(1)
+        if len(calls) == 4:
+            raise KeyboardInterrupt  # killed between its checkpoints of steps 3 and 4
+        return real(*args)
+
+    monkeypatch.setattr(train_module, "part_kind_loss", dies_at_step_4)
+    with pytest.raises(KeyboardInterrupt):
+        train(config=cfg, out=tmp_path / "run", progress=False)
+    monkeypatch.setattr(train_module, "part_kind_loss", real)
+    at_kill, _ = load_checkpoint(path=tmp_path / "run/checkpoint.pt")
+    copied = {k: v.clone() for k, v in at_kill.part_kind_head.state_dict().items()}
+    seen = []
+    monkeypatch.setattr(type(at_kill), "add_part_kind_head",
+                        lambda self: seen.append(self.has_part_kind()) or None)
+    summary = train(config=cfg, out=tmp_path / "run", resume=True, progress=False)
+    assert summary.steps == 6 and seen == [True]  # the head came back from the checkpoint, not copied again
+    rows = [json.loads(line) for line in (tmp_path / "run/metrics.jsonl").read_text().splitlines()]
+    assert [r["step"] for r in rows] == list(range(1, 7))
+    done, _ = load_checkpoint(path=tmp_path / "run/checkpoint.pt")
+    assert any(not torch.equal(v, copied[k]) for k, v in done.part_kind_head.state_dict().items())
+
+
+def test_part_kind_steps_are_checked_by_name(dataset):
+    with pytest.raises(ValueError, match="train.part_kind_steps=-1: must be an integer >= 0"):
+        TrainConfig(data=str(dataset), part_kind_steps=-1)
+    with pytest.raises(ValueError, match="train.part_kind_steps=5: .*'eqvafford' only, not 'where2act'"):
+        TrainConfig(model="where2act", data=str(dataset), part_kind_steps=5)
+    with pytest.raises(ValueError, match=r"train.steps=\[1, 2, 3, 4, 5\]: 4 non-negative counts"):
+        TrainConfig(data=str(dataset), steps=[1, 2, 3, 4, 5])
+
+
+def test_the_kind_prior_weights_the_map_and_moves_the_top_point(dataset, head_run, monkeypatch):
+    out, _ = head_run
+    policy = Policy.from_checkpoint(out / "checkpoint.pt")
+    ds = Dataset(dataset)
+    obs = ds.load(ds.entries[0]).observation
+    plain = policy.decide_with_affordance(observation=obs, primitive="pushing", proposals=2)
+    prior = KindPrior(part_kind="door", power=0.5)
+    weighted = policy.decide_with_affordance(observation=obs, primitive="pushing", proposals=2, kind_prior=prior)
+    probs = weighted.part_kind_probs
+    assert plain.part_kind_probs is None and probs.shape == (len(obs.p_W), 3)
+    assert np.allclose(probs.sum(1), 1.0)
+    assert np.allclose(weighted.affordance, plain.affordance * probs[:, 1] ** 0.5)
+    assert weighted.ranked[0].point_index == int(np.argmax(weighted.affordance))
+    # Where the head says door at the map's weakest point only, the policy acts there.
+    weakest = int(np.argmin(plain.affordance))
+    fake = np.tile([1.0, 0.0, 0.0], (len(obs.p_W), 1))
+    fake[weakest] = [0.0, 1.0, 0.0]
+    monkeypatch.setattr(policy.model, "part_kind_probs", lambda o: fake)
+    moved = policy.decide(observation=obs, primitive="pushing", proposals=2, kind_prior=prior)
+    assert plain.ranked[0].point_index != weakest and moved[0].point_index == weakest
+    # A checkpoint without the head, or a prior that is not one, is named.
+    with pytest.raises(ValueError, match="kind_prior=.*'eqvafford' checkpoint has no part-kind head"):
+        Policy.from_checkpoint(SHIPPED).decide(observation=obs, primitive="pushing", kind_prior=prior)
+    with pytest.raises(ValueError, match="kind_prior=0.25: expected a KindPrior or None"):
+        policy.decide(observation=obs, primitive="pushing", kind_prior=0.25)
+
+
+def test_evaluate_kind_prior_through_the_cli(head_run, tmp_path, monkeypatch, capsys):
+    import eqv_planner.evaluate as evaluate_module
+    from eqv_planner.cli import main
+
+    out, _ = head_run
+    seen = []
+    real = evaluate_module.task_success
+    monkeypatch.setattr(evaluate_module, "task_success",
+                        lambda **kw: seen.append(kw["kind_prior"]) or real(**{**kw, "proposals": 4}))
+    assert main(["evaluate", "--checkpoint", str(out / "checkpoint.pt"), "--episodes", "1", "--kind-prior", "0.25",
+                 "--out", str(tmp_path / "prior.json")]) == 0
+    assert seen == [0.25] * 4 and "part-kind prior: the map x P(the task's part kind)^0.25" in capsys.readouterr().out
+    saved = json.loads((tmp_path / "prior.json").read_text())
+    assert saved["kind_prior"] == 0.25 and sum(sum(s["outcomes"].values()) for s in saved["success"].values()) == 4
+    assert main(["evaluate", "--checkpoint", str(SHIPPED), "--episodes", "1", "--kind-prior", "0.25"]) == 2
+    assert "--kind-prior=0.25: " in capsys.readouterr().err
+    assert main(["evaluate", "--checkpoint", str(out / "checkpoint.pt"), "--episodes", "1", "--kind-prior", "-1"]) == 2
+    assert "--kind-prior=-1.0: the power must be a finite number > 0" in capsys.readouterr().err
+
+
+def test_report_tabulates_kind_prior_cells_apart(tmp_path):
+    def cell(setting, rate, kind_prior=None, clearance=None):
+        task = {"successes": int(rate * 200), "episodes": 200, "rate": rate, "ci95": [rate - 0.05, rate + 0.05],
+                "outcomes": {"success": int(rate * 200), "no_motion": 200 - int(rate * 200)}}
+        return {"checkpoint": "c.pt", "model": "eqvafford", "setting": setting, "split": "train-cats",
+                "episodes": 200, "seed": 0, "wall_time": 1.0, "success": {t: task for t in TASKS}, "f1": {},
+                "clearance": clearance, "kind_prior": kind_prior}
+    checked = {"margin": 0.005, "fallback_points": 10}
+    files = {"z": cell("z", 0.25), "z_p": cell("z", 0.60, 0.25), "so3_p": cell("so3", 0.61, 0.25),
+             "z_pc": cell("z", 0.66, 0.25, checked)}
+    for name, r in files.items():
+        (tmp_path / f"{name}.json").write_text(json.dumps(r))
+    md = report(results=[str(tmp_path / f"{n}.json") for n in files], out=str(tmp_path / "R"))[0].read_text()
+    protocol, rest = md.split("## Task success rate, the part-kind prior (`evaluate --kind-prior`)")
+    assert "| push door | – / – | – / – | 25.0 / – | – / – |" in protocol and "60.0" not in protocol
+    prior, both = rest.split("## Task success rate, the part-kind prior and the clearance check")
+    assert "P(the task's part kind)^0.25" in prior
+    assert "| push door | – / – | – / – | 60.0 / – | 61.0 / – |" in prior and "66.0" not in prior
+    assert "| push door | – / – | – / – | 66.0 / – | – / – |" in both.split("## Critic F1")[0]
+    assert "proposals checked against the observed cloud" not in md  # no clearance-only cell was given
+    assert "train_cats, kind prior: c.pt" in md and "train_cats, kind prior + clearance check: c.pt" in md
+    saved = json.loads((tmp_path / "R.json").read_text())
+    assert saved["eqvafford/z/train_cats/kind_prior"]["success"]["push door"]["rate"] == 0.60
+    assert saved["eqvafford/z/train_cats/kind_prior+clearance"]["success"]["push door"]["rate"] == 0.66
+    (tmp_path / "other.json").write_text(json.dumps(cell("so3", 0.3, 1.0)))
+    with pytest.raises(ValueError, match="other.json and .*z_p.json used different kind-prior powers"):
+        report(results=[str(tmp_path / f"{n}.json") for n in ("z_p", "other")], out=str(tmp_path / "R"))
+
+
+@pytest.mark.skipif(not SHIPPED_HEAD.is_file(), reason="no shipped part-kind head")
+def test_the_shipped_head_is_the_release_plus_a_head_that_finds_parts():
+    from eqv_planner.learning.equivariance import assert_equivariant
+
+    model, meta = load_checkpoint(path=SHIPPED_HEAD)
+    release, _ = load_checkpoint(path=SHIPPED)
+    sr, sm = release.state_dict(), model.state_dict()
+    assert model.has_part_kind() and all(torch.equal(sr[k], sm[k]) for k in sr)
+    import hashlib
+
+    assert meta["init_from_sha256"] == hashlib.sha256(SHIPPED.read_bytes()).hexdigest()
+    report_ = assert_equivariant(model.double(), torch.as_tensor(
+        np.random.default_rng(0).normal(size=(1, 400, 3)) * 0.3), generator=torch.Generator().manual_seed(0))
+    assert report_.errors["invariant:part_kind"] < 1e-9
