@@ -174,6 +174,8 @@ def run(*, scenario: Scenario, name: str = "scenario", viz=None) -> RunResult:
 # ----- learned tasks -----------------------------------------------------------------------
 
 DEFAULT_CHECKPOINT = "eqvafford_pushpull_z/checkpoint.pt"  # under models/
+# The same policy's weights plus a part-kind head: the default where task.kind_prior is set.
+PART_KIND_CHECKPOINT = "eqvafford_pushpull_z_part_kind/checkpoint.pt"
 
 
 def goal_reached(*, goal: str, amount: float, model, q: dict, q0: dict, outcome) -> bool:
@@ -196,6 +198,7 @@ def run_learned(*, scenario: Scenario, name: str, model, scene: Scene, state: Ob
                 viz=None) -> dict:
     """observe -> decide -> plan -> execute, once (task.mode primitive) or until the goal holds."""
     from eqv_planner.assets import models_dir
+    from eqv_planner.learning.part_kind import KindPrior
     from eqv_planner.observation import observe, sample_camera_pose
     from eqv_planner.planner import plan
     from eqv_planner.policy import Policy
@@ -203,7 +206,12 @@ def run_learned(*, scenario: Scenario, name: str, model, scene: Scene, state: Ob
 
     task = scenario.task
     t0 = time.perf_counter()
-    policy = Policy.from_checkpoint(scenario.checkpoint or models_dir() / DEFAULT_CHECKPOINT)
+    prior = KindPrior(part_kind=GOALS[task.goal][0], power=task.kind_prior) if task.kind_prior else None
+    checkpoint = scenario.checkpoint or models_dir() / (PART_KIND_CHECKPOINT if prior else DEFAULT_CHECKPOINT)
+    policy = Policy.from_checkpoint(checkpoint)
+    if prior and not policy.model.has_part_kind():
+        raise ValueError(f"task.kind_prior={task.kind_prior}: checkpoint {checkpoint} has no part-kind head "
+                         "(train one with train.part_kind_steps > 0)")
     timings["load_policy"] = time.perf_counter() - t0
     primitive = (GOALS[task.goal][1] or task.primitive) if task.mode == "goal" else task.primitive
     rng = np.random.default_rng([scenario.seed, 1])
@@ -230,7 +238,8 @@ def run_learned(*, scenario: Scenario, name: str, model, scene: Scene, state: Ob
             break
         t = time.perf_counter()
         decision = policy.decide_with_affordance(observation=obs, primitive=primitive, top_points=task.top_points,
-                                                 proposals=task.proposals, seed=int(rng.integers(1 << 31)))
+                                                 proposals=task.proposals, seed=int(rng.integers(1 << 31)),
+                                                 kind_prior=prior)
         ranked = decision.ranked
         stage["infer"] = time.perf_counter() - t
         t = time.perf_counter()

@@ -95,6 +95,11 @@ class TaskConfig:
     max_steps: int = 4
     top_points: int = 10  # m highest-affordance points ...
     proposals: int = 100  # ... K proposals each, scored in one pass
+    # The part-kind prior (mode goal, a goal with a part kind): the points are ranked by the map x
+    # P(the goal's part kind)^kind_prior, from the checkpoint's part-kind head (0.25 is the chosen
+    # power; evaluate --kind-prior measures it). 0: off. With it, an empty `checkpoint` is the
+    # shipped EqvAfford with its part-kind head (models/eqvafford_pushpull_z_part_kind/).
+    kind_prior: float = 0.0
 
 
 @dataclass
@@ -207,6 +212,12 @@ def check_scenario(scenario: Scenario) -> Scenario:
                 raise ValueError(f"task.{name}={getattr(t, name)!r}: must be >= {lo}")
         if not (np.isfinite(t.amount) and t.amount >= 0):
             raise ValueError(f"task.amount={t.amount!r}: must be >= 0")
+        if not (np.isfinite(t.kind_prior) and t.kind_prior >= 0):
+            raise ValueError(f"task.kind_prior={t.kind_prior!r}: must be a finite number >= 0 (0: off)")
+        if t.kind_prior and (t.mode != "goal" or GOALS[t.goal][0] == "any"):
+            raise ValueError(f"task.kind_prior={t.kind_prior!r}: needs a goal's part kind (task.mode goal with "
+                             f"task.goal one of {[g for g, v in GOALS.items() if v[0] != 'any']}); got task.mode="
+                             f"{t.mode!r}, task.goal={t.goal!r}")
         if scenario.checkpoint and not Path(scenario.checkpoint).is_file():
             raise ValueError(f"checkpoint={scenario.checkpoint!r}: no such file")
         _check_object(scenario)

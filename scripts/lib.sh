@@ -32,25 +32,33 @@ leg() {  # leg MODEL SUFFIX: train configs/train_MODEL_pushpull_zSUFFIX.yaml int
   touch "$mark"
 }
 
-evaluate() {  # evaluate MODEL SUFFIX EPISODES EVAL_DIR [SETTINGS [clearance]]: the cells of runs/MODEL_zSUFFIX, one after the other
-  # clearance: proposals checked against the observed cloud (evaluate --clearance, tabulated
-  # apart), into MODEL_SETTING_SPLIT_clearance.json, without --data (the critic's figures are the same).
+evaluate() {  # evaluate MODEL SUFFIX EPISODES EVAL_DIR [SETTINGS [VARIANT]]: the cells of runs/MODEL_zSUFFIX, one after the other
+  # VARIANT, a stated change of the protocol (tabulated apart), into MODEL_SETTING_SPLIT_VARIANT.json,
+  # without --data (the critic's figures are the same): clearance (evaluate --clearance: proposals
+  # checked against the observed cloud), kind_prior (evaluate --kind-prior $KIND_PRIOR, default
+  # 0.25: the map weighted by the part-kind head), or kind_prior+clearance (both).
   local check=${6:-}
-  [[ -z $check || $check == clearance ]] || { echo "evaluate: 6th argument '$check': allowed 'clearance' or none" >&2; return 2; }
+  case $check in
+    ""|clearance|kind_prior|kind_prior+clearance) ;;
+    *) echo "evaluate: 6th argument '$check': allowed 'clearance', 'kind_prior', 'kind_prior+clearance' or none" >&2
+       return 2 ;;
+  esac
   for setting in ${5:-z so3}; do
     for split in train-cats test-cats; do
       local data=data/heldout_$([[ $split == train-cats ]] && echo test_shapes || echo test_cats)
       local out="$4/$1_${setting}_${split}${check:+_$check}.json"
       [[ -f "$out" ]] && continue
       local extra=(--data "$data")
-      [[ -n $check ]] && extra=(--clearance)
+      [[ -n $check ]] && extra=()
+      [[ $check == *clearance ]] && extra+=(--clearance)
+      [[ $check == kind_prior* ]] && extra+=(--kind-prior "${KIND_PRIOR:-0.25}")
       OMP_NUM_THREADS=1 $bin evaluate --checkpoint "runs/$1_z$2/checkpoint.pt" --setting "$setting" \
         --split "$split" --episodes "$3" "${extra[@]}" --out "$out" || return 1
     done
   done
 }
 
-evaluate_settings() {  # evaluate_settings MODEL SUFFIX EPISODES EVAL_DIR [clearance]: z and SO(3) at once, one core each
+evaluate_settings() {  # evaluate_settings MODEL SUFFIX EPISODES EVAL_DIR [VARIANT]: z and SO(3) at once, one core each
   local setting
   for setting in z so3; do spawn "logs/$1$2_eval_$setting${5:+_$5}.log" evaluate "$1" "$2" "$3" "$4" "$setting" "${5:-}"; done
   wait_spawned || { echo "evaluation failed: logs/$1$2_eval_*.log" >&2; return 1; }

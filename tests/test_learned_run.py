@@ -76,6 +76,9 @@ def test_bad_learned_scenarios(tmp_path):
         ("task: {mode: goal, goal: fly}", "task.goal='fly'"),
         ("task: {mode: primitive}\n  checkpoint: nope.pt", "checkpoint="),
         ("task: {mode: primitive, proposals: 0}", "task.proposals=0"),
+        ("task: {mode: goal, goal: open_door, kind_prior: -1}", "task.kind_prior=-1.0: must be a finite number >= 0"),
+        ("task: {mode: primitive, kind_prior: 0.25}", "task.kind_prior=0.25: needs a goal's part kind"),
+        ("task: {mode: goal, goal: any, kind_prior: 0.25}", "task.goal='any'"),
     ]:
         path.write_text(f"s:\n  object: {{family: safe}}\n  {body}\n")
         with pytest.raises(ScenarioError, match=message.replace("(", r"\(")):

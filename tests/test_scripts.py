@@ -132,7 +132,7 @@ def test_clearance_cells_are_evaluated_apart_without_held_out_data(tmp_path):
                          "&& if evaluate eqvafford _op 5 ev z typo; then echo accepted; fi")
     r = subprocess.run(["bash", "-c", script], cwd=tmp_path, capture_output=True, text=True, timeout=60)
     assert r.returncode == 0, r.stderr
-    assert "accepted" not in r.stdout and "6th argument 'typo': allowed 'clearance' or none" in r.stderr
+    assert "accepted" not in r.stdout and "6th argument 'typo': allowed 'clearance', 'kind_prior'" in r.stderr
     calls = (tmp_path / "calls.log").read_text().splitlines()
     checked = [c for c in calls if "--clearance" in c]
     assert len(checked) == 4 and not any("--data" in c for c in checked)
@@ -141,3 +141,20 @@ def test_clearance_cells_are_evaluated_apart_without_held_out_data(tmp_path):
     protocol = [c for c in calls if "--clearance" not in c]
     assert len(protocol) == 2 and all("--data data/heldout_test_" in c for c in protocol)
     assert all("--checkpoint runs/eqvafford_z_op/checkpoint.pt" in c and "--episodes 5" in c for c in calls)
+
+
+def test_kind_prior_cells_are_evaluated_apart_with_the_power(tmp_path):
+    script = _script(tmp_path, stub='echo "$*" >> calls.log\n',
+                     run="mkdir -p ev && evaluate_settings eqvafford _part_kind 5 ev kind_prior && "
+                         "KIND_PRIOR=0.5 evaluate eqvafford _part_kind 5 ev z kind_prior+clearance")
+    r = subprocess.run(["bash", "-c", script], cwd=tmp_path, capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0, r.stderr
+    calls = (tmp_path / "calls.log").read_text().splitlines()
+    prior = [c for c in calls if "--clearance" not in c]
+    assert len(prior) == 4 and all("--kind-prior 0.25" in c and "--data" not in c for c in prior)
+    assert sorted(c.split("--out ")[1] for c in prior) == sorted(
+        f"ev/eqvafford_{s}_{sp}_kind_prior.json" for s in ("z", "so3") for sp in ("train-cats", "test-cats"))
+    both = [c for c in calls if "--clearance" in c]
+    assert len(both) == 2 and all("--kind-prior 0.5" in c and "_z_" in c and c.endswith("_kind_prior+clearance.json")
+                                  for c in both)
+    assert all("--checkpoint runs/eqvafford_z_part_kind/checkpoint.pt" in c for c in calls)
