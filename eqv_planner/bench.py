@@ -256,15 +256,20 @@ def bench_model(*, repeats: int, seed: int, proposals: int = 16) -> list[dict]:
 
 def bench_decide(*, repeats: int, seed: int, checkpoint: str | None = None) -> list[dict]:
     """Decision latency: observe + infer (affordance, m x K proposals, scores) + plan, without
-    execution, with the shipped checkpoint on the benchmark drawer chest in random SO(3) poses."""
+    execution, with the shipped checkpoint on the benchmark drawer chest in random SO(3) poses;
+    what the clearance check adds, and the part-kind prior (its head's pass over the cloud: the
+    checkpoint's head, else the shipped one's where it is there)."""
     from eqv_planner.assets import models_dir
     from eqv_planner.clearance import blocked
     from eqv_planner.observation import CameraConfig, observe, sample_camera_pose
-    from eqv_planner.pipeline import DEFAULT_CHECKPOINT
+    from eqv_planner.pipeline import DEFAULT_CHECKPOINT, PART_KIND_CHECKPOINT
     from eqv_planner.planner import plan
     from eqv_planner.policy import Policy
 
     policy = Policy.from_checkpoint(checkpoint or models_dir() / DEFAULT_CHECKPOINT)
+    with_head = policy if policy.model.has_part_kind() else (
+        Policy.from_checkpoint(models_dir() / PART_KIND_CHECKPOINT)
+        if (models_dir() / PART_KIND_CHECKPOINT).is_file() else None)
     scene = Scene(object_model=build_object(spec=BENCH_OBJECT), render=True)
     rng = np.random.default_rng(seed)
     lines = []
@@ -300,6 +305,14 @@ def bench_decide(*, repeats: int, seed: int, checkpoint: str | None = None) -> l
                 times.append(time.perf_counter() - t0)
             lines.append(dict(bench="decide", metric="clearance_ms", value=round(float(np.median(times[1:])) * 1e3, 1),
                               unit="ms", n_points=n, k=len(R_WG), primitive=primitive, repeats=repeats, seed=seed))
+        if with_head is not None:  # what `decide(kind_prior=...)` adds: P(kind) over the cloud
+            times = []
+            for _ in range(repeats + 1):
+                t0 = time.perf_counter()
+                with_head.model.part_kind_probs(obs)
+                times.append(time.perf_counter() - t0)
+            lines.append(dict(bench="decide", metric="kind_prior_ms", value=round(float(np.median(times[1:])) * 1e3, 1),
+                              unit="ms", n_points=n, repeats=repeats, seed=seed))
     return lines
 
 

@@ -152,6 +152,9 @@ def _cmd_evaluate(args) -> int:
             print(f"{primitive:<12} affordance movable {a['mean_movable']:.3f} / fixed {a['mean_fixed']:.3f}; top point "
                   f"movable in {100 * a['top_on_movable']:.0f} % of {a['clouds']} clouds "
                   f"({100 * a['movable_share']:.0f} % of points are)")
+    if r.part_kind:
+        print("part-kind head: recall " + " / ".join(f"{k} {v:.3f}" for k, v in r.part_kind["recall"].items())
+              + f" over the points of {r.part_kind['clouds']} held-out clouds")
     return 0
 
 
@@ -253,7 +256,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--checkpoint", required=True)
     p.add_argument("--setting", default="z", help="z | so3")
     p.add_argument("--split", default="train-cats", help="train-cats (test shapes) | test-cats")
-    p.add_argument("--episodes", type=int, default=200, help="episodes per task")
+    p.add_argument("--episodes", type=int, default=200,
+                   help="episodes per task (0 with --data: the held-out figures alone)")
     p.add_argument("--data", help="held-out dataset for the critic's F1 and the map statistics (collected in "
                    "either setting: each cloud is moved to a pose drawn for --setting)")
     p.add_argument("--files", nargs="+", help="evaluate on these URDF/SDFormat/MJCF files instead of the split")

@@ -30,7 +30,7 @@ from eqv_planner.clearance import ClearanceConfig
 from eqv_planner.data.collect import OBSERVE_ATTEMPTS
 from eqv_planner.data.dataset import Dataset
 from eqv_planner.jsonio import write_json_atomic
-from eqv_planner.learning.part_kind import KindPrior
+from eqv_planner.learning.part_kind import KindPrior, confusion, recall
 from eqv_planner.objects import ObjectSpec, build_object, sample_initial_q
 from eqv_planner.observation import PART_KINDS, CameraConfig, observe, sample_camera_pose
 from eqv_planner.policy import Policy
@@ -74,6 +74,7 @@ class EvalResult:
     oracle_points: bool = False  # a diagnostic run (task_success), not the protocol
     clearance: dict | None = None  # ClearanceConfig's fields when proposals were checked against the cloud
     kind_prior: float | None = None  # the part-kind prior's power where the map was weighted by it
+    part_kind: dict = field(default_factory=dict)  # part_kind_figures on the held-out set (a head's checkpoint)
 
 
 def task_success(*, policy: Policy, split: str, setting: str, task: str, episodes: int, seed: int,
@@ -308,6 +309,24 @@ def held_out_figures(*, policy: Policy, data: str | Path, setting: str = "z", se
     return figures, (_map_summary(sums) if affordance else {})
 
 
+@torch.no_grad()
+def part_kind_figures(*, policy: Policy, data: str | Path, setting: str = "z", seed: int = 0,
+                      max_units: int | None = None, progress: bool = False) -> dict:
+    """The part-kind head on a held-out set's clouds as met in `setting` (held_out_units; labels
+    read only here): {"recall": per kind, of its argmax over all points, "confusion": rows the
+    true kind, "clouds"}; {} for a model without the head."""
+    if not policy.model.has_part_kind():
+        return {}
+    ds = Dataset(data)
+    conf, clouds = np.zeros((len(PART_KINDS), len(PART_KINDS)), dtype=np.int64), 0
+    units = held_out_units(data=ds, setting=setting, seed=seed, max_units=max_units)
+    for _, observation, _ in tqdm(units, total=len(ds.entries[:max_units]), disable=not progress,
+                                  desc="part kinds", unit="cloud"):
+        conf += confusion(policy.model.part_kind_probs(observation).argmax(1), observation.part_kind)
+        clouds += 1
+    return {"recall": recall(conf), "confusion": conf.tolist(), "clouds": clouds}
+
+
 def critic_f1_per_task(*, policy: Policy, data: str | Path, setting: str = "z", max_units: int | None = None,
                        seed: int = 0, resamples: int = 1000, progress: bool = False) -> dict:
     """F1 (threshold 0.5) per task on a held-out dataset's valid trials (held_out_units), with a
@@ -337,8 +356,8 @@ def evaluate(*, checkpoint: str, setting: str, split: str, episodes: int, seed: 
     split_name = CLI_SPLITS.get(split, split)
     if split_name not in ("test_shapes", "test_cats", "train"):
         raise ValueError(f"--split={split!r}: allowed ['train-cats', 'test-cats']")
-    if episodes < 1:
-        raise ValueError(f"--episodes={episodes}: must be >= 1")
+    if episodes < 0 or (episodes == 0 and not data):
+        raise ValueError(f"--episodes={episodes}: must be >= 1 (0: the held-out figures alone, which need --data)")
     if kind_prior is not None:
         try:
             KindPrior(part_kind="door", power=kind_prior)
@@ -357,13 +376,14 @@ def evaluate(*, checkpoint: str, setting: str, split: str, episodes: int, seed: 
     result = EvalResult(checkpoint=str(checkpoint), model=policy.model.kind, setting=setting, split=split,
                         episodes=episodes, seed=seed, oracle_points=oracle_points, data=data,
                         clearance=None if clearance is None else asdict(clearance), kind_prior=kind_prior)
-    for task in TASKS:
+    for task in TASKS if episodes else ():
         result.success[task] = task_success(policy=policy, split=split_name, setting=setting, task=task,
                                             episodes=episodes, seed=seed, progress=progress, files=files,
                                             oracle_points=oracle_points, clearance=clearance, kind_prior=kind_prior)
     if data:
         result.f1, result.affordance = held_out_figures(policy=policy, data=data, setting=setting, seed=seed,
                                                         progress=progress)
+        result.part_kind = part_kind_figures(policy=policy, data=data, setting=setting, seed=seed, progress=progress)
     result.wall_time = time.perf_counter() - t0
     if out:
         write_json_atomic(out, asdict(result))

@@ -115,6 +115,9 @@ def report(*, results: list[str], out: str) -> list[Path]:
         if r.get("oracle_points"):
             raise ValueError(f"report: {path} is an oracle-points diagnostic (evaluate --oracle-points, ground-truth "
                              "points); the table holds the protocol's results only")
+        if not r["success"]:
+            raise ValueError(f"report: {path} holds no episodes (evaluate --episodes 0: held-out figures alone); "
+                             "the table holds task success")
         split = "test_cats" if r["split"] in ("test-cats", "test_cats") else "train_cats"
         for name, seen in settings.items():
             if r.get(name):

@@ -174,4 +174,7 @@ def test_bench_decide_prints_latencies():
     clearance = [r for r in rows if r["metric"] == "clearance_ms"]
     assert {(r["n_points"], r["primitive"], r["k"]) for r in clearance} == {
         (n, p, 100) for n in (1024, 2048) for p in ("pushing", "pulling")}
-    assert len(rows) == len(decision) + len(clearance) and all(r["value"] > 0 for r in clearance)
+    prior = [r for r in rows if r["metric"] == "kind_prior_ms"]
+    shipped = (ROOT / "models/eqvafford_pushpull_z_part_kind/checkpoint.pt").is_file()
+    assert {r["n_points"] for r in prior} == ({1024, 2048} if shipped else set())
+    assert len(rows) == len(decision) + len(clearance) + len(prior) and all(r["value"] > 0 for r in clearance + prior)

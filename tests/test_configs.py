@@ -16,7 +16,7 @@ SHIPPED = CONFIGS.parent / "models" / "eqvafford_pushpull_z" / "checkpoint.pt"
 def test_config_loads(path):
     if path.name.startswith("train_"):
         config = load_config(path)  # as `eqv-planner train --config` reads it, checks included
-        assert config.data.startswith("data/") and config.steps[0] > 0
+        assert config.data.startswith("data/") and (config.steps[0] > 0 or config.part_kind_steps > 0)
     else:
         # A policy checkpoint is made by an earlier step (runs/ is not in the repo): the shipped
         # one stands in for it, so the rest of the config is still checked.
@@ -73,3 +73,14 @@ def test_the_extra_pulls_are_new_units():
     extra = load_collect_config(path=str(CONFIGS / "collect_pull_z_extra.yaml"))
     # Units are seeded by (seed, index): another seed, other units.
     assert extra.seed != base.seed and extra.primitives == ["pulling"] and extra.split == base.split == "train"
+
+
+def test_the_part_kind_recipe_trains_only_the_head_of_the_shipped_policy_on_its_own_clouds():
+    train = load_config(CONFIGS / "train_eqvafford_part_kind.yaml")
+    collect = yaml_load_typed(schema=CollectConfig, filename=str(CONFIGS / "collect_part_kind_z.yaml"))
+    assert train.init_from == "models/eqvafford_pushpull_z/checkpoint.pt" and (CONFIGS.parent / train.init_from).is_file()
+    assert train.steps == [0, 0, 0, 0] and train.part_kind_steps > 0 and train.data == "data/part_kind_z"
+    # Clouds of the policy's own training split and setting, drawn with a seed of their own.
+    policy_data = yaml_load_typed(schema=CollectConfig, filename=str(CONFIGS / "collect_pushpull_z.yaml"))
+    assert (collect.split, collect.settings) == (policy_data.split, policy_data.settings) == ("train", ["z"])
+    assert collect.seed != policy_data.seed

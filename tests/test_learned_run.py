@@ -113,3 +113,34 @@ def test_the_readme_main_job_reaches_its_goal(tmp_path):
     result = run(scenario=load_scenario(filename=path)[1], name="so3")
     assert result.success and result.status == "success"
     assert max(result.steps[-1]["q_after"].values()) >= 0.15
+
+
+PRIOR_HEAD = __import__("pathlib").Path(__file__).resolve().parent.parent / \
+    "models/eqvafford_pushpull_z_part_kind/checkpoint.pt"
+
+
+@pytest.mark.skipif(not PRIOR_HEAD.is_file(), reason="no shipped part-kind head")
+def test_a_kind_prior_run_ranks_by_the_weighted_map_and_moves_with_the_object(tmp_path):
+    """task.kind_prior: the shipped head's checkpoint by default; its top actions are ranked by the
+    map x P(drawer)^power and move with the object (the head is invariant)."""
+    def prior_run(translation, rpy, power):
+        path = tmp_path / "p.yaml"
+        path.write_text(textwrap.dedent(BASE % (translation, rpy, "goal")).replace(
+            "max_steps: 2", f"max_steps: 1, kind_prior: {power}"))
+        return run(scenario=load_scenario(filename=path)[1])
+
+    A = prior_run("[0.3, 0.1, 0.0]", "[0, 0, 30]", 0.25)
+    B = prior_run("[-0.5, 0.8, 1.1]", "[70, -40, 155]", 0.25)
+    g = np.array(B.X_WO) @ np.linalg.inv(np.array(A.X_WO))
+    for x, y in zip(A.steps[0]["top_actions"], B.steps[0]["top_actions"]):
+        np.testing.assert_allclose(g[:3, :3] @ np.array(x["p_W"]) + g[:3, 3], y["p_W"], atol=1e-5)
+        assert abs(x["affordance"] - y["affordance"]) < 1e-3
+    # The recorded affordance is the weighted one: a stronger prior changes it.
+    C = prior_run("[0.3, 0.1, 0.0]", "[0, 0, 30]", 4.0)
+    assert A.steps[0]["top_actions"][0]["affordance"] != C.steps[0]["top_actions"][0]["affordance"]
+    path = tmp_path / "nohead.yaml"
+    path.write_text(textwrap.dedent(BASE % ("[0, 0, 0]", "[0, 0, 0]", "goal")).replace(
+        "max_steps: 2", "max_steps: 1, kind_prior: 0.25") + "  checkpoint: %s\n" % (
+        PRIOR_HEAD.parent.parent / "eqvafford_pushpull_z/checkpoint.pt"))
+    with pytest.raises(ValueError, match="task.kind_prior=0.25: checkpoint .* has no part-kind head"):
+        run(scenario=load_scenario(filename=path)[1])

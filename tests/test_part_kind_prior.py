@@ -207,3 +207,32 @@ def test_the_shipped_head_is_the_release_plus_a_head_that_finds_parts():
     report_ = assert_equivariant(model.double(), torch.as_tensor(
         np.random.default_rng(0).normal(size=(1, 400, 3)) * 0.3), generator=torch.Generator().manual_seed(0))
     assert report_.errors["invariant:part_kind"] < 1e-9
+
+
+def test_held_out_part_kind_figures_are_the_same_in_z_and_so3(dataset, head_run, tmp_path, capsys):
+    from eqv_planner.cli import main
+    from eqv_planner.evaluate import evaluate
+
+    out, _ = head_run
+    figures = {}
+    for setting in ("z", "so3"):
+        r = evaluate(checkpoint=str(out / "checkpoint.pt"), setting=setting, split="train", episodes=0,
+                     data=str(dataset), out=str(tmp_path / f"{setting}.json"), progress=False)
+        assert r.success == {} and r.part_kind["clouds"] == len(Dataset(dataset))
+        figures[setting] = r.part_kind
+    n_points = sum(len(Dataset(dataset).load(e).observation.p_W) for e in Dataset(dataset).entries)
+    assert np.sum(figures["z"]["confusion"]) == n_points
+    # Each cloud moved to an SO(3) pose: the head, invariant, labels the points as in z (float32
+    # round-off may flip a near-tie; a non-invariant head moves far more than 0.1 % of them).
+    moved = np.abs(np.array(figures["z"]["confusion"]) - np.array(figures["so3"]["confusion"])).sum() / 2
+    assert moved <= 0.001 * n_points
+    with pytest.raises(ValueError, match="so3.json holds no episodes"):
+        report(results=[str(tmp_path / "so3.json")], out=str(tmp_path / "R"))
+    assert main(["evaluate", "--checkpoint", str(out / "checkpoint.pt"), "--episodes", "0"]) == 2
+    assert "--episodes=0: must be >= 1 (0: the held-out figures alone, which need --data)" in capsys.readouterr().err
+    assert main(["evaluate", "--checkpoint", str(out / "checkpoint.pt"), "--episodes", "0", "--split", "train",
+                 "--data", str(dataset)]) == 0
+    assert "part-kind head: recall fixed " in capsys.readouterr().out
+    # The release has no head: no such figures.
+    assert evaluate(checkpoint=str(SHIPPED), setting="z", split="train", episodes=0, data=str(dataset),
+                    progress=False).part_kind == {}

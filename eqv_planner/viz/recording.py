@@ -107,7 +107,9 @@ class Recorder:
             last = int(round(self.duration * self.fps))
             for path, intervals in visibility.items():
                 for frame in range(0, last + 1):
-                    t = frame / self.fps
+                    # The last frame is rounded, up to half a frame past the recording's end,
+                    # where the last interval ends: it must still show what the end shows.
+                    t = min(frame / self.fps, self.duration)
                     shown = any(a - 1e-9 <= t <= b + 1e-9 for a, b in intervals)
                     if frame == 0 or shown != prev:
                         anim.SetProperty(frame, path, "visible", shown)
