@@ -209,6 +209,21 @@ def test_the_shipped_head_is_the_release_plus_a_head_that_finds_parts():
     assert report_.errors["invariant:part_kind"] < 1e-9
 
 
+@pytest.mark.skipif(not SHIPPED_HEAD.is_file(), reason="no shipped part-kind head")
+def test_the_shipped_head_finds_doors_and_drawers_on_held_out_shapes(tmp_path):
+    """The first 8 clouds of configs/heldout.yaml's test shapes (its seed; the held-out set
+    behind models/README.md's figures), in SO(3) poses."""
+    from eqv_planner.evaluate import part_kind_figures
+
+    data = tmp_path / "heldout"
+    collect(config=CollectConfig(split="test_shapes", observations=8, interactions=1, seed=7), out=data,
+            executor="serial", progress=False)
+    figures = part_kind_figures(policy=Policy.from_checkpoint(SHIPPED_HEAD), data=str(data), setting="so3")
+    r = figures["recall"]
+    assert figures["clouds"] == 8, figures
+    assert r["fixed"] >= FIXED and r["door"] >= DOOR and r["drawer"] >= DRAWER, r
+
+
 def test_held_out_part_kind_figures_are_the_same_in_z_and_so3(dataset, head_run, tmp_path, capsys):
     from eqv_planner.cli import main
     from eqv_planner.evaluate import evaluate

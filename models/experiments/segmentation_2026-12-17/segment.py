@@ -10,7 +10,8 @@ Run from the repo root:
       alone, 8 clouds of 1024 points a step: from the release's weights, from fresh ones (the same
       architecture), or fresh and wider (widths 32, out 64, k 24);
   python models/experiments/segmentation_2026-12-17/segment.py report SEGMENTER TEST_CLOUDS
-      the figures below for a saved segmenter;
+      the figures below for a saved segmenter (or a package checkpoint with a part-kind head,
+      train.part_kind_steps: session 12's models/eqvafford_pushpull_z_part_kind/checkpoint.pt);
       (report and prior take --power=X anywhere: the map x P(kind)^X, default 1; prior also
       --setting=z|so3, default z, and --clearance: evaluate --clearance's check of the proposals)
   python models/experiments/segmentation_2026-12-17/segment.py prior SEGMENTER SPLIT EPISODES [TASK ...]
@@ -264,8 +265,12 @@ if __name__ == "__main__":
     elif mode in ("release", "fresh", "wide"):
         trained(mode, float(args[0]), int(args[1]))
     elif mode == "report":
-        encoder, head = load_segmenter(args[0])
-        report(segmenter_probs(encoder, head), int(args[1]), args[0], power)
+        if "format" in torch.load(args[0], weights_only=True):  # a package checkpoint with its head
+            model, _ = load_checkpoint(path=args[0])
+            report(model.part_kind_probs, int(args[1]), args[0], power)
+        else:
+            encoder, head = load_segmenter(args[0])
+            report(segmenter_probs(encoder, head), int(args[1]), args[0], power)
     elif mode == "prior":
         prior(args[0], ev.CLI_SPLITS.get(args[1], args[1]), int(args[2]), args[3:], power=power,
               setting=options.get("setting", "z"), clearance=ClearanceConfig() if "clearance" in options else None)
