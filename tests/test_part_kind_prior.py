@@ -221,7 +221,10 @@ def test_the_shipped_head_finds_doors_and_drawers_on_held_out_shapes(tmp_path):
     figures = part_kind_figures(policy=Policy.from_checkpoint(SHIPPED_HEAD), data=str(data), setting="so3")
     r = figures["recall"]
     assert figures["clouds"] == 8, figures
-    assert r["fixed"] >= FIXED and r["door"] >= DOOR and r["drawer"] >= DRAWER, r
+    # Measured (2026-12-17): 0.816 / 0.658 / 0.836 on these clouds; the head as its stage starts
+    # (the release's encoder copied, a fresh MLP, torch seed 0) 0.054 / 0.372 / 0.477. Over 300
+    # held-out clouds: 0.865 / 0.740 / 0.194 (models/README.md).
+    assert r["fixed"] >= 0.65 and r["door"] >= 0.5 and r["drawer"] >= 0.6, r
 
 
 def test_held_out_part_kind_figures_are_the_same_in_z_and_so3(dataset, head_run, tmp_path, capsys):
