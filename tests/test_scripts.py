@@ -126,14 +126,18 @@ def test_onpolicy_rounds_refuse_a_bad_round_and_missing_legs_before_collecting(t
     assert not (root / "calls.log").exists()  # nothing collected or trained
 
 
-def test_clearance_cells_are_evaluated_apart_without_held_out_data(tmp_path):
-    script = _script(tmp_path, stub='echo "$*" >> calls.log\n',
-                     run="mkdir -p ev && evaluate_settings eqvafford _op 5 ev clearance && evaluate eqvafford _op 5 ev z "
-                         "&& if evaluate eqvafford _op 5 ev z typo; then echo accepted; fi")
+def _logged(tmp_path, run: str):
+    """`run` on lib.sh with an eqv-planner that logs its arguments: (the run, the logged calls)."""
+    script = _script(tmp_path, stub='echo "$*" >> calls.log\n', run=run)
     r = subprocess.run(["bash", "-c", script], cwd=tmp_path, capture_output=True, text=True, timeout=60)
     assert r.returncode == 0, r.stderr
+    return r, (tmp_path / "calls.log").read_text().splitlines()
+
+
+def test_clearance_cells_are_evaluated_apart_without_held_out_data(tmp_path):
+    r, calls = _logged(tmp_path, "mkdir -p ev && evaluate_settings eqvafford _op 5 ev clearance && evaluate eqvafford "
+                                 "_op 5 ev z && if evaluate eqvafford _op 5 ev z typo; then echo accepted; fi")
     assert "accepted" not in r.stdout and "6th argument 'typo': allowed 'clearance', 'kind_prior'" in r.stderr
-    calls = (tmp_path / "calls.log").read_text().splitlines()
     checked = [c for c in calls if "--clearance" in c]
     assert len(checked) == 4 and not any("--data" in c for c in checked)
     assert sorted(c.split("--out ")[1] for c in checked) == sorted(
@@ -144,12 +148,8 @@ def test_clearance_cells_are_evaluated_apart_without_held_out_data(tmp_path):
 
 
 def test_kind_prior_cells_are_evaluated_apart_with_the_power(tmp_path):
-    script = _script(tmp_path, stub='echo "$*" >> calls.log\n',
-                     run="mkdir -p ev && evaluate_settings eqvafford _part_kind 5 ev kind_prior && "
-                         "KIND_PRIOR=0.5 evaluate eqvafford _part_kind 5 ev z kind_prior+clearance")
-    r = subprocess.run(["bash", "-c", script], cwd=tmp_path, capture_output=True, text=True, timeout=60)
-    assert r.returncode == 0, r.stderr
-    calls = (tmp_path / "calls.log").read_text().splitlines()
+    _, calls = _logged(tmp_path, "mkdir -p ev && evaluate_settings eqvafford _part_kind 5 ev kind_prior && "
+                                 "KIND_PRIOR=0.5 evaluate eqvafford _part_kind 5 ev z kind_prior+clearance")
     prior = [c for c in calls if "--clearance" not in c]
     assert len(prior) == 4 and all("--kind-prior 0.25" in c and "--data" not in c for c in prior)
     assert sorted(c.split("--out ")[1] for c in prior) == sorted(

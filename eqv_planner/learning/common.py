@@ -37,6 +37,12 @@ def mlp(sizes: list[int]) -> nn.Sequential:
     return nn.Sequential(*layers)
 
 
+def observation_tensors(observation, device=None) -> tuple[torch.Tensor, torch.Tensor]:
+    """One Observation's p_W and n_W as float32 (1, N, 3) tensors on `device`."""
+    t = lambda a: torch.as_tensor(a[None], dtype=torch.float32, device=device)  # noqa: E731
+    return t(observation.p_W), t(observation.n_W)
+
+
 @dataclass
 class Encoding:
     """A model's per-point features for U clouds: whatever its heads need (model specific)."""
@@ -67,8 +73,7 @@ class AffordanceModel(nn.Module):
 
     def encode_observation(self, observation, device=None) -> Encoding:
         """One Observation's cloud (p_W and n_W as float32 on `device`) -> its Encoding (U = 1)."""
-        t = lambda a: torch.as_tensor(a[None], dtype=torch.float32, device=device)  # noqa: E731
-        return self.encode(t(observation.p_W), t(observation.n_W))
+        return self.encode(*observation_tensors(observation, device))
 
     def has_part_kind(self) -> bool:
         return getattr(self, "part_kind_head", None) is not None
@@ -82,8 +87,7 @@ class AffordanceModel(nn.Module):
     @torch.no_grad()
     def part_kind_probs(self, observation, device=None) -> np.ndarray:
         """One Observation -> (N, len(PART_KINDS)) float64 P(kind) of each point."""
-        t = lambda a: torch.as_tensor(a[None], dtype=torch.float32, device=device)  # noqa: E731
-        logits = self.part_kind_logits(t(observation.p_W), t(observation.n_W))[0]
+        logits = self.part_kind_logits(*observation_tensors(observation, device))[0]
         return torch.softmax(logits.double(), -1).cpu().numpy()
 
     def score(self, enc, cloud, point, R_WG, primitive):
