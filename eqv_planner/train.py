@@ -12,6 +12,7 @@ the GPU when present.
 
 import dataclasses
 import json
+import math
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -26,12 +27,22 @@ from eqv_planner.data.loader import BalancedLoader, CloudBatch, CloudLoader, Int
 from eqv_planner.jsonio import file_sha256, write_bytes_atomic
 from eqv_planner.learning.checkpoint import MODELS, build_model, load_checkpoint, save_checkpoint
 from eqv_planner.learning.common import losses
-from eqv_planner.learning.part_kind import confusion, part_kind_loss, recall
+from eqv_planner.learning.part_kind import confusion, kind_weights, part_kind_loss, recall
+from eqv_planner.observation import PART_KINDS
 from eqv_planner.primitives import PRIMITIVES
 
 # The policy's stages (train.steps), then the part-kind head's (train.part_kind_steps).
 POLICY_STAGES = ("critic", "actor", "affordance", "joint")
 STAGES = POLICY_STAGES + ("part_kind",)
+LR_SCHEDULES = ("constant", "cosine")
+
+
+def stage_lr(config: "TrainConfig", i: int, n: int) -> float:
+    """The learning rate of a stage's step i (0-based) of n, by config.lr_schedule: a function of
+    the step alone, so a resumed run takes the rates it would have taken."""
+    if config.lr_schedule == "cosine":
+        return config.lr * 0.5 * (1.0 + math.cos(math.pi * i / max(n, 1)))
+    return config.lr
 
 
 @dataclass
@@ -44,6 +55,9 @@ class TrainConfig:
     clouds_per_batch: int = 8  # ... over this many clouds (each encoded once per step)
     n_points: int = 1024  # clouds are subsampled to this many points for training (0: all)
     lr: float = 1e-3
+    # The learning rate within each stage: constant, or cosine from lr down to 0 at the stage's
+    # last step (a stage that ends while its loss still falls ends with the noise of its steps).
+    lr_schedule: str = "constant"
     weight_decay: float = 1e-5
     proposals: int = 16  # K for the actor loss and the affordance target
     affordance_target: str = "mean"  # mean | topk (VAT-Mart's top-k mean, k = topk)
@@ -95,6 +109,9 @@ class TrainConfig:
     # clouds_per_batch whole clouds of n_points a step, drawn uniformly; nothing else changes.
     # Policy's kind prior reads it (eqvafford only; 0: no head).
     part_kind_steps: int = 0
+    # Per-kind weights of its loss: (each kind's share of the training clouds' points)^-this
+    # (learning/part_kind.py kind_weights). 0: plain cross-entropy; 1: the kinds weigh alike.
+    part_kind_balance: float = 0.0
     seed: int = 0
 
     def __post_init__(self) -> None:
@@ -108,6 +125,11 @@ class TrainConfig:
                              f"({', '.join(POLICY_STAGES)})")
         if not (type(self.part_kind_steps) is int and self.part_kind_steps >= 0):
             raise ValueError(f"train.part_kind_steps={self.part_kind_steps!r}: must be an integer >= 0")
+        b = self.part_kind_balance
+        if isinstance(b, bool) or not isinstance(b, (int, float)) or not (np.isfinite(b) and 0 <= b <= 2):
+            raise ValueError(f"train.part_kind_balance={b!r}: must be a number in [0, 2]")
+        if self.lr_schedule not in LR_SCHEDULES:
+            raise ValueError(f"train.lr_schedule={self.lr_schedule!r}: allowed {list(LR_SCHEDULES)}")
         if self.part_kind_steps and self.model != "eqvafford":
             raise ValueError(f"train.part_kind_steps={self.part_kind_steps}: a part-kind head is built for "
                              f"train.model='eqvafford' only, not {self.model!r}")
@@ -358,7 +380,7 @@ def train(*, config: TrainConfig, out: str | Path, resume: bool = False, progres
         batches = loader(train_set, config.seed + 100 + step, config.invalid_as_negative)
     stage_steps = list(config.steps) + [config.part_kind_steps]
     total = sum(stage_steps)
-    clouds = val_clouds = None  # the part-kind stage's batches, made when it starts
+    clouds = val_clouds = kind_weight = None  # the part-kind stage's batches and loss weights, made when it starts
     rows = [json.loads(line) for line in metrics_path.read_text().splitlines()] if metrics_path.exists() else []
     if len(rows) > step:  # steps logged after the last checkpoint of a killed run are redone
         rows = [r for r in rows if r["step"] <= step]
@@ -393,24 +415,33 @@ def train(*, config: TrainConfig, out: str | Path, resume: bool = False, progres
             n = config.clouds_per_batch or 8
             clouds = CloudLoader(train_set, clouds=n, n_points=config.n_points, seed=config.seed + 200 + step)
             val_clouds = [_cloud_tensors(b, device) for b in _val_cloud_batches(val_set, train_set, config, n)]
+            if config.part_kind_balance:
+                w = kind_weights(kind_counts(train_set), config.part_kind_balance)
+                kind_weight = torch.as_tensor(w, dtype=next(model.parameters()).dtype, device=device)
+                tqdm.write("part-kind loss weights " + ", ".join(f"{k} {v:.3f}" for k, v in zip(PART_KINDS, w)))
         if optimizer is None:
             optimizer = torch.optim.Adam(model.stage_parameters(stage), lr=config.lr, weight_decay=config.weight_decay)
             if state and state.get("stage") == stage_index and state.get("optimizer"):
                 optimizer.load_state_dict(state["optimizer"])
         if stage == "part_kind":
             b = _cloud_tensors(clouds.batch(), device)
-            loss = {"part_kind": part_kind_loss(model.part_kind_logits(b["points"], b["normals"]), b["part_kind"])}
+            loss = {"part_kind": part_kind_loss(model.part_kind_logits(b["points"], b["normals"]), b["part_kind"],
+                                                kind_weight)}
             objective = loss["part_kind"]
         else:
             b = to_tensors(batches.batch(), device)
             loss = _policy_losses(model, b, stage, config, teacher)
             objective = loss[stage] if stage != "joint" else loss["critic"] + loss["actor"] + 100.0 * loss["affordance"]
+        stage_start = stage_end - stage_steps[stage_index]
+        lr = stage_lr(config, step - stage_start, stage_steps[stage_index])
+        for group in optimizer.param_groups:
+            group["lr"] = lr
         optimizer.zero_grad()
         objective.backward()
         optimizer.step()
         step += 1
         row = {"step": step, "stage": stage, **{k: float(v.detach()) for k, v in loss.items()},
-               "time": round(time.perf_counter() - t_start, 2)}
+               "time": round(time.perf_counter() - t_start, 2), **({"lr": lr} if config.lr_schedule != "constant" else {})}
         if step % config.val_every == 0 or step == stage_end:
             if val_batches:
                 f1 = critic_f1(model, val_batches)
@@ -426,7 +457,10 @@ def train(*, config: TrainConfig, out: str | Path, resume: bool = False, progres
         rows.append(row)
         with open(metrics_path, "a") as fh:
             fh.write(json.dumps(row) + "\n")
-        bar.set_postfix(stage=stage, loss=f"{float(objective.detach()):.3f}", f1=f"{f1:.3f}", refresh=False)
+        # The critic's F1, or the head's drawer recall in a part-kind stage (the critic does not change).
+        shown = {"drawer": f"{kind_recall['drawer']:.3f}"} if stage == "part_kind" and kind_recall else \
+            {"f1": f"{f1:.3f}"} if val_batches else {}
+        bar.set_postfix(stage=stage, loss=f"{float(objective.detach()):.3f}", **shown, refresh=False)
         bar.update(1)
         if stage == "critic" and adaptive_done < config.adaptive_rounds and \
                 step >= (adaptive_done + 1) * config.steps[0] // (config.adaptive_rounds + 1):
@@ -478,6 +512,11 @@ def _val_cloud_batches(val_set, train_set, config: TrainConfig, clouds: int) -> 
 
 
 @torch.no_grad()
+def kind_counts(dataset: Dataset) -> np.ndarray:
+    """(K,) points of each PART_KINDS kind over the dataset's clouds."""
+    return sum(np.bincount(dataset.load(e).observation.part_kind, minlength=len(PART_KINDS)) for e in dataset.entries)
+
+
 def part_kind_recall(model, batches: list[dict]) -> dict:
     """Per-kind recall of the part-kind head's argmax over the batches' points."""
     model.eval()

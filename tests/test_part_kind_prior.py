@@ -1,6 +1,7 @@
 """The part-kind stage of `eqv-planner train` on a tiny real dataset, the kind prior in Policy and
 through `evaluate --kind-prior`, its own table in the report, and the shipped part-kind head."""
 
+import dataclasses
 import json
 from pathlib import Path
 
@@ -82,7 +83,7 @@ def test_a_killed_part_kind_stage_resumes_from_its_head(dataset, head_run, tmp_p
     import eqv_planner.train as train_module
 
     cfg = TrainConfig(data=str(dataset), init_from=str(SHIPPED), steps=[0, 0, 0, 0], part_kind_steps=6,
-                      checkpoint_every_s=0.0, **TINY)
+                      checkpoint_every_s=0.0, lr_schedule="cosine", **TINY)
     real, calls = train_module.part_kind_loss, []
 
     def dies_at_step_4(*args):
@@ -104,11 +105,41 @@ def test_a_killed_part_kind_stage_resumes_from_its_head(dataset, head_run, tmp_p
     assert summary.steps == 6 and seen == [True]  # the head came back from the checkpoint, not copied again
     rows = [json.loads(line) for line in (tmp_path / "run/metrics.jsonl").read_text().splitlines()]
     assert [r["step"] for r in rows] == list(range(1, 7))
+    # The resumed steps take the rates of the schedule, not a schedule restarted at the kill.
+    assert [r["lr"] for r in rows] == pytest.approx([cfg.lr * 0.5 * (1 + np.cos(np.pi * i / 6)) for i in range(6)])
     done, _ = load_checkpoint(path=tmp_path / "run/checkpoint.pt")
     assert any(not torch.equal(v, copied[k]) for k, v in done.part_kind_head.state_dict().items())
 
 
+def test_a_balanced_part_kind_stage_weighs_each_kind_by_its_share_of_the_training_points(dataset, tmp_path,
+                                                                                         monkeypatch):
+    import eqv_planner.train as train_module
+
+    real, seen = train_module.part_kind_loss, []
+    monkeypatch.setattr(train_module, "part_kind_loss", lambda *a: seen.append(a[2]) or real(*a))
+    cfg = TrainConfig(data=str(dataset), init_from=str(SHIPPED), steps=[0, 0, 0, 0], part_kind_steps=2,
+                      checkpoint_every_s=0.0, part_kind_balance=1.0, **TINY)
+    train(config=cfg, out=tmp_path / "run", progress=False)
+    ds = Dataset(str(dataset))
+    counts = train_module.kind_counts(ds.select(lambda e: not train_module._is_val(e)))
+    assert counts.sum() > 0 and (counts > 0).all()  # the tiny set holds every kind, so weights differ
+    share = counts / counts.sum()
+    assert len(seen) == 2 and all(w is not None for w in seen)
+    assert (share * seen[0].numpy()) == pytest.approx(np.full(3, 1 / 3))
+    rows = [json.loads(line) for line in (tmp_path / "run/metrics.jsonl").read_text().splitlines()]
+    assert "lr" not in rows[0]  # a constant rate is not logged step by step
+    seen.clear()
+    train(config=dataclasses.replace(cfg, part_kind_balance=0.0), out=tmp_path / "plain", progress=False)
+    assert seen == [None, None]
+
+
 def test_part_kind_steps_are_checked_by_name(dataset):
+    with pytest.raises(ValueError, match=r"train.part_kind_balance=-0.5: must be a number in \[0, 2\]"):
+        TrainConfig(data=str(dataset), part_kind_balance=-0.5)
+    with pytest.raises(ValueError, match="train.part_kind_balance=True"):
+        TrainConfig(data=str(dataset), part_kind_balance=True)
+    with pytest.raises(ValueError, match=r"train.lr_schedule='linear': allowed \['constant', 'cosine'\]"):
+        TrainConfig(data=str(dataset), lr_schedule="linear")
     with pytest.raises(ValueError, match="train.part_kind_steps=-1: must be an integer >= 0"):
         TrainConfig(data=str(dataset), part_kind_steps=-1)
     with pytest.raises(ValueError, match="train.part_kind_steps=5: .*'eqvafford' only, not 'where2act'"):

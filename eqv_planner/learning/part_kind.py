@@ -34,9 +34,22 @@ class PartKindHead(nn.Module):
         return self.head(f_inv)
 
 
-def part_kind_loss(logits: torch.Tensor, part_kind: torch.Tensor) -> torch.Tensor:
-    """Cross-entropy over all points: logits (U, N, K), part_kind (U, N) int64 PART_KINDS codes."""
-    return nn.functional.cross_entropy(logits.reshape(-1, logits.shape[-1]), part_kind.reshape(-1))
+def part_kind_loss(logits: torch.Tensor, part_kind: torch.Tensor, weight: torch.Tensor | None = None) -> torch.Tensor:
+    """Cross-entropy over all points: logits (U, N, K), part_kind (U, N) int64 PART_KINDS codes,
+    weight (K,) per kind or None (the weighted mean over points, as torch's)."""
+    return nn.functional.cross_entropy(logits.reshape(-1, logits.shape[-1]), part_kind.reshape(-1), weight=weight)
+
+
+def kind_weights(counts: np.ndarray, balance: float) -> np.ndarray:
+    """(K,) point counts per kind -> (K,) loss weights share^-balance, mean 1 over the points.
+
+    Drawers are 15 % of the training clouds' points: plain cross-entropy (balance 0) lets the head
+    call a drawer's front carcass and lose little. At 1 every kind weighs as much as the others.
+    A kind with no points gets weight 0 (nothing to weigh)."""
+    counts = np.asarray(counts, dtype=np.float64)
+    share = counts / counts.sum()
+    w = np.where(share > 0, np.maximum(share, 1e-12) ** -float(balance), 0.0)
+    return w / float((share * w).sum())
 
 
 def confusion(pred: np.ndarray, part_kind: np.ndarray) -> np.ndarray:

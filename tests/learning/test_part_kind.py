@@ -7,7 +7,7 @@ import torch
 
 from eqv_planner.learning.checkpoint import build_model, load_checkpoint, save_checkpoint
 from eqv_planner.learning.equivariance import assert_equivariant, random_cloud, random_rotation
-from eqv_planner.learning.part_kind import KindPrior, confusion, part_kind_loss, recall
+from eqv_planner.learning.part_kind import KindPrior, confusion, kind_weights, part_kind_loss, recall
 from eqv_planner.observation import PART_KINDS
 
 
@@ -109,3 +109,26 @@ def test_kind_prior_weight_is_the_kinds_probability_to_the_power():
     probs = np.array([[0.5, 0.25, 0.25], [0.0, 1.0, 0.0], [0.2, 0.0, 0.8]])
     assert KindPrior(part_kind="door", power=0.5).weight(probs) == pytest.approx([0.5, 1.0, 0.0])
     assert KindPrior(part_kind="drawer", power=2).weight(probs) == pytest.approx([0.0625, 0.0, 0.64])
+
+
+def test_kind_weights_make_each_kinds_share_of_the_loss_equal_at_balance_one():
+    counts = np.array([560, 290, 150])
+    share = counts / counts.sum()
+    assert kind_weights(counts, 0.0) == pytest.approx([1.0, 1.0, 1.0])
+    w1 = kind_weights(counts, 1.0)
+    assert share * w1 == pytest.approx(np.full(3, 1 / 3))  # every kind weighs alike
+    assert float((share * w1).sum()) == pytest.approx(1.0)  # mean 1 over the points
+    w = kind_weights(counts, 0.5)
+    assert w[2] > w[1] > w[0] and w == pytest.approx(share ** -0.5 / (share ** 0.5).sum())
+    assert kind_weights(np.array([10, 0, 30]), 1.0) == pytest.approx([2.0, 0.0, 2 / 3])  # a kind with no points
+
+
+def test_the_weighted_loss_is_the_weighted_mean_over_points():
+    torch.manual_seed(0)
+    logits, labels = torch.randn(2, 50, 3, dtype=torch.float64), torch.randint(3, (2, 50))
+    weight = torch.tensor([0.5, 1.0, 3.0], dtype=torch.float64)
+    nll = -torch.log_softmax(logits, -1).gather(-1, labels[..., None])[..., 0]
+    w = weight[labels]
+    assert float(part_kind_loss(logits, labels, weight)) == pytest.approx(float((w * nll).sum() / w.sum()))
+    assert float(part_kind_loss(logits, labels)) == pytest.approx(float(nll.mean()))
+    assert float(part_kind_loss(logits, labels, weight)) != pytest.approx(float(nll.mean()))
