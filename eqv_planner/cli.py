@@ -134,9 +134,12 @@ def _cmd_evaluate(args) -> int:
 
     r = evaluate(checkpoint=args.checkpoint, setting=args.setting, split=args.split, episodes=args.episodes,
                  seed=args.seed, data=args.data, out=args.out, files=args.files, oracle_points=args.oracle_points,
-                 clearance=ClearanceConfig() if args.clearance else None, kind_prior=args.kind_prior)
+                 clearance=ClearanceConfig() if args.clearance else None, kind_prior=args.kind_prior,
+                 kind_prior_min_points=args.kind_prior_min_points)
     if r.kind_prior is not None:
-        print(f"part-kind prior: the map x P(the task's part kind)^{r.kind_prior} (a stated change of the protocol)")
+        gate = (f", where the head finds >= {r.kind_prior_min_points} points of that kind"
+                if r.kind_prior_min_points else "")
+        print(f"part-kind prior: the map x P(the task's part kind)^{r.kind_prior}{gate} (a stated change of the protocol)")
     if r.oracle_points:
         print("oracle-points diagnostic: top points among the ground-truth points of each task's part kind "
               "(not the protocol; episodes with none in view used all points)")
@@ -273,6 +276,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="multiply the affordance map by the checkpoint's part-kind head's P(the task's part "
                         "kind)^POWER before the top point is taken (0.25 is the chosen power; a checkpoint trained "
                         "with train.part_kind_steps): a stated change of the protocol, tabulated apart")
+    p.add_argument("--kind-prior-min-points", type=int, default=0, metavar="N",
+                   help="apply --kind-prior only to clouds where the head finds at least N points of the task's "
+                        "kind (P >= 0.5); elsewhere the map alone (default 0: everywhere)")
     p.set_defaults(func=_cmd_evaluate)
 
     p = sub.add_parser("report", help="the paper's Tables 1-2 layout from evaluation JSONs (markdown, JSON, PNG)")

@@ -74,13 +74,14 @@ class EvalResult:
     oracle_points: bool = False  # a diagnostic run (task_success), not the protocol
     clearance: dict | None = None  # ClearanceConfig's fields when proposals were checked against the cloud
     kind_prior: float | None = None  # the part-kind prior's power where the map was weighted by it
+    kind_prior_min_points: int = 0  # ... applied where the head found this many points of the kind
     part_kind: dict = field(default_factory=dict)  # part_kind_figures on the held-out set (a head's checkpoint)
 
 
 def task_success(*, policy: Policy, split: str, setting: str, task: str, episodes: int, seed: int,
                  proposals: int = 100, progress: bool = False, files: list[str] | None = None,
                  oracle_points: bool = False, clearance: ClearanceConfig | None = None,
-                 kind_prior: float | None = None) -> dict:
+                 kind_prior: float | None = None, kind_prior_min_points: int = 0) -> dict:
     """files: evaluate on these model files (bring your own objects) instead of the split.
     oracle_points: a diagnostic, never the protocol: the top point is taken among the observed
     points of the task's part kind (ground-truth labels), so the success rate tells the affordance
@@ -90,9 +91,11 @@ def task_success(*, policy: Policy, split: str, setting: str, task: str, episode
     a stated change of the protocol: the best clear one is executed, the best of all where none is
     clear (counted as `no_clear_proposal` in outcomes when it fails).
     kind_prior: a power X; the map is multiplied by the policy's part-kind head's P(the task's part
-    kind)^X before the top point is taken (learning/part_kind.KindPrior), another stated change."""
+    kind)^X before the top point is taken (learning/part_kind.KindPrior), another stated change;
+    kind_prior_min_points its gate (KindPrior.min_points)."""
     primitive, kind = TASKS[task]
-    prior = None if kind_prior is None else KindPrior(part_kind=kind, power=kind_prior)
+    prior = None if kind_prior is None else KindPrior(part_kind=kind, power=kind_prior,
+                                                      min_points=kind_prior_min_points)
     pool = ([ObjectSpec(family="file", seed=0, params={"path": str(Path(f).resolve())}) for f in files]
             if files else load_split().specs(split))
     specs = [s for s in pool if any(p.kind == kind for p in build_object(spec=s).parts)]
@@ -350,7 +353,7 @@ def affordance_map_stats(*, policy: Policy, data: str | Path, setting: str = "z"
 def evaluate(*, checkpoint: str, setting: str, split: str, episodes: int, seed: int = 0, data: str | None = None,
              out: str | None = None, progress: bool = True, files: list[str] | None = None,
              oracle_points: bool = False, clearance: ClearanceConfig | None = None,
-             kind_prior: float | None = None) -> EvalResult:
+             kind_prior: float | None = None, kind_prior_min_points: int = 0) -> EvalResult:
     if setting not in SETTINGS:
         raise ValueError(f"--setting={setting!r}: allowed {list(SETTINGS)}")
     split_name = CLI_SPLITS.get(split, split)
@@ -363,6 +366,11 @@ def evaluate(*, checkpoint: str, setting: str, split: str, episodes: int, seed: 
             KindPrior(part_kind="door", power=kind_prior)
         except ValueError:
             raise ValueError(f"--kind-prior={kind_prior!r}: the power must be a finite number > 0") from None
+    if not (type(kind_prior_min_points) is int and kind_prior_min_points >= 0):
+        raise ValueError(f"--kind-prior-min-points={kind_prior_min_points!r}: must be an integer >= 0")
+    if kind_prior_min_points and kind_prior is None:
+        raise ValueError(f"--kind-prior-min-points={kind_prior_min_points}: gates the part-kind prior; "
+                         "give --kind-prior POWER too")
     if data:  # before the episodes, which take minutes
         splits = {e.split for e in Dataset(data).entries}
         if splits != {split_name}:
@@ -375,11 +383,13 @@ def evaluate(*, checkpoint: str, setting: str, split: str, episodes: int, seed: 
                          "checkpoint trained without train.part_kind_steps)")
     result = EvalResult(checkpoint=str(checkpoint), model=policy.model.kind, setting=setting, split=split,
                         episodes=episodes, seed=seed, oracle_points=oracle_points, data=data,
-                        clearance=None if clearance is None else asdict(clearance), kind_prior=kind_prior)
+                        clearance=None if clearance is None else asdict(clearance), kind_prior=kind_prior,
+                        kind_prior_min_points=kind_prior_min_points)
     for task in TASKS if episodes else ():
         result.success[task] = task_success(policy=policy, split=split_name, setting=setting, task=task,
                                             episodes=episodes, seed=seed, progress=progress, files=files,
-                                            oracle_points=oracle_points, clearance=clearance, kind_prior=kind_prior)
+                                            oracle_points=oracle_points, clearance=clearance, kind_prior=kind_prior,
+                                            kind_prior_min_points=kind_prior_min_points)
     if data:
         result.f1, result.affordance = held_out_figures(policy=policy, data=data, setting=setting, seed=seed,
                                                         progress=progress)

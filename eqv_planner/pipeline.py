@@ -206,7 +206,8 @@ def run_learned(*, scenario: Scenario, name: str, model, scene: Scene, state: Ob
 
     task = scenario.task
     t0 = time.perf_counter()
-    prior = KindPrior(part_kind=GOALS[task.goal][0], power=task.kind_prior) if task.kind_prior else None
+    prior = KindPrior(part_kind=GOALS[task.goal][0], power=task.kind_prior,
+                      min_points=task.kind_prior_min_points) if task.kind_prior else None
     checkpoint = scenario.checkpoint or models_dir() / (PART_KIND_CHECKPOINT if prior else DEFAULT_CHECKPOINT)
     policy = Policy.from_checkpoint(checkpoint)
     if prior and not policy.model.has_part_kind():
@@ -251,6 +252,8 @@ def run_learned(*, scenario: Scenario, name: str, model, scene: Scene, state: Ob
         step["top_actions"] = [{"score": r.score, "affordance": r.affordance, "p_W": r.action.p_W.tolist()}
                                for r in ranked[:5]]
         step["plan"] = result.summary()
+        if decision.kind_prior_applied is not None:
+            step["kind_prior_applied"] = decision.kind_prior_applied
         if result.status != "ok":
             step.update(status=result.status, timings=stage)
             steps.append(step)

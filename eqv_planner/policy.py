@@ -27,11 +27,13 @@ class RankedAction:
 class Decision:
     """affordance (N,) over the observed points (times the kind prior's weight where one was
     given: the map the points were ranked by); ranked: best first; part_kind_probs (N, 3)
-    P(fixed, door, drawer) of each point where a kind prior was given, else None."""
+    P(fixed, door, drawer) of each point where a kind prior was given, else None;
+    kind_prior_applied: whether that prior weighted the map (KindPrior.min_points), else None."""
 
     affordance: np.ndarray
     ranked: list
     part_kind_probs: np.ndarray | None = None
+    kind_prior_applied: bool | None = None
 
 
 class Policy:
@@ -110,7 +112,8 @@ class Policy:
         out = [RankedAction(action=Action(p_W=observation.p_W[k], R_WG=orthonormal(R_WG), primitive=primitive),
                             point_index=k, affordance=float(aff[k]), score=score,
                             clear=None if ok is None else bool(ok)) for score, k, R_WG, ok in ranked]
-        return Decision(affordance=aff, ranked=out, part_kind_probs=probs)
+        return Decision(affordance=aff, ranked=out, part_kind_probs=probs,
+                        kind_prior_applied=None if probs is None else kind_prior.applies(probs))
 
     @torch.no_grad()
     def encode(self, observation: Observation):

@@ -100,6 +100,9 @@ class TaskConfig:
     # power; evaluate --kind-prior measures it). 0: off. With it, an empty `checkpoint` is the
     # shipped EqvAfford with its part-kind head (models/eqvafford_pushpull_z_part_kind/).
     kind_prior: float = 0.0
+    # ... applied only where the head finds at least this many points of the kind (P >= 0.5);
+    # elsewhere the map alone (learning/part_kind.KindPrior.min_points).
+    kind_prior_min_points: int = 0
 
 
 @dataclass
@@ -214,6 +217,11 @@ def check_scenario(scenario: Scenario) -> Scenario:
             raise ValueError(f"task.amount={t.amount!r}: must be >= 0")
         if not (np.isfinite(t.kind_prior) and t.kind_prior >= 0):
             raise ValueError(f"task.kind_prior={t.kind_prior!r}: must be a finite number >= 0 (0: off)")
+        if not (type(t.kind_prior_min_points) is int and t.kind_prior_min_points >= 0):
+            raise ValueError(f"task.kind_prior_min_points={t.kind_prior_min_points!r}: must be an integer >= 0")
+        if t.kind_prior_min_points and not t.kind_prior:
+            raise ValueError(f"task.kind_prior_min_points={t.kind_prior_min_points}: gates the part-kind prior, "
+                             "which is off (set task.kind_prior > 0)")
         if t.kind_prior and (t.mode != "goal" or GOALS[t.goal][0] == "any"):
             raise ValueError(f"task.kind_prior={t.kind_prior!r}: needs a goal's part kind (task.mode goal with "
                              f"task.goal one of {[g for g, v in GOALS.items() if v[0] != 'any']}); got task.mode="

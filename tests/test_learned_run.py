@@ -79,6 +79,10 @@ def test_bad_learned_scenarios(tmp_path):
         ("task: {mode: goal, goal: open_door, kind_prior: -1}", "task.kind_prior=-1.0: must be a finite number >= 0"),
         ("task: {mode: primitive, kind_prior: 0.25}", "task.kind_prior=0.25: needs a goal's part kind"),
         ("task: {mode: goal, goal: any, kind_prior: 0.25}", "task.goal='any'"),
+        ("task: {mode: goal, goal: open_door, kind_prior: 0.25, kind_prior_min_points: -3}",
+         "task.kind_prior_min_points=-3: must be an integer >= 0"),
+        ("task: {mode: goal, goal: open_door, kind_prior_min_points: 25}",
+         "task.kind_prior_min_points=25: gates the part-kind prior, which is off"),
     ]:
         path.write_text(f"s:\n  object: {{family: safe}}\n  {body}\n")
         with pytest.raises(ScenarioError, match=message.replace("(", r"\(")):
@@ -123,10 +127,10 @@ PRIOR_HEAD = __import__("pathlib").Path(__file__).resolve().parent.parent / \
 def test_a_kind_prior_run_ranks_by_the_weighted_map_and_moves_with_the_object(tmp_path):
     """task.kind_prior: the shipped head's checkpoint by default; its top actions are ranked by the
     map x P(drawer)^power and move with the object (the head is invariant)."""
-    def prior_run(translation, rpy, power):
+    def prior_run(translation, rpy, power, min_points=0):
         path = tmp_path / "p.yaml"
         path.write_text(textwrap.dedent(BASE % (translation, rpy, "goal")).replace(
-            "max_steps: 2", f"max_steps: 1, kind_prior: {power}"))
+            "max_steps: 2", f"max_steps: 1, kind_prior: {power}, kind_prior_min_points: {min_points}"))
         return run(scenario=load_scenario(filename=path)[1])
 
     A = prior_run("[0.3, 0.1, 0.0]", "[0, 0, 30]", 0.25)
@@ -138,6 +142,11 @@ def test_a_kind_prior_run_ranks_by_the_weighted_map_and_moves_with_the_object(tm
     # The recorded affordance is the weighted one: a stronger prior changes it.
     C = prior_run("[0.3, 0.1, 0.0]", "[0, 0, 30]", 4.0)
     assert A.steps[0]["top_actions"][0]["affordance"] != C.steps[0]["top_actions"][0]["affordance"]
+    assert A.steps[0]["kind_prior_applied"] is True
+    # Gated off (no cloud of 2048 points has 10**6 of a kind), the same power leaves the map alone.
+    D = prior_run("[0.3, 0.1, 0.0]", "[0, 0, 30]", 4.0, min_points=10 ** 6)
+    assert D.steps[0]["kind_prior_applied"] is False
+    assert D.steps[0]["top_actions"][0]["affordance"] != C.steps[0]["top_actions"][0]["affordance"]
     path = tmp_path / "nohead.yaml"
     path.write_text(textwrap.dedent(BASE % ("[0, 0, 0]", "[0, 0, 0]", "goal")).replace(
         "max_steps: 2", "max_steps: 1, kind_prior: 0.25") + "  checkpoint: %s\n" % (

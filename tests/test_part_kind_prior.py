@@ -168,6 +168,14 @@ def test_the_kind_prior_weights_the_map_and_moves_the_top_point(dataset, head_ru
     monkeypatch.setattr(policy.model, "part_kind_probs", lambda o: fake)
     moved = policy.decide(observation=obs, primitive="pushing", proposals=2, kind_prior=prior)
     assert plain.ranked[0].point_index != weakest and moved[0].point_index == weakest
+    # Gated: one door point is too few for a prior that needs two; the map alone ranks the points.
+    gated = policy.decide_with_affordance(observation=obs, primitive="pushing", proposals=2,
+                                          kind_prior=KindPrior(part_kind="door", power=0.5, min_points=2))
+    assert gated.kind_prior_applied is False and plain.kind_prior_applied is None
+    assert np.array_equal(gated.affordance, plain.affordance) and gated.ranked[0].point_index != weakest
+    fake[weakest - 1] = [0.0, 1.0, 0.0]
+    assert policy.decide_with_affordance(observation=obs, primitive="pushing", proposals=2, kind_prior=KindPrior(
+        part_kind="door", power=0.5, min_points=2)).kind_prior_applied is True
     # A checkpoint without the head, or a prior that is not one, is named.
     with pytest.raises(ValueError, match="kind_prior=.*'eqvafford' checkpoint has no part-kind head"):
         Policy.from_checkpoint(SHIPPED).decide(observation=obs, primitive="pushing", kind_prior=prior)
@@ -183,12 +191,23 @@ def test_evaluate_kind_prior_through_the_cli(head_run, tmp_path, monkeypatch, ca
     seen = []
     real = evaluate_module.task_success
     monkeypatch.setattr(evaluate_module, "task_success",
-                        lambda **kw: seen.append(kw["kind_prior"]) or real(**{**kw, "proposals": 4}))
+                        lambda **kw: seen.append((kw["kind_prior"], kw["kind_prior_min_points"]))
+                        or real(**{**kw, "proposals": 4}))
     assert main(["evaluate", "--checkpoint", str(out / "checkpoint.pt"), "--episodes", "1", "--kind-prior", "0.25",
-                 "--out", str(tmp_path / "prior.json")]) == 0
-    assert seen == [0.25] * 4 and "part-kind prior: the map x P(the task's part kind)^0.25" in capsys.readouterr().out
+                 "--kind-prior-min-points", "5", "--out", str(tmp_path / "prior.json")]) == 0
+    assert seen == [(0.25, 5)] * 4
+    assert ("part-kind prior: the map x P(the task's part kind)^0.25, where the head finds >= 5 points of that kind"
+            in capsys.readouterr().out)
     saved = json.loads((tmp_path / "prior.json").read_text())
-    assert saved["kind_prior"] == 0.25 and sum(sum(s["outcomes"].values()) for s in saved["success"].values()) == 4
+    assert saved["kind_prior"] == 0.25 and saved["kind_prior_min_points"] == 5
+    assert sum(sum(s["outcomes"].values()) for s in saved["success"].values()) == 4
+    assert main(["evaluate", "--checkpoint", str(out / "checkpoint.pt"), "--episodes", "1",
+                 "--kind-prior-min-points", "5"]) == 2
+    assert "--kind-prior-min-points=5: gates the part-kind prior; give --kind-prior POWER too" in \
+        capsys.readouterr().err
+    assert main(["evaluate", "--checkpoint", str(out / "checkpoint.pt"), "--episodes", "1", "--kind-prior", "0.25",
+                 "--kind-prior-min-points", "-2"]) == 2
+    assert "--kind-prior-min-points=-2: must be an integer >= 0" in capsys.readouterr().err
     assert main(["evaluate", "--checkpoint", str(SHIPPED), "--episodes", "1", "--kind-prior", "0.25"]) == 2
     assert "--kind-prior=0.25: " in capsys.readouterr().err
     assert main(["evaluate", "--checkpoint", str(out / "checkpoint.pt"), "--episodes", "1", "--kind-prior", "-1"]) == 2
@@ -196,12 +215,13 @@ def test_evaluate_kind_prior_through_the_cli(head_run, tmp_path, monkeypatch, ca
 
 
 def test_report_tabulates_kind_prior_cells_apart(tmp_path):
-    def cell(setting, rate, kind_prior=None, clearance=None):
+    def cell(setting, rate, kind_prior=None, clearance=None, min_points=None):
         task = {"successes": int(rate * 200), "episodes": 200, "rate": rate, "ci95": [rate - 0.05, rate + 0.05],
                 "outcomes": {"success": int(rate * 200), "no_motion": 200 - int(rate * 200)}}
         return {"checkpoint": "c.pt", "model": "eqvafford", "setting": setting, "split": "train-cats",
                 "episodes": 200, "seed": 0, "wall_time": 1.0, "success": {t: task for t in TASKS}, "f1": {},
-                "clearance": clearance, "kind_prior": kind_prior}
+                "clearance": clearance, "kind_prior": kind_prior,
+                **({} if min_points is None else {"kind_prior_min_points": min_points})}
     checked = {"margin": 0.005, "fallback_points": 10}
     files = {"z": cell("z", 0.25), "z_p": cell("z", 0.60, 0.25), "so3_p": cell("so3", 0.61, 0.25),
              "z_pc": cell("z", 0.66, 0.25, checked)}
@@ -222,6 +242,16 @@ def test_report_tabulates_kind_prior_cells_apart(tmp_path):
     (tmp_path / "other.json").write_text(json.dumps(cell("so3", 0.3, 1.0)))
     with pytest.raises(ValueError, match="other.json and .*z_p.json used different kind-prior powers"):
         report(results=[str(tmp_path / f"{n}.json") for n in ("z_p", "other")], out=str(tmp_path / "R"))
+    # A gated prior: its text says so; a file from before the gate (none recorded) is a gate of 0.
+    (tmp_path / "gated.json").write_text(json.dumps(cell("so3", 0.3, 0.25, min_points=25)))
+    (tmp_path / "gated_both.json").write_text(json.dumps(cell("z", 0.3, 0.25, checked, min_points=25)))
+    md = report(results=[str(tmp_path / f"{n}.json") for n in ("gated", "gated_both")], out=str(tmp_path / "G"))[0]
+    assert "P(the task's part kind)^0.25 where the head finds at least 25 points of that kind" in md.read_text()
+    assert "--kind-prior 0.25 --kind-prior-min-points 25 --clearance" in md.read_text()
+    with pytest.raises(ValueError, match="gated.json and .*z_p.json used different kind-prior powers or gates"):
+        report(results=[str(tmp_path / f"{n}.json") for n in ("z_p", "gated")], out=str(tmp_path / "R"))
+    (tmp_path / "zero.json").write_text(json.dumps(cell("so3", 0.3, 0.25, min_points=0)))
+    report(results=[str(tmp_path / f"{n}.json") for n in ("z_p", "zero")], out=str(tmp_path / "R"))
 
 
 @pytest.mark.skipif(not SHIPPED_HEAD.is_file(), reason="no shipped part-kind head")

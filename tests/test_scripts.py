@@ -149,12 +149,15 @@ def test_clearance_cells_are_evaluated_apart_without_held_out_data(tmp_path):
 
 def test_kind_prior_cells_are_evaluated_apart_with_the_power(tmp_path):
     _, calls = _logged(tmp_path, "mkdir -p ev && evaluate_settings eqvafford _part_kind 5 ev kind_prior && "
-                                 "KIND_PRIOR=0.5 evaluate eqvafford _part_kind 5 ev z kind_prior+clearance")
+                                 "KIND_PRIOR=0.5 KIND_PRIOR_MIN_POINTS=25 evaluate eqvafford _part_kind 5 ev z "
+                                 "kind_prior+clearance")
     prior = [c for c in calls if "--clearance" not in c]
-    assert len(prior) == 4 and all("--kind-prior 0.25" in c and "--data" not in c for c in prior)
+    assert len(prior) == 4 and all("--kind-prior 0.25 --kind-prior-min-points 0" in c and "--data" not in c
+                                   for c in prior)
     assert sorted(c.split("--out ")[1] for c in prior) == sorted(
         f"ev/eqvafford_{s}_{sp}_kind_prior.json" for s in ("z", "so3") for sp in ("train-cats", "test-cats"))
     both = [c for c in calls if "--clearance" in c]
-    assert len(both) == 2 and all("--kind-prior 0.5" in c and "_z_" in c and c.endswith("_kind_prior+clearance.json")
+    assert len(both) == 2 and all("--kind-prior 0.5 --kind-prior-min-points 25" in c and "_z_" in c
+                                  and c.endswith("_kind_prior+clearance.json")
                                   for c in both)
     assert all("--checkpoint runs/eqvafford_z_part_kind/checkpoint.pt" in c for c in calls)

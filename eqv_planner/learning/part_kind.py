@@ -72,10 +72,15 @@ class KindPrior:
 
     power 0.25 was chosen on held-out clouds before any episode ran
     (models/experiments/segmentation_2026-12-17/RESULTS.md 3b): at 1 the prior pulls pulls off
-    their handles (the head sees handles as carcass as often as not)."""
+    their handles (the head sees handles as carcass as often as not).
+    min_points: the prior applies only to a cloud with at least this many points of
+    P(part_kind) >= 0.5; elsewhere the map alone. A head that finds no part of the kind (on test
+    categories it finds 1 % of drawer points) ranks the points by noise, which moves the top point
+    off the part the map had found (models/experiments/kind_gate_2026-12-17/)."""
 
     part_kind: str
     power: float = 0.25
+    min_points: int = 0
 
     def __post_init__(self) -> None:
         if self.part_kind not in PART_KINDS[1:]:
@@ -83,7 +88,15 @@ class KindPrior:
         p = self.power
         if isinstance(p, bool) or not isinstance(p, (int, float)) or not (np.isfinite(p) and p > 0):
             raise ValueError(f"kind_prior.power={p!r}: must be a finite number > 0")
+        if not (type(self.min_points) is int and self.min_points >= 0):
+            raise ValueError(f"kind_prior.min_points={self.min_points!r}: must be an integer >= 0")
+
+    def applies(self, probs: np.ndarray) -> bool:
+        """probs (N, K): does the head find enough of the kind in this cloud for the prior to apply?"""
+        return int((probs[:, PART_KINDS.index(self.part_kind)] >= 0.5).sum()) >= self.min_points
 
     def weight(self, probs: np.ndarray) -> np.ndarray:
-        """probs (N, K) -> (N,) P(part_kind)^power."""
+        """probs (N, K) -> (N,) P(part_kind)^power, or ones where the prior does not apply."""
+        if not self.applies(probs):
+            return np.ones(len(probs))
         return probs[:, PART_KINDS.index(self.part_kind)] ** self.power

@@ -105,6 +105,18 @@ def test_kind_prior_names_bad_values(kwargs, match):
         KindPrior(**kwargs)
 
 
+def test_a_gated_kind_prior_applies_only_where_the_head_finds_enough_of_the_kind():
+    probs = np.array([[0.5, 0.5, 0.0], [0.1, 0.6, 0.3], [0.2, 0.2, 0.6], [0.9, 0.1, 0.0]])
+    door = KindPrior(part_kind="door", power=1.0, min_points=2)  # 2 points of P(door) >= 0.5
+    assert door.applies(probs) and door.weight(probs) == pytest.approx([0.5, 0.6, 0.2, 0.1])
+    drawer = KindPrior(part_kind="drawer", power=1.0, min_points=2)  # 1 point of P(drawer) >= 0.5
+    assert not drawer.applies(probs) and drawer.weight(probs) == pytest.approx([1.0, 1.0, 1.0, 1.0])
+    assert KindPrior(part_kind="drawer", power=1.0).weight(probs) == pytest.approx([0.0, 0.3, 0.6, 0.0])
+    for bad in (-1, 2.5, True):
+        with pytest.raises(ValueError, match=f"kind_prior.min_points={bad!r}: must be an integer >= 0"):
+            KindPrior(part_kind="door", min_points=bad)
+
+
 def test_kind_prior_weight_is_the_kinds_probability_to_the_power():
     probs = np.array([[0.5, 0.25, 0.25], [0.0, 1.0, 0.0], [0.2, 0.0, 0.8]])
     assert KindPrior(part_kind="door", power=0.5).weight(probs) == pytest.approx([0.5, 1.0, 0.0])
