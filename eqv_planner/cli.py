@@ -1,6 +1,7 @@
 """`eqv-planner` command line. Defaults come from the library's dataclasses, so they cannot drift."""
 
 import argparse
+import math
 import sys
 
 from eqv_planner.jsonio import write_json_atomic
@@ -114,8 +115,9 @@ def _cmd_train(args) -> int:
     summary = train(config=config, out=args.out, resume=args.resume)
     kinds = "" if summary.part_kind_recall is None else ", part-kind recall " + " / ".join(
         f"{k} {v:.3f}" for k, v in summary.part_kind_recall.items())
-    print(f"{summary.out}: {summary.steps} steps, validation F1 {summary.final_val_f1:.3f}{kinds}, "
-          f"{summary.wall_time:.0f} s")
+    # A part-kind stage alone leaves the critic as it was and measures no F1.
+    f1 = "" if math.isnan(summary.final_val_f1) else f", validation F1 {summary.final_val_f1:.3f}"
+    print(f"{summary.out}: {summary.steps} steps{f1}{kinds}, {summary.wall_time:.0f} s")
     return 0
 
 

@@ -1,31 +1,52 @@
 #!/usr/bin/env bash
-# The shipped part-kind head (models/eqvafford_pushpull_z_part_kind/; models/README.md): labelled
-# clouds (configs/collect_part_kind_z.yaml, about 15 min on 2 cores), the part_kind stage of
-# `eqv-planner train` from the shipped EqvAfford (configs/train_eqvafford_part_kind.yaml, about 80 min
-# on one thread), then its cells with `evaluate --kind-prior 0.25`, z and SO(3) at once, without and
-# with the clearance check (about 35 min each on 2 cores), and the table again. Every step resumes
-# after a kill (run the script again).
+# The shipped part-kind head (models/eqvafford_pushpull_z_part_kind/; models/README.md), in two
+# trainings of `eqv-planner train`'s part_kind stage, the release's weights unchanged in both:
+#   1. labelled clouds (configs/collect_part_kind_z.yaml, about 15 min on 2 cores), then a head
+#      copied from the shipped EqvAfford (configs/train_eqvafford_part_kind.yaml, about 80 min on
+#      one thread: session 12's head);
+#   2. that head trained further with per-kind loss weights and a cosine rate
+#      (configs/train_eqvafford_part_kind_balanced.yaml, about 40 min on one thread: session 13's).
+# Then its held-out recall, its cells with `evaluate --kind-prior $KIND_PRIOR
+# --kind-prior-min-points $KIND_PRIOR_MIN_POINTS` (the power and gate chosen on held-out clouds,
+# models/experiments/kind_gate_2026-12-17/), z and SO(3) at once, without and with the clearance
+# check (about 35 min each on 2 cores), and the table again. Every step resumes after a kill (run
+# the script again).
 #   scripts/part_kind.sh [EPISODES_PER_TASK]   (default 200)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 source scripts/lib.sh
 episodes=${1:-200}
-run=runs/eqvafford_z_part_kind
+export KIND_PRIOR=${KIND_PRIOR:-0.125} KIND_PRIOR_MIN_POINTS=${KIND_PRIOR_MIN_POINTS:-50}
 
-collect data/part_kind_z --config configs/collect_part_kind_z.yaml
-if [[ ! -f runs/.trained_eqvafford_part_kind ]]; then
-  args=(--config configs/train_eqvafford_part_kind.yaml --out "$run" --threads "${THREADS:-1}")
+train_head() {  # train_head CONFIG NAME: train CONFIG's part-kind stage into runs/eqvafford_zNAME, once
+  local run="runs/eqvafford_z$2" mark="runs/.trained_eqvafford$2"
+  [[ -f $mark ]] && return 0
+  local args=(--config "$1" --out "$run" --threads "${THREADS:-1}")
   if [[ -f $run/train_state.pt ]]; then $bin train "${args[@]}" --resume; else $bin train "${args[@]}"; fi
   $bin dataset stats data/part_kind_z > "$run/data.txt"
-  touch runs/.trained_eqvafford_part_kind
-fi
+  touch "$mark"
+}
 
-mkdir -p runs/eval_part_kind
-evaluate_settings eqvafford _part_kind "$episodes" runs/eval_part_kind kind_prior
-evaluate_settings eqvafford _part_kind "$episodes" runs/eval_part_kind kind_prior+clearance
-
+collect data/part_kind_z --config configs/collect_part_kind_z.yaml
+train_head configs/train_eqvafford_part_kind.yaml _part_kind
+train_head configs/train_eqvafford_part_kind_balanced.yaml _part_kind_balanced
+run=runs/eqvafford_z_part_kind_balanced
 dest=models/eqvafford_pushpull_z_part_kind
-mkdir -p "$dest"
-cp "$run"/{checkpoint.pt,train_config.json,metrics.jsonl,curves.png,data.txt} "$dest/"
-cp runs/eval_part_kind/*.json models/eval/
+mkdir -p "$dest" runs/eval_part_kind_balanced
+heldout() {  # heldout SETTING: the head's recall and the critic's figures on both held-out sets
+  local split out
+  for split in train-cats test-cats; do
+    out="$run/heldout_$1_${split}.json"
+    [[ -f $out ]] || OMP_NUM_THREADS=1 $bin evaluate --checkpoint "$run/checkpoint.pt" --setting "$1" \
+      --split "$split" --episodes 0 --out "$out" \
+      --data "data/heldout_$([[ $split == train-cats ]] && echo test_shapes || echo test_cats)" || return 1
+  done
+}
+for setting in z so3; do spawn "logs/eqvafford_part_kind_balanced_heldout_$setting.log" heldout "$setting"; done
+wait_spawned
+evaluate_settings eqvafford _part_kind_balanced "$episodes" runs/eval_part_kind_balanced kind_prior
+evaluate_settings eqvafford _part_kind_balanced "$episodes" runs/eval_part_kind_balanced kind_prior+clearance
+
+cp "$run"/{checkpoint.pt,train_config.json,metrics.jsonl,curves.png,data.txt,heldout_*.json} "$dest/"
+cp runs/eval_part_kind_balanced/*.json models/eval/
 $bin report models/eval/*.json --out models/RESULTS

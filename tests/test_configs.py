@@ -84,3 +84,16 @@ def test_the_part_kind_recipe_trains_only_the_head_of_the_shipped_policy_on_its_
     policy_data = yaml_load_typed(schema=CollectConfig, filename=str(CONFIGS / "collect_pushpull_z.yaml"))
     assert (collect.split, collect.settings) == (policy_data.split, policy_data.settings) == ("train", ["z"])
     assert collect.seed != policy_data.seed
+
+
+def test_the_balanced_head_goes_on_from_the_first_heads_run_which_part_kind_sh_makes_first():
+    first = load_config(CONFIGS / "train_eqvafford_part_kind.yaml")
+    second = load_config(CONFIGS / "train_eqvafford_part_kind_balanced.yaml")
+    assert second.init_from == "runs/eqvafford_z_part_kind/checkpoint.pt"
+    assert second.steps == [0, 0, 0, 0] and second.part_kind_steps > 0 and second.data == first.data
+    assert second.part_kind_balance > 0 and second.lr_schedule == "cosine"
+    assert (first.part_kind_balance, first.lr_schedule) == (0.0, "constant")  # session 12's head, as it was made
+    script = (CONFIGS.parent / "scripts/part_kind.sh").read_text()
+    i = script.index("train_head configs/train_eqvafford_part_kind.yaml _part_kind\n")
+    assert i < script.index("train_head configs/train_eqvafford_part_kind_balanced.yaml _part_kind_balanced\n")
+    assert 'run="runs/eqvafford_z$2"' in script  # _part_kind -> runs/eqvafford_z_part_kind, the init_from

@@ -315,3 +315,18 @@ def test_held_out_part_kind_figures_are_the_same_in_z_and_so3(dataset, head_run,
     # The release has no head: no such figures.
     assert evaluate(checkpoint=str(SHIPPED), setting="z", split="train", episodes=0, data=str(dataset),
                     progress=False).part_kind == {}
+
+
+def test_a_part_kind_run_through_the_cli_reports_the_heads_recall_and_no_critic_f1(dataset, tmp_path, capsys):
+    from eqv_planner.cli import main
+
+    config = tmp_path / "head.yaml"
+    config.write_text("\n".join([f"data: {dataset}", f"init_from: {SHIPPED}", "steps: [0, 0, 0, 0]",
+                                 "part_kind_steps: 2", "part_kind_balance: 0.5", "lr_schedule: cosine",
+                                 *(f"{k}: {v}" for k, v in TINY.items())]) + "\n")
+    assert main(["train", "--config", str(config), "--out", str(tmp_path / "run"), "--threads", "1"]) == 0
+    out = capsys.readouterr()
+    assert "2 steps, part-kind recall fixed " in out.out and "validation F1" not in out.out
+    assert "part-kind loss weights fixed " in out.err + out.out
+    rows = [json.loads(line) for line in (tmp_path / "run/metrics.jsonl").read_text().splitlines()]
+    assert [r["lr"] for r in rows] == pytest.approx([1e-3, 0.5e-3])

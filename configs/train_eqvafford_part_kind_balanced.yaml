@@ -1,0 +1,22 @@
+# The shipped part-kind head (models/eqvafford_pushpull_z_part_kind/), second step: session 12's
+# head (configs/train_eqvafford_part_kind.yaml, into runs/eqvafford_z_part_kind/) trained further on
+# the same clouds with each kind's loss weighted by its share of the points^-1 (drawers are 15 % of
+# them) and a cosine rate down to 0. The release's weights stay unchanged. Balance 1 was chosen
+# over 0.5 on held-out clouds (models/experiments/kind_gate_2026-12-17/). About 1.5-2.2 s a step on
+# one thread: run by scripts/part_kind.sh.
+model: eqvafford
+data: data/part_kind_z
+init_from: runs/eqvafford_z_part_kind/checkpoint.pt
+primitives: [pushing, pulling]
+steps: [0, 0, 0, 0]
+part_kind_steps: 1500
+part_kind_balance: 1.0
+lr_schedule: cosine
+clouds_per_batch: 8
+n_points: 1024
+lr: 0.001
+weight_decay: 0.00001
+val_every: 250
+val_batches: 8
+checkpoint_every_s: 120
+seed: 0
