@@ -276,8 +276,9 @@ def build_parser() -> argparse.ArgumentParser:
                         "execute the best clear one: a stated change of the protocol, tabulated apart")
     p.add_argument("--kind-prior", type=float, metavar="POWER",
                    help="multiply the affordance map by the checkpoint's part-kind head's P(the task's part "
-                        "kind)^POWER before the top point is taken (0.25 is the chosen power; a checkpoint trained "
-                        "with train.part_kind_steps): a stated change of the protocol, tabulated apart")
+                        "kind)^POWER before the top point is taken (a checkpoint trained with train.part_kind_steps; "
+                        "the shipped head's chosen prior: 0.125 with --kind-prior-min-points 50): a stated change of "
+                        "the protocol, tabulated apart")
     p.add_argument("--kind-prior-min-points", type=int, default=0, metavar="N",
                    help="apply --kind-prior only to clouds where the head finds at least N points of the task's "
                         "kind (P >= 0.5); elsewhere the map alone (default 0: everywhere)")

@@ -96,9 +96,10 @@ class TaskConfig:
     top_points: int = 10  # m highest-affordance points ...
     proposals: int = 100  # ... K proposals each, scored in one pass
     # The part-kind prior (mode goal, a goal with a part kind): the points are ranked by the map x
-    # P(the goal's part kind)^kind_prior, from the checkpoint's part-kind head (0.25 is the chosen
-    # power; evaluate --kind-prior measures it). 0: off. With it, an empty `checkpoint` is the
-    # shipped EqvAfford with its part-kind head (models/eqvafford_pushpull_z_part_kind/).
+    # P(the goal's part kind)^kind_prior, from the checkpoint's part-kind head (0.125 with
+    # kind_prior_min_points 50 is the chosen prior; evaluate --kind-prior measures it). 0: off.
+    # With it, an empty `checkpoint` is the shipped EqvAfford with its part-kind head
+    # (models/eqvafford_pushpull_z_part_kind/).
     kind_prior: float = 0.0
     # ... applied only where the head finds at least this many points of the kind (P >= 0.5);
     # elsewhere the map alone (learning/part_kind.KindPrior.min_points).

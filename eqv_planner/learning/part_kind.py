@@ -70,16 +70,17 @@ def recall(conf: np.ndarray) -> dict:
 class KindPrior:
     """The affordance map multiplied by P(part_kind)^power before the top points are taken.
 
-    power 0.25 was chosen on held-out clouds before any episode ran
-    (models/experiments/segmentation_2026-12-17/RESULTS.md 3b): at 1 the prior pulls pulls off
-    their handles (the head sees handles as carcass as often as not).
     min_points: the prior applies only to a cloud with at least this many points of
-    P(part_kind) >= 0.5; elsewhere the map alone. A head that finds no part of the kind (on test
-    categories it finds 1 % of drawer points) ranks the points by noise, which moves the top point
-    off the part the map had found (models/experiments/kind_gate_2026-12-17/)."""
+    P(part_kind) >= 0.5; elsewhere the map alone. A head that finds no part of the kind (session
+    12's found 1 % of test-category drawer points) ranks the points by noise, which moves the top
+    point off the part the map had found.
+    The shipped head's prior is power 0.125 with min_points 50 (of a cloud's 2048 points), chosen
+    on held-out clouds before any episode ran (models/experiments/kind_gate_2026-12-17/). A
+    stronger prior pulls pulls off their handles (the head sees a handle as carcass as often as
+    not). min_points 0, the default, applies the prior to every cloud."""
 
     part_kind: str
-    power: float = 0.25
+    power: float = 0.125
     min_points: int = 0
 
     def __post_init__(self) -> None:
