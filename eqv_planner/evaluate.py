@@ -279,19 +279,25 @@ def _map_summary(sums: dict) -> dict:
 @torch.no_grad()
 def held_out_figures(*, policy: Policy, data: str | Path, setting: str = "z", seed: int = 0,
                      max_units: int | None = None, f1: bool = True, affordance: bool = True, resamples: int = 1000,
-                     primitives=None, progress: bool = False) -> tuple[dict, dict]:
-    """The critic's F1 and the affordance map's statistics on a held-out set, in one pass over
-    held_out_units (each cloud encoded once). Returns (critic_f1_per_task's, affordance_map_stats'
-    figures); a figure not asked for is {}."""
+                     primitives=None, part_kind: bool = False, progress: bool = False) -> tuple[dict, dict, dict]:
+    """The critic's F1, the affordance map's statistics and (part_kind) the part-kind head's
+    recall on a held-out set, in one pass over held_out_units (each cloud loaded and encoded
+    once). Returns (critic_f1_per_task's, affordance_map_stats', part_kind_figures' figures); a
+    figure not asked for, or a head the model lacks, is {}."""
     if resamples < 1:
         raise ValueError(f"resamples={resamples}: must be >= 1")
     ds = Dataset(data)
     primitives = primitives or sorted({p for p, _ in TASKS.values()})
     trials = {t: [] for t in TASKS}  # per unit with valid trials of the task: (scores, success)
     sums = {p: np.zeros(5) for p in primitives}
+    kinds = part_kind and policy.model.has_part_kind()
+    conf, clouds = np.zeros((len(PART_KINDS), len(PART_KINDS)), dtype=np.int64), 0
     units = held_out_units(data=ds, setting=setting, seed=seed, max_units=max_units)
     for entry, observation, inter in tqdm(units, total=len(ds.entries[:max_units]), disable=not progress,
                                           desc="held-out clouds", unit="cloud"):
+        if kinds:  # every cloud, whatever it shows
+            conf += confusion(policy.model.part_kind_probs(observation).argmax(1), observation.part_kind)
+            clouds += 1
         movable = np.asarray(observation.movable, dtype=bool)
         mapped = affordance and movable.any() and not movable.all()  # the map's figures need both kinds of point
         if not (f1 or mapped):
@@ -303,31 +309,24 @@ def held_out_figures(*, policy: Policy, data: str | Path, setting: str = "z", se
         if mapped:
             for p in primitives:
                 sums[p] += _map_sums(policy, enc, observation, p)
+    maps = _map_summary(sums) if affordance else {}
+    kind_figures = {"recall": recall(conf), "confusion": conf.tolist(), "clouds": clouds} if kinds else {}
     if not f1:
-        return {}, (_map_summary(sums) if affordance else {})
+        return {}, maps, kind_figures
     figures = _f1_summary({t: [_f1_counts(*st) for st in rows] for t, rows in trials.items()}, seed=seed,
                           resamples=resamples)
     for task in figures:
         figures[task].update(_auc_summary(trials[task], seed=seed, resamples=resamples))
-    return figures, (_map_summary(sums) if affordance else {})
+    return figures, maps, kind_figures
 
 
-@torch.no_grad()
 def part_kind_figures(*, policy: Policy, data: str | Path, setting: str = "z", seed: int = 0,
                       max_units: int | None = None, progress: bool = False) -> dict:
     """The part-kind head on a held-out set's clouds as met in `setting` (held_out_units; labels
     read only here): {"recall": per kind, of its argmax over all points, "confusion": rows the
     true kind, "clouds"}; {} for a model without the head."""
-    if not policy.model.has_part_kind():
-        return {}
-    ds = Dataset(data)
-    conf, clouds = np.zeros((len(PART_KINDS), len(PART_KINDS)), dtype=np.int64), 0
-    units = held_out_units(data=ds, setting=setting, seed=seed, max_units=max_units)
-    for _, observation, _ in tqdm(units, total=len(ds.entries[:max_units]), disable=not progress,
-                                  desc="part kinds", unit="cloud"):
-        conf += confusion(policy.model.part_kind_probs(observation).argmax(1), observation.part_kind)
-        clouds += 1
-    return {"recall": recall(conf), "confusion": conf.tolist(), "clouds": clouds}
+    return held_out_figures(policy=policy, data=data, setting=setting, seed=seed, max_units=max_units, f1=False,
+                            affordance=False, part_kind=True, progress=progress)[2]
 
 
 def critic_f1_per_task(*, policy: Policy, data: str | Path, setting: str = "z", max_units: int | None = None,
@@ -391,9 +390,8 @@ def evaluate(*, checkpoint: str, setting: str, split: str, episodes: int, seed: 
                                             oracle_points=oracle_points, clearance=clearance, kind_prior=kind_prior,
                                             kind_prior_min_points=kind_prior_min_points)
     if data:
-        result.f1, result.affordance = held_out_figures(policy=policy, data=data, setting=setting, seed=seed,
-                                                        progress=progress)
-        result.part_kind = part_kind_figures(policy=policy, data=data, setting=setting, seed=seed, progress=progress)
+        result.f1, result.affordance, result.part_kind = held_out_figures(
+            policy=policy, data=data, setting=setting, seed=seed, part_kind=True, progress=progress)
     result.wall_time = time.perf_counter() - t0
     if out:
         write_json_atomic(out, asdict(result))

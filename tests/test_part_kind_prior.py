@@ -282,15 +282,17 @@ def test_the_shipped_head_finds_doors_and_drawers_on_held_out_shapes(tmp_path):
     figures = part_kind_figures(policy=Policy.from_checkpoint(SHIPPED_HEAD), data=str(data), setting="so3")
     r = figures["recall"]
     assert figures["clouds"] == 8, figures
-    # Measured (2026-12-17): 0.816 / 0.658 / 0.836 on these clouds; the head as its stage starts
-    # (the release's encoder copied, a fresh MLP, torch seed 0) 0.054 / 0.372 / 0.477. Over 300
-    # held-out clouds: 0.865 / 0.740 / 0.194 (models/README.md).
-    assert r["fixed"] >= 0.65 and r["door"] >= 0.5 and r["drawer"] >= 0.6, r
+    # Measured (2026-12-17, session 13's head): 0.765 / 0.371 / 0.993 on these clouds (session
+    # 12's head: 0.816 / 0.658 / 0.836); the head as its stage starts (the release's encoder
+    # copied, a fresh MLP, torch seed 0) 0.054 / 0.372 / 0.477. Over 300 held-out clouds:
+    # 0.838 / 0.724 / 0.619 (models/README.md). On these 8 clouds it calls more door points drawer
+    # than the first head did: the carcass and the drawers tell a trained head from a fresh one.
+    assert r["fixed"] >= 0.65 and r["door"] >= 0.3 and r["drawer"] >= 0.9, r
 
 
 def test_held_out_part_kind_figures_are_the_same_in_z_and_so3(dataset, head_run, tmp_path, capsys):
     from eqv_planner.cli import main
-    from eqv_planner.evaluate import evaluate
+    from eqv_planner.evaluate import evaluate, part_kind_figures
 
     out, _ = head_run
     figures = {}
@@ -298,7 +300,11 @@ def test_held_out_part_kind_figures_are_the_same_in_z_and_so3(dataset, head_run,
         r = evaluate(checkpoint=str(out / "checkpoint.pt"), setting=setting, split="train", episodes=0,
                      data=str(dataset), out=str(tmp_path / f"{setting}.json"), progress=False)
         assert r.success == {} and r.part_kind["clouds"] == len(Dataset(dataset))
+        assert r.f1 and r.affordance  # the same pass gave the critic's and the map's figures
         figures[setting] = r.part_kind
+    # The one pass counts what the head-only pass counts.
+    assert part_kind_figures(policy=Policy.from_checkpoint(out / "checkpoint.pt"), data=str(dataset),
+                             setting="so3") == figures["so3"]
     n_points = sum(len(Dataset(dataset).load(e).observation.p_W) for e in Dataset(dataset).entries)
     assert np.sum(figures["z"]["confusion"]) == n_points
     # Each cloud moved to an SO(3) pose: the head, invariant, labels the points as in z (float32
