@@ -511,12 +511,12 @@ def _val_cloud_batches(val_set, train_set, config: TrainConfig, clouds: int) -> 
     return [loader.batch() for _ in range(config.val_batches)]
 
 
-@torch.no_grad()
 def kind_counts(dataset: Dataset) -> np.ndarray:
     """(K,) points of each PART_KINDS kind over the dataset's clouds."""
     return sum(np.bincount(dataset.load(e).observation.part_kind, minlength=len(PART_KINDS)) for e in dataset.entries)
 
 
+@torch.no_grad()
 def part_kind_recall(model, batches: list[dict]) -> dict:
     """Per-kind recall of the part-kind head's argmax over the batches' points."""
     model.eval()
