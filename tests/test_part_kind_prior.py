@@ -24,6 +24,7 @@ from eqv_planner.train import TrainConfig, train
 ROOT = Path(__file__).resolve().parent.parent
 SHIPPED = ROOT / "models/eqvafford_pushpull_z/checkpoint.pt"
 SHIPPED_HEAD = ROOT / "models/eqvafford_pushpull_z_part_kind/checkpoint.pt"
+SESSION_12_HEAD_SHA256 = "f5a403f5fd6c4c6c2207190aa44d7449714b84f53aa2d7610d46c3b415263c29"
 TINY = dict(batch_size=16, clouds_per_batch=2, n_points=256, val_every=5, val_batches=1, proposals=4)
 
 
@@ -262,9 +263,11 @@ def test_the_shipped_head_is_the_release_plus_a_head_that_finds_parts():
     release, _ = load_checkpoint(path=SHIPPED)
     sr, sm = release.state_dict(), model.state_dict()
     assert model.has_part_kind() and all(torch.equal(sr[k], sm[k]) for k in sr)
-    import hashlib
-
-    assert meta["init_from_sha256"] == hashlib.sha256(SHIPPED.read_bytes()).hexdigest()
+    # It went on from session 12's head (configs/train_eqvafford_part_kind_balanced.yaml), which
+    # was shipped here until session 13 (git history: this path at 1a5eb29) and went on from the
+    # release; every weight but the head's is checked above.
+    assert meta["init_from_sha256"] == SESSION_12_HEAD_SHA256
+    assert meta["train_config"]["part_kind_balance"] == 1.0 and meta["train_config"]["lr_schedule"] == "cosine"
     report_ = assert_equivariant(model.double(), torch.as_tensor(
         np.random.default_rng(0).normal(size=(1, 400, 3)) * 0.3), generator=torch.Generator().manual_seed(0))
     assert report_.errors["invariant:part_kind"] < 1e-9
