@@ -129,8 +129,9 @@ def report(*, results: list[str], out: str) -> list[Path]:
                              "the table holds task success")
         split = "test_cats" if r["split"] in ("test-cats", "test_cats") else "train_cats"
         for name, seen in settings.items():
-            if _setting(r, name):
-                seen.setdefault(json.dumps(_setting(r, name), sort_keys=True), path)
+            value = _setting(r, name)
+            if value:
+                seen.setdefault(json.dumps(value, sort_keys=True), path)
                 if len(seen) > 1:
                     what = "checked proposals with different clearance settings" if name == "clearance" else \
                         "used different kind-prior powers or gates"

@@ -32,6 +32,8 @@ leg() {  # leg MODEL SUFFIX: train configs/train_MODEL_pushpull_zSUFFIX.yaml int
   touch "$mark"
 }
 
+heldout_data() { echo "data/heldout_$([[ $1 == train-cats ]] && echo test_shapes || echo test_cats)"; }  # SPLIT's held-out set
+
 evaluate() {  # evaluate MODEL SUFFIX EPISODES EVAL_DIR [SETTINGS [VARIANT]]: the cells of runs/MODEL_zSUFFIX, one after the other
   # VARIANT, a stated change of the protocol (tabulated apart), into MODEL_SETTING_SPLIT_VARIANT.json,
   # without --data (the critic's figures are the same): clearance (evaluate --clearance: proposals
@@ -46,7 +48,8 @@ evaluate() {  # evaluate MODEL SUFFIX EPISODES EVAL_DIR [SETTINGS [VARIANT]]: th
   esac
   for setting in ${5:-z so3}; do
     for split in train-cats test-cats; do
-      local data=data/heldout_$([[ $split == train-cats ]] && echo test_shapes || echo test_cats)
+      local data
+      data=$(heldout_data "$split")
       local out="$4/$1_${setting}_${split}${check:+_$check}.json"
       [[ -f "$out" ]] && continue
       local extra=(--data "$data")

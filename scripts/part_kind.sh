@@ -39,7 +39,7 @@ heldout() {  # heldout SETTING: the head's recall and the critic's figures on bo
     out="$run/heldout_$1_${split}.json"
     [[ -f $out ]] || OMP_NUM_THREADS=1 $bin evaluate --checkpoint "$run/checkpoint.pt" --setting "$1" \
       --split "$split" --episodes 0 --out "$out" \
-      --data "data/heldout_$([[ $split == train-cats ]] && echo test_shapes || echo test_cats)" || return 1
+      --data "$(heldout_data "$split")" || return 1
   done
 }
 for setting in z so3; do spawn "logs/eqvafford_part_kind_balanced_heldout_$setting.log" heldout "$setting"; done
