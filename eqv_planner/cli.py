@@ -115,6 +115,8 @@ def _cmd_train(args) -> int:
     summary = train(config=config, out=args.out, resume=args.resume)
     kinds = "" if summary.part_kind_recall is None else ", part-kind recall " + " / ".join(
         f"{k} {v:.3f}" for k, v in summary.part_kind_recall.items())
+    if summary.handle is not None:
+        kinds += f", handle precision {summary.handle['precision']:.3f} recall {summary.handle['recall']:.3f}"
     # A part-kind stage alone leaves the critic as it was and measures no F1.
     f1 = "" if math.isnan(summary.final_val_f1) else f", validation F1 {summary.final_val_f1:.3f}"
     print(f"{summary.out}: {summary.steps} steps{f1}{kinds}, {summary.wall_time:.0f} s")
@@ -137,11 +139,13 @@ def _cmd_evaluate(args) -> int:
     r = evaluate(checkpoint=args.checkpoint, setting=args.setting, split=args.split, episodes=args.episodes,
                  seed=args.seed, data=args.data, out=args.out, files=args.files, oracle_points=args.oracle_points,
                  clearance=ClearanceConfig() if args.clearance else None, kind_prior=args.kind_prior,
-                 kind_prior_min_points=args.kind_prior_min_points)
+                 kind_prior_min_points=args.kind_prior_min_points, handle_prior=args.handle_prior)
     if r.kind_prior is not None:
         gate = (f", where the head finds >= {r.kind_prior_min_points} points of that kind"
                 if r.kind_prior_min_points else "")
-        print(f"part-kind prior: the map x P(the task's part kind)^{r.kind_prior}{gate} (a stated change of the protocol)")
+        handle = f"; on pulls also x P(handle)^{r.handle_prior}" if r.handle_prior else ""
+        print(f"part-kind prior: the map x P(the task's part kind)^{r.kind_prior}{gate}{handle} "
+              "(a stated change of the protocol)")
     if r.oracle_points:
         print("oracle-points diagnostic: top points among the ground-truth points of each task's part kind "
               "(not the protocol; episodes with none in view used all points)")
@@ -160,6 +164,10 @@ def _cmd_evaluate(args) -> int:
     if r.part_kind:
         print("part-kind head: recall " + " / ".join(f"{k} {v:.3f}" for k, v in r.part_kind["recall"].items())
               + f" over the points of {r.part_kind['clouds']} held-out clouds")
+        if "handle" in r.part_kind:
+            h = r.part_kind["handle"]
+            print(f"handle output: precision {h['precision']:.3f}, recall {h['recall']:.3f} of P(handle) >= 0.5 "
+                  f"({h['points']} handle points)")
     return 0
 
 
@@ -282,6 +290,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--kind-prior-min-points", type=int, default=0, metavar="N",
                    help="apply --kind-prior only to clouds where the head finds at least N points of the task's "
                         "kind (P >= 0.5); elsewhere the map alone (default 0: everywhere)")
+    p.add_argument("--handle-prior", type=float, default=0.0, metavar="POWER",
+                   help="on the pulls, also multiply the map by the head's P(handle)^POWER (a checkpoint trained "
+                        "with train.handle_steps; needs --kind-prior; default 0: off)")
     p.set_defaults(func=_cmd_evaluate)
 
     p = sub.add_parser("report", help="the paper's Tables 1-2 layout from evaluation JSONs (markdown, JSON, PNG)")

@@ -18,6 +18,7 @@ weighted to a 1:1 balance (not subsampled) and the interval resamples clouds.
 """
 
 import json
+import math
 import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -30,7 +31,7 @@ from eqv_planner.clearance import ClearanceConfig
 from eqv_planner.data.collect import OBSERVE_ATTEMPTS
 from eqv_planner.data.dataset import Dataset
 from eqv_planner.jsonio import write_json_atomic
-from eqv_planner.learning.part_kind import KindPrior, confusion, recall
+from eqv_planner.learning.part_kind import KindPrior, confusion, handle_points, handle_precision_recall, recall
 from eqv_planner.objects import ObjectSpec, build_object, sample_initial_q
 from eqv_planner.observation import PART_KINDS, CameraConfig, observe, sample_camera_pose
 from eqv_planner.policy import Policy
@@ -75,13 +76,14 @@ class EvalResult:
     clearance: dict | None = None  # ClearanceConfig's fields when proposals were checked against the cloud
     kind_prior: float | None = None  # the part-kind prior's power where the map was weighted by it
     kind_prior_min_points: int = 0  # ... applied where the head found this many points of the kind
+    handle_prior: float = 0.0  # ... and the pulls' map also weighted by P(handle)^this (0: not)
     part_kind: dict = field(default_factory=dict)  # part_kind_figures on the held-out set (a head's checkpoint)
 
 
 def task_success(*, policy: Policy, split: str, setting: str, task: str, episodes: int, seed: int,
                  proposals: int = 100, progress: bool = False, files: list[str] | None = None,
                  oracle_points: bool = False, clearance: ClearanceConfig | None = None,
-                 kind_prior: float | None = None, kind_prior_min_points: int = 0) -> dict:
+                 kind_prior: float | None = None, kind_prior_min_points: int = 0, handle_prior: float = 0.0) -> dict:
     """files: evaluate on these model files (bring your own objects) instead of the split.
     oracle_points: a diagnostic, never the protocol: the top point is taken among the observed
     points of the task's part kind (ground-truth labels), so the success rate tells the affordance
@@ -92,10 +94,12 @@ def task_success(*, policy: Policy, split: str, setting: str, task: str, episode
     clear (counted as `no_clear_proposal` in outcomes when it fails).
     kind_prior: a power X; the map is multiplied by the policy's part-kind head's P(the task's part
     kind)^X before the top point is taken (learning/part_kind.KindPrior), another stated change;
-    kind_prior_min_points its gate (KindPrior.min_points)."""
+    kind_prior_min_points its gate (KindPrior.min_points); handle_prior a power Y of the head's
+    P(handle) on the pulls' map as well (KindPrior.handle_power; pushes do not grasp)."""
     primitive, kind = TASKS[task]
-    prior = None if kind_prior is None else KindPrior(part_kind=kind, power=kind_prior,
-                                                      min_points=kind_prior_min_points)
+    prior = None if kind_prior is None else KindPrior(
+        part_kind=kind, power=kind_prior, min_points=kind_prior_min_points,
+        handle_power=handle_prior if primitive == "pulling" else 0.0)
     pool = ([ObjectSpec(family="file", seed=0, params={"path": str(Path(f).resolve())}) for f in files]
             if files else load_split().specs(split))
     specs = [s for s in pool if any(p.kind == kind for p in build_object(spec=s).parts)]
@@ -291,12 +295,20 @@ def held_out_figures(*, policy: Policy, data: str | Path, setting: str = "z", se
     trials = {t: [] for t in TASKS}  # per unit with valid trials of the task: (scores, success)
     sums = {p: np.zeros(5) for p in primitives}
     kinds = part_kind and policy.model.has_part_kind()
+    handles = kinds and policy.model.has_handle()
     conf, clouds = np.zeros((len(PART_KINDS), len(PART_KINDS)), dtype=np.int64), 0
+    handle_pred, handle_true = [], []  # per cloud, (N,) bool
     units = held_out_units(data=ds, setting=setting, seed=seed, max_units=max_units)
     for entry, observation, inter in tqdm(units, total=len(ds.entries[:max_units]), disable=not progress,
                                           desc="held-out clouds", unit="cloud"):
         if kinds:  # every cloud, whatever it shows
-            conf += confusion(policy.model.part_kind_probs(observation).argmax(1), observation.part_kind)
+            if handles:
+                probs, p_handle = policy.model.part_kind_and_handle_probs(observation)
+                handle_true.append(handle_points(observation.p_W, observation.n_W, observation.part_id))
+                handle_pred.append(p_handle >= 0.5)
+            else:
+                probs = policy.model.part_kind_probs(observation)
+            conf += confusion(probs.argmax(1), observation.part_kind)
             clouds += 1
         movable = np.asarray(observation.movable, dtype=bool)
         mapped = affordance and movable.any() and not movable.all()  # the map's figures need both kinds of point
@@ -311,6 +323,10 @@ def held_out_figures(*, policy: Policy, data: str | Path, setting: str = "z", se
                 sums[p] += _map_sums(policy, enc, observation, p)
     maps = _map_summary(sums) if affordance else {}
     kind_figures = {"recall": recall(conf), "confusion": conf.tolist(), "clouds": clouds} if kinds else {}
+    if handles:
+        pred, truth = np.concatenate(handle_pred), np.concatenate(handle_true)
+        kind_figures["handle"] = {"points": int(truth.sum()), "predicted": int(pred.sum()),
+                                  **handle_precision_recall(pred, truth)}
     if not f1:
         return {}, maps, kind_figures
     figures = _f1_summary({t: [_f1_counts(*st) for st in rows] for t, rows in trials.items()}, seed=seed,
@@ -324,7 +340,9 @@ def part_kind_figures(*, policy: Policy, data: str | Path, setting: str = "z", s
                       max_units: int | None = None, progress: bool = False) -> dict:
     """The part-kind head on a held-out set's clouds as met in `setting` (held_out_units; labels
     read only here): {"recall": per kind, of its argmax over all points, "confusion": rows the
-    true kind, "clouds"}; {} for a model without the head."""
+    true kind, "clouds", and with a handle output "handle": {"points", "predicted", "precision",
+    "recall"} of P(handle) >= 0.5 against learning/part_kind.handle_points}; {} for a model
+    without the head."""
     return held_out_figures(policy=policy, data=data, setting=setting, seed=seed, max_units=max_units, f1=False,
                             affordance=False, part_kind=True, progress=progress)[2]
 
@@ -352,7 +370,8 @@ def affordance_map_stats(*, policy: Policy, data: str | Path, setting: str = "z"
 def evaluate(*, checkpoint: str, setting: str, split: str, episodes: int, seed: int = 0, data: str | None = None,
              out: str | None = None, progress: bool = True, files: list[str] | None = None,
              oracle_points: bool = False, clearance: ClearanceConfig | None = None,
-             kind_prior: float | None = None, kind_prior_min_points: int = 0) -> EvalResult:
+             kind_prior: float | None = None, kind_prior_min_points: int = 0,
+             handle_prior: float = 0.0) -> EvalResult:
     if setting not in SETTINGS:
         raise ValueError(f"--setting={setting!r}: allowed {list(SETTINGS)}")
     split_name = CLI_SPLITS.get(split, split)
@@ -370,6 +389,11 @@ def evaluate(*, checkpoint: str, setting: str, split: str, episodes: int, seed: 
     if kind_prior_min_points and kind_prior is None:
         raise ValueError(f"--kind-prior-min-points={kind_prior_min_points}: gates the part-kind prior; "
                          "give --kind-prior POWER too")
+    h = handle_prior
+    if isinstance(h, bool) or not isinstance(h, (int, float)) or not (math.isfinite(h) and h >= 0):
+        raise ValueError(f"--handle-prior={h!r}: must be a finite number >= 0 (0: off)")
+    if h and kind_prior is None:
+        raise ValueError(f"--handle-prior={h}: weights the part-kind prior's map on pulls; give --kind-prior POWER too")
     if data:  # before the episodes, which take minutes
         splits = {e.split for e in Dataset(data).entries}
         if splits != {split_name}:
@@ -380,15 +404,19 @@ def evaluate(*, checkpoint: str, setting: str, split: str, episodes: int, seed: 
     if kind_prior is not None and not policy.model.has_part_kind():
         raise ValueError(f"--kind-prior={kind_prior}: {checkpoint} has no part-kind head (a {policy.model.kind!r} "
                          "checkpoint trained without train.part_kind_steps)")
+    if handle_prior and not policy.model.has_handle():
+        raise ValueError(f"--handle-prior={handle_prior}: {checkpoint}'s part-kind head has no handle output "
+                         "(a checkpoint trained without train.handle_steps)")
     result = EvalResult(checkpoint=str(checkpoint), model=policy.model.kind, setting=setting, split=split,
                         episodes=episodes, seed=seed, oracle_points=oracle_points, data=data,
                         clearance=None if clearance is None else asdict(clearance), kind_prior=kind_prior,
-                        kind_prior_min_points=kind_prior_min_points)
+                        kind_prior_min_points=kind_prior_min_points, handle_prior=handle_prior)
     for task in TASKS if episodes else ():
         result.success[task] = task_success(policy=policy, split=split_name, setting=setting, task=task,
                                             episodes=episodes, seed=seed, progress=progress, files=files,
                                             oracle_points=oracle_points, clearance=clearance, kind_prior=kind_prior,
-                                            kind_prior_min_points=kind_prior_min_points)
+                                            kind_prior_min_points=kind_prior_min_points,
+                                            handle_prior=handle_prior)
     if data:
         result.f1, result.affordance, result.part_kind = held_out_figures(
             policy=policy, data=data, setting=setting, seed=seed, part_kind=True, progress=progress)

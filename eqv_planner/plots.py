@@ -10,17 +10,18 @@ import matplotlib.pyplot as plt  # noqa: E402
 
 def training_curves(*, rows: list[dict], path: str | Path) -> None:
     """Losses per step (log scale), validation F1 of the critic and, where a part-kind stage ran,
-    the part-kind head's validation recall per kind (dashed, same axes)."""
+    the part-kind head's validation recall per kind (dashed, same axes), and where a handle stage
+    ran, the handle output's validation precision and recall (dotted)."""
     if not rows:
         return
     fig, (ax_loss, ax_f1) = plt.subplots(1, 2, figsize=(11, 4))
-    for name in ("critic", "actor", "affordance", "part_kind"):
+    for name in ("critic", "actor", "affordance", "part_kind", "handle"):
         pts = [(r["step"], max(r[name], 1e-6)) for r in rows if name in r]
         if pts:
             ax_loss.plot(*zip(*pts), label=name, lw=0.8)
     ax_loss.set_yscale("log")
     ax_loss.set_xlabel("step")
-    ax_loss.set_ylabel("loss (BCE / rad / squared score / CE)")
+    ax_loss.set_ylabel("loss (BCE / rad / squared score / CE / weighted BCE)")
     ax_loss.set_title("training losses")
     ax_loss.legend()
     val = [(r["step"], r["val_f1"]) for r in rows if "val_f1" in r]
@@ -29,10 +30,14 @@ def training_curves(*, rows: list[dict], path: str | Path) -> None:
     for key in sorted({k for r in rows for k in r if k.startswith("val_recall_")}):
         pts = [(r["step"], r[key]) for r in rows if key in r]
         ax_f1.plot(*zip(*pts), ls="--", marker=".", label=f"part-kind recall, {key[len('val_recall_'):]}")
+    for key in ("val_handle_precision", "val_handle_recall"):
+        pts = [(r["step"], r[key]) for r in rows if key in r]
+        if pts:
+            ax_f1.plot(*zip(*pts), ls=":", marker=".", label=f"handle {key[len('val_handle_'):]} (P >= 0.5)")
     ax_f1.set_ylim(0, 1)
     ax_f1.set_xlabel("step")
     ax_f1.set_ylabel("F1 (threshold 0.5) / recall")
-    ax_f1.set_title("validation: critic F1, part-kind recall")
+    ax_f1.set_title("validation: critic F1, part-kind recall, handle")
     if ax_f1.get_legend_handles_labels()[0]:
         ax_f1.legend(fontsize=7)
     fig.tight_layout()

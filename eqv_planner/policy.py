@@ -28,12 +28,14 @@ class Decision:
     """affordance (N,) over the observed points (times the kind prior's weight where one was
     given: the map the points were ranked by); ranked: best first; part_kind_probs (N, 3)
     P(fixed, door, drawer) of each point where a kind prior was given, else None;
-    kind_prior_applied: whether that prior weighted the map (KindPrior.min_points), else None."""
+    kind_prior_applied: whether that prior weighted the map (KindPrior.min_points), else None;
+    handle_probs (N,) P(handle) where the prior had a handle power, else None."""
 
     affordance: np.ndarray
     ranked: list
     part_kind_probs: np.ndarray | None = None
     kind_prior_applied: bool | None = None
+    handle_probs: np.ndarray | None = None
 
 
 class Policy:
@@ -57,7 +59,8 @@ class Policy:
         and where none of those points has a clear one, the next points by affordance are tried,
         one at a time (seed + 1, + 2, ...), up to clearance.fallback_points points in all. With
         `kind_prior`, the points are ranked by the map times the model's part-kind head's
-        P(kind_prior.part_kind)^kind_prior.power (a checkpoint trained with train.part_kind_steps)."""
+        P(kind_prior.part_kind)^kind_prior.power (a checkpoint trained with train.part_kind_steps),
+        and its P(handle)^kind_prior.handle_power (one trained with train.handle_steps)."""
         return self.decide_with_affordance(observation=observation, primitive=primitive, top_points=top_points,
                                            proposals=proposals, seed=seed, candidates=candidates,
                                            clearance=clearance, kind_prior=kind_prior).ranked
@@ -74,6 +77,9 @@ class Policy:
         if kind_prior is not None and not self.model.has_part_kind():
             raise ValueError(f"kind_prior={kind_prior}: this {self.model.kind!r} checkpoint has no part-kind head "
                              "(train one with train.part_kind_steps > 0)")
+        if kind_prior is not None and kind_prior.handle_power and not self.model.has_handle():
+            raise ValueError(f"kind_prior.handle_power={kind_prior.handle_power}: this checkpoint's part-kind head "
+                             "has no handle output (train one with train.handle_steps > 0)")
         n = len(observation.p_W)
         if candidates is not None:
             candidates = np.asarray(candidates)
@@ -83,10 +89,13 @@ class Policy:
                                  f"expected an ({n},) bool mask with at least one true")
         enc = self.encode(observation)
         aff = self.affordance(enc, primitive)
-        probs = None
-        if kind_prior is not None:
+        probs = handle = None
+        if kind_prior is not None and kind_prior.handle_power:
+            probs, handle = self.model.part_kind_and_handle_probs(observation)
+        elif kind_prior is not None:
             probs = self.model.part_kind_probs(observation)
-            aff = aff * kind_prior.weight(probs)
+        if kind_prior is not None:
+            aff = aff * kind_prior.weight(probs, handle)
         order = np.argsort(-aff, kind="stable")
         if candidates is not None:
             order = order[candidates[order]]
@@ -112,7 +121,7 @@ class Policy:
         out = [RankedAction(action=Action(p_W=observation.p_W[k], R_WG=orthonormal(R_WG), primitive=primitive),
                             point_index=k, affordance=float(aff[k]), score=score,
                             clear=None if ok is None else bool(ok)) for score, k, R_WG, ok in ranked]
-        return Decision(affordance=aff, ranked=out, part_kind_probs=probs,
+        return Decision(affordance=aff, ranked=out, part_kind_probs=probs, handle_probs=handle,
                         kind_prior_applied=None if probs is None else kind_prior.applies(probs))
 
     @torch.no_grad()

@@ -91,7 +91,7 @@ VARIANTS = [
     Variant("kind_prior", "the part-kind prior", ", kind prior", " prior",
             "the part-kind prior (`evaluate --kind-prior`)",
             "A stated change of the protocol: the affordance map is multiplied by the checkpoint's part-kind head's "
-            "P(the task's part kind)^{kind_prior}{kind_prior_gate} before the top point is taken "
+            "P(the task's part kind)^{kind_prior}{kind_prior_gate}{kind_prior_handle} before the top point is taken "
             "(`eqv_planner.learning.part_kind`; "
             "the head learned the training clouds' per-point labels and reads none at evaluation)."),
     Variant("kind_prior+clearance", "the part-kind prior and the clearance check", ", kind prior + clearance check",
@@ -101,10 +101,12 @@ VARIANTS = [
 
 
 def _setting(r: dict, name: str):
-    """A change's settings in an evaluation: clearance's fields, or the kind prior's power and gate
-    (files from before the gate had none: 0); None where the change was not made."""
+    """A change's settings in an evaluation: clearance's fields, or the kind prior's power, gate and
+    handle power on pulls (files from before the gate or the handle had none: 0); None where the
+    change was not made."""
     if name == "kind_prior":
-        return {"power": r["kind_prior"], "min_points": r.get("kind_prior_min_points", 0)} if r.get(name) else None
+        return {"power": r["kind_prior"], "min_points": r.get("kind_prior_min_points", 0),
+                "handle_power": r.get("handle_prior", 0.0)} if r.get(name) else None
     return r.get(name)
 
 
@@ -134,7 +136,7 @@ def report(*, results: list[str], out: str) -> list[Path]:
                 seen.setdefault(json.dumps(value, sort_keys=True), path)
                 if len(seen) > 1:
                     what = "checked proposals with different clearance settings" if name == "clearance" else \
-                        "used different kind-prior powers or gates"
+                        "used different kind-prior powers, gates or handle powers"
                     raise ValueError(f"report: {path} and {next(iter(seen.values()))} {what} "
                                      f"({' vs '.join(seen)}); one table holds one setting")
         tables[_variant(r)][(r["model"], r["setting"], split)] = r
@@ -169,11 +171,14 @@ def report(*, results: list[str], out: str) -> list[Path]:
              "Episodes per cell and 95 % intervals in the JSON.", "", "## Task success rate", "", header,
              "|" + "---|" * (len(COLUMNS) + 1)] + success_rows(cells)
     fill = {name: next(iter(seen), "") for name, seen in settings.items()}
-    prior = json.loads(fill["kind_prior"] or '{"power": "", "min_points": 0}')
-    gate = prior["min_points"]
-    fill.update(kind_prior=prior["power"], kind_prior_flag=f" --kind-prior-min-points {gate}" if gate else "",
+    prior = json.loads(fill["kind_prior"] or '{"power": "", "min_points": 0, "handle_power": 0}')
+    gate, handle = prior["min_points"], prior["handle_power"]
+    fill.update(kind_prior=prior["power"],
+                kind_prior_flag=(f" --kind-prior-min-points {gate}" if gate else "") +
+                (f" --handle-prior {handle}" if handle else ""),
                 kind_prior_gate=f" where the head finds at least {gate} points of that kind (P >= 0.5), the map "
-                "alone elsewhere," if gate else "")
+                "alone elsewhere," if gate else "",
+                kind_prior_handle=f" and, for the pulls, by its P(handle)^{handle} on every cloud" if handle else "")
     for v in VARIANTS:
         if tables[v.key]:
             lines += ["", f"## Task success rate, {v.title}", "", v.text.format(**fill) + " The critic, and so its "

@@ -104,6 +104,9 @@ class TaskConfig:
     # ... applied only where the head finds at least this many points of the kind (P >= 0.5);
     # elsewhere the map alone (learning/part_kind.KindPrior.min_points).
     kind_prior_min_points: int = 0
+    # ... and for a pulling goal (open_door, open_drawer) the map also x P(handle)^handle_prior,
+    # from the head's handle output (KindPrior.handle_power: pulls succeed at handles). 0: off.
+    handle_prior: float = 0.0
 
 
 @dataclass
@@ -223,6 +226,14 @@ def check_scenario(scenario: Scenario) -> Scenario:
         if t.kind_prior_min_points and not t.kind_prior:
             raise ValueError(f"task.kind_prior_min_points={t.kind_prior_min_points}: gates the part-kind prior, "
                              "which is off (set task.kind_prior > 0)")
+        if not (np.isfinite(t.handle_prior) and t.handle_prior >= 0):
+            raise ValueError(f"task.handle_prior={t.handle_prior!r}: must be a finite number >= 0 (0: off)")
+        if t.handle_prior and not t.kind_prior:
+            raise ValueError(f"task.handle_prior={t.handle_prior}: weights the part-kind prior's map, which is off "
+                             "(set task.kind_prior > 0)")
+        if t.handle_prior and GOALS.get(t.goal, ("", ""))[1] != "pulling":
+            raise ValueError(f"task.handle_prior={t.handle_prior}: for a pulling goal only "
+                             f"({[g for g, v in GOALS.items() if v[1] == 'pulling']}); got task.goal={t.goal!r}")
         if t.kind_prior and (t.mode != "goal" or GOALS[t.goal][0] == "any"):
             raise ValueError(f"task.kind_prior={t.kind_prior!r}: needs a goal's part kind (task.mode goal with "
                              f"task.goal one of {[g for g, v in GOALS.items() if v[0] != 'any']}); got task.mode="

@@ -27,13 +27,14 @@ from eqv_planner.data.loader import BalancedLoader, CloudBatch, CloudLoader, Int
 from eqv_planner.jsonio import file_sha256, write_bytes_atomic
 from eqv_planner.learning.checkpoint import MODELS, build_model, load_checkpoint, save_checkpoint
 from eqv_planner.learning.common import losses
-from eqv_planner.learning.part_kind import confusion, kind_weights, part_kind_loss, recall
+from eqv_planner.learning.part_kind import (confusion, handle_loss, handle_points, handle_precision_recall,
+                                            kind_weights, part_kind_loss, recall)
 from eqv_planner.observation import PART_KINDS
 from eqv_planner.primitives import PRIMITIVES
 
 # The policy's stages (train.steps), then the part-kind head's (train.part_kind_steps).
 POLICY_STAGES = ("critic", "actor", "affordance", "joint")
-STAGES = POLICY_STAGES + ("part_kind",)
+STAGES = POLICY_STAGES + ("part_kind", "handle")
 LR_SCHEDULES = ("constant", "cosine")
 
 
@@ -112,6 +113,11 @@ class TrainConfig:
     # Per-kind weights of its loss: (each kind's share of the training clouds' points)^-this
     # (learning/part_kind.py kind_weights). 0: plain cross-entropy; 1: the kinds weigh alike.
     part_kind_balance: float = 0.0
+    # Steps of a stage after it: the part-kind head's handle output, P(handle) per point, learns
+    # handle labels (learning/part_kind.handle_points) from the head's frozen features, handle and
+    # other points weighing alike; P(kind) stays bit for bit. Needs a part-kind head (this run's
+    # or init_from's). 0: no handle output.
+    handle_steps: int = 0
     seed: int = 0
 
     def __post_init__(self) -> None:
@@ -125,6 +131,8 @@ class TrainConfig:
                              f"({', '.join(POLICY_STAGES)})")
         if not (type(self.part_kind_steps) is int and self.part_kind_steps >= 0):
             raise ValueError(f"train.part_kind_steps={self.part_kind_steps!r}: must be an integer >= 0")
+        if not (type(self.handle_steps) is int and self.handle_steps >= 0):
+            raise ValueError(f"train.handle_steps={self.handle_steps!r}: must be an integer >= 0")
         b = self.part_kind_balance
         if isinstance(b, bool) or not isinstance(b, (int, float)) or not (np.isfinite(b) and 0 <= b <= 2):
             raise ValueError(f"train.part_kind_balance={b!r}: must be a number in [0, 2]")
@@ -132,6 +140,9 @@ class TrainConfig:
             raise ValueError(f"train.lr_schedule={self.lr_schedule!r}: allowed {list(LR_SCHEDULES)}")
         if self.part_kind_steps and self.model != "eqvafford":
             raise ValueError(f"train.part_kind_steps={self.part_kind_steps}: a part-kind head is built for "
+                             f"train.model='eqvafford' only, not {self.model!r}")
+        if self.handle_steps and self.model != "eqvafford":
+            raise ValueError(f"train.handle_steps={self.handle_steps}: a handle output is built for "
                              f"train.model='eqvafford' only, not {self.model!r}")
         if self.affordance_target not in ("mean", "topk"):
             raise ValueError(f"train.affordance_target={self.affordance_target!r}: allowed ['mean', 'topk']")
@@ -296,6 +307,7 @@ class TrainSummary:
     final_val_f1: float
     wall_time: float
     part_kind_recall: dict | None = None  # the part-kind head's last validation recall per kind
+    handle: dict | None = None  # the handle output's last validation precision and recall
 
 
 def train(*, config: TrainConfig, out: str | Path, resume: bool = False, progress: bool = True) -> TrainSummary:
@@ -335,7 +347,7 @@ def train(*, config: TrainConfig, out: str | Path, resume: bool = False, progres
                              f"differing fields (saved, given): {diff}")
         model, meta = load_checkpoint(path=ckpt_path)
         # The part-kind stage adds its head to the architecture it began with.
-        built = lambda d: {k: v for k, v in d.items() if k != "part_kind"}  # noqa: E731
+        built = lambda d: {k: v for k, v in d.items() if k not in ("part_kind", "part_kind_handle")}  # noqa: E731
         if architecture is not None and built(model.config.to_dict()) != built(architecture):
             raise ValueError(f"--resume: {out} holds a {model.kind!r} model built as {model.config.to_dict()}; "
                              f"train.model_config={config.model_config!r} builds {architecture}")
@@ -355,6 +367,10 @@ def train(*, config: TrainConfig, out: str | Path, resume: bool = False, progres
                 raise ValueError(f"train.init_from={config.init_from!r}: a {model.kind!r} checkpoint; "
                                  f"train.model is {config.model!r}")
         (out / "train_config.json").write_text(json.dumps(cfg_dict, indent=1))
+    if config.handle_steps and not (model.has_part_kind() or config.part_kind_steps):
+        raise ValueError(f"train.handle_steps={config.handle_steps}: the handle output reads a part-kind head's "
+                         "features, and there is none: set train.part_kind_steps > 0 or init_from a checkpoint "
+                         "with one")
     model.to(device).train()
     dataset = Dataset(config.data)
     train_set, val_set = dataset.select(lambda e: not _is_val(e)), dataset.select(_is_val)
@@ -378,14 +394,15 @@ def train(*, config: TrainConfig, out: str | Path, resume: bool = False, progres
         val_batches = [to_tensors(val_loader.batch(), device) for _ in range(config.val_batches)]
         # A resumed run draws fresh batches.
         batches = loader(train_set, config.seed + 100 + step, config.invalid_as_negative)
-    stage_steps = list(config.steps) + [config.part_kind_steps]
+    stage_steps = list(config.steps) + [config.part_kind_steps, config.handle_steps]
     total = sum(stage_steps)
-    clouds = val_clouds = kind_weight = None  # the part-kind stage's batches and loss weights, made when it starts
+    # The part-kind and handle stages' batches and loss weights, made when each starts.
+    clouds = val_clouds = kind_weight = handle_weight = None
     rows = [json.loads(line) for line in metrics_path.read_text().splitlines()] if metrics_path.exists() else []
     if len(rows) > step:  # steps logged after the last checkpoint of a killed run are redone
         rows = [r for r in rows if r["step"] <= step]
         write_bytes_atomic(metrics_path, "".join(json.dumps(r) + "\n" for r in rows).encode())
-    t_start, t_ckpt, f1, kind_recall = time.perf_counter(), time.perf_counter(), float("nan"), None
+    t_start, t_ckpt, f1, kind_recall, handle_pr = time.perf_counter(), time.perf_counter(), float("nan"), None, None
     bar = tqdm(total=total, initial=step, disable=not progress, unit="step", dynamic_ncols=True)
     optimizer = None
 
@@ -410,10 +427,17 @@ def train(*, config: TrainConfig, out: str | Path, resume: bool = False, progres
             stage_index += 1
             optimizer = None
             continue
-        if stage == "part_kind" and clouds is None:
-            model.add_part_kind_head()
+        if stage in ("part_kind", "handle") and (clouds is None or (stage == "handle" and handle_weight is None)):
+            if stage == "part_kind":
+                model.add_part_kind_head()
+            else:
+                model.add_handle_head()
+                counts = handle_counts(train_set)
+                handle_weight = float(counts[0] / max(counts[1], 1))
+                tqdm.write(f"handle points {counts[1]} of {counts.sum()}: loss weight {handle_weight:.1f}")
             n = config.clouds_per_batch or 8
-            clouds = CloudLoader(train_set, clouds=n, n_points=config.n_points, seed=config.seed + 200 + step)
+            clouds = CloudLoader(train_set, clouds=n, n_points=config.n_points,
+                                 seed=config.seed + (200 if stage == "part_kind" else 300) + step)
             val_clouds = [_cloud_tensors(b, device) for b in _val_cloud_batches(val_set, train_set, config, n)]
             if config.part_kind_balance:
                 w = kind_weights(kind_counts(train_set), config.part_kind_balance)
@@ -428,6 +452,11 @@ def train(*, config: TrainConfig, out: str | Path, resume: bool = False, progres
             loss = {"part_kind": part_kind_loss(model.part_kind_logits(b["points"], b["normals"]), b["part_kind"],
                                                 kind_weight)}
             objective = loss["part_kind"]
+        elif stage == "handle":
+            b = _cloud_tensors(clouds.batch(), device)
+            loss = {"handle": handle_loss(model.part_kind_head.handle_logits(_frozen_features(model, b)), b["handle"],
+                                          handle_weight)}
+            objective = loss["handle"]
         else:
             b = to_tensors(batches.batch(), device)
             loss = _policy_losses(model, b, stage, config, teacher)
@@ -454,11 +483,15 @@ def train(*, config: TrainConfig, out: str | Path, resume: bool = False, progres
             if stage == "part_kind":
                 kind_recall = part_kind_recall(model, val_clouds)
                 row.update({f"val_recall_{k}": v for k, v in kind_recall.items()})
+            if stage == "handle":
+                handle_pr = handle_validation(model, val_clouds)
+                row.update({f"val_handle_{k}": v for k, v in handle_pr.items()})
         rows.append(row)
         with open(metrics_path, "a") as fh:
             fh.write(json.dumps(row) + "\n")
         # The critic's F1, or the head's drawer recall in a part-kind stage (the critic does not change).
         shown = {"drawer": f"{kind_recall['drawer']:.3f}"} if stage == "part_kind" and kind_recall else \
+            {"handle_recall": f"{handle_pr['recall']:.3f}"} if stage == "handle" and handle_pr else \
             {"f1": f"{f1:.3f}"} if val_batches else {}
         bar.set_postfix(stage=stage, loss=f"{float(objective.detach()):.3f}", **shown, refresh=False)
         bar.update(1)
@@ -476,7 +509,7 @@ def train(*, config: TrainConfig, out: str | Path, resume: bool = False, progres
     if optimizer is None and step == 0:
         save("empty")
     return TrainSummary(out=str(out), steps=step, final_val_f1=f1, wall_time=time.perf_counter() - t_start,
-                        part_kind_recall=kind_recall)
+                        part_kind_recall=kind_recall, handle=handle_pr)
 
 
 def _policy_losses(model, b: dict, stage: str, config: TrainConfig, teacher) -> dict:
@@ -500,7 +533,20 @@ def _policy_losses(model, b: dict, stage: str, config: TrainConfig, teacher) -> 
 
 def _cloud_tensors(batch: CloudBatch, device) -> dict:
     return dict(points=torch.as_tensor(batch.points, device=device), normals=torch.as_tensor(batch.normals, device=device),
-                part_kind=torch.as_tensor(batch.part_kind, device=device))
+                part_kind=torch.as_tensor(batch.part_kind, device=device),
+                handle=torch.as_tensor(batch.handle, device=device))
+
+
+def _frozen_features(model, b: dict) -> torch.Tensor:
+    """The part-kind head's features in eval mode without gradients: its batch norm keeps its
+    statistics, so P(kind) stays bit for bit while the handle output learns."""
+    encoder = model.part_kind_head.encoder
+    was_training = encoder.training
+    encoder.eval()
+    with torch.no_grad():
+        f = model.part_kind_head.features(b["points"], b["normals"])
+    encoder.train(was_training)
+    return f
 
 
 def _val_cloud_batches(val_set, train_set, config: TrainConfig, clouds: int) -> list[CloudBatch]:
@@ -514,6 +560,24 @@ def _val_cloud_batches(val_set, train_set, config: TrainConfig, clouds: int) -> 
 def kind_counts(dataset: Dataset) -> np.ndarray:
     """(K,) points of each PART_KINDS kind over the dataset's clouds."""
     return sum(np.bincount(dataset.load(e).observation.part_kind, minlength=len(PART_KINDS)) for e in dataset.entries)
+
+
+def handle_counts(dataset: Dataset) -> np.ndarray:
+    """(2,) other and handle points over the dataset's clouds."""
+    n = np.zeros(2, dtype=np.int64)
+    for e in dataset.entries:
+        o = dataset.load(e).observation
+        h = int(handle_points(o.p_W, o.n_W, o.part_id).sum())
+        n += [len(o.p_W) - h, h]
+    return n
+
+
+@torch.no_grad()
+def handle_validation(model, batches: list[dict]) -> dict:
+    """Precision and recall of P(handle) >= 0.5 over the batches' points."""
+    pred = [(model.part_kind_head.handle_logits(_frozen_features(model, b)) >= 0).cpu().numpy() for b in batches]
+    return handle_precision_recall(np.concatenate([p.ravel() for p in pred]),
+                                   np.concatenate([b["handle"].cpu().numpy().ravel() for b in batches]))
 
 
 @torch.no_grad()

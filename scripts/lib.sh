@@ -39,7 +39,8 @@ evaluate() {  # evaluate MODEL SUFFIX EPISODES EVAL_DIR [SETTINGS [VARIANT]]: th
   # without --data (the critic's figures are the same): clearance (evaluate --clearance: proposals
   # checked against the observed cloud), kind_prior (evaluate --kind-prior $KIND_PRIOR, default
   # 0.25: the map weighted by the part-kind head, where it finds $KIND_PRIOR_MIN_POINTS points of
-  # the task's kind, default 0), or kind_prior+clearance (both).
+  # the task's kind, default 0, and on pulls by P(handle)^$KIND_PRIOR_HANDLE, default 0: off), or
+  # kind_prior+clearance (both).
   local check=${6:-}
   case $check in
     ""|clearance|kind_prior|kind_prior+clearance) ;;
@@ -56,7 +57,8 @@ evaluate() {  # evaluate MODEL SUFFIX EPISODES EVAL_DIR [SETTINGS [VARIANT]]: th
       [[ -n $check ]] && extra=()
       [[ $check == *clearance ]] && extra+=(--clearance)
       [[ $check == kind_prior* ]] && extra+=(--kind-prior "${KIND_PRIOR:-0.25}" \
-                                             --kind-prior-min-points "${KIND_PRIOR_MIN_POINTS:-0}")
+                                             --kind-prior-min-points "${KIND_PRIOR_MIN_POINTS:-0}" \
+                                             --handle-prior "${KIND_PRIOR_HANDLE:-0}")
       OMP_NUM_THREADS=1 $bin evaluate --checkpoint "runs/$1_z$2/checkpoint.pt" --setting "$setting" \
         --split "$split" --episodes "$3" "${extra[@]}" --out "$out" || return 1
     done

@@ -1,14 +1,17 @@
 #!/usr/bin/env bash
-# The shipped part-kind head (models/eqvafford_pushpull_z_part_kind/; models/README.md), in two
-# trainings of `eqv-planner train`'s part_kind stage, the release's weights unchanged in both:
+# The shipped part-kind head (models/eqvafford_pushpull_z_part_kind/; models/README.md), in three
+# trainings of `eqv-planner train`, the release's weights unchanged in all:
 #   1. labelled clouds (configs/collect_part_kind_z.yaml, about 15 min on 2 cores), then a head
 #      copied from the shipped EqvAfford (configs/train_eqvafford_part_kind.yaml, about 80 min on
 #      one thread: session 12's head);
 #   2. that head trained further with per-kind loss weights and a cosine rate
-#      (configs/train_eqvafford_part_kind_balanced.yaml, about 40 min on one thread: session 13's).
+#      (configs/train_eqvafford_part_kind_balanced.yaml, about 60 min on one thread: session 13's);
+#   3. its handle output, P(kind) unchanged (configs/train_eqvafford_part_kind_handle.yaml, the
+#      handle stage, about 30 min on one thread: session 14's).
 # Then its held-out recall, its cells with `evaluate --kind-prior $KIND_PRIOR
-# --kind-prior-min-points $KIND_PRIOR_MIN_POINTS` (the power and gate chosen on held-out clouds,
-# models/experiments/kind_gate_2026-12-17/), z and SO(3) at once, without and with the clearance
+# --kind-prior-min-points $KIND_PRIOR_MIN_POINTS --handle-prior $KIND_PRIOR_HANDLE` (the power,
+# gate and handle power chosen on held-out clouds, models/experiments/kind_gate_2026-12-17/ and
+# handle_head_2026-12-17/), z and SO(3) at once, without and with the clearance
 # check (about 35 min each on 2 cores), and the table again. Every step resumes after a kill (run
 # the script again).
 #   scripts/part_kind.sh [EPISODES_PER_TASK]   (default 200)
@@ -16,9 +19,10 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 source scripts/lib.sh
 episodes=${1:-200}
-export KIND_PRIOR=${KIND_PRIOR:-0.125} KIND_PRIOR_MIN_POINTS=${KIND_PRIOR_MIN_POINTS:-50}
+export KIND_PRIOR=${KIND_PRIOR:-0.125} KIND_PRIOR_MIN_POINTS=${KIND_PRIOR_MIN_POINTS:-50} \
+  KIND_PRIOR_HANDLE=${KIND_PRIOR_HANDLE:-1}
 
-train_head() {  # train_head CONFIG NAME: train CONFIG's part-kind stage into runs/eqvafford_zNAME, once
+train_head() {  # train_head CONFIG NAME: train CONFIG into runs/eqvafford_zNAME, once
   local run="runs/eqvafford_z$2" mark="runs/.trained_eqvafford$2"
   [[ -f $mark ]] && return 0
   local args=(--config "$1" --out "$run" --threads "${THREADS:-1}")
@@ -30,9 +34,10 @@ train_head() {  # train_head CONFIG NAME: train CONFIG's part-kind stage into ru
 collect data/part_kind_z --config configs/collect_part_kind_z.yaml
 train_head configs/train_eqvafford_part_kind.yaml _part_kind
 train_head configs/train_eqvafford_part_kind_balanced.yaml _part_kind_balanced
-run=runs/eqvafford_z_part_kind_balanced
+train_head configs/train_eqvafford_part_kind_handle.yaml _part_kind_handle
+run=runs/eqvafford_z_part_kind_handle
 dest=models/eqvafford_pushpull_z_part_kind
-mkdir -p "$dest" runs/eval_part_kind_balanced
+mkdir -p "$dest" runs/eval_part_kind_handle
 heldout() {  # heldout SETTING: the head's recall and the critic's figures on both held-out sets
   local split out
   for split in train-cats test-cats; do
@@ -42,11 +47,11 @@ heldout() {  # heldout SETTING: the head's recall and the critic's figures on bo
       --data "$(heldout_data "$split")" || return 1
   done
 }
-for setting in z so3; do spawn "logs/eqvafford_part_kind_balanced_heldout_$setting.log" heldout "$setting"; done
+for setting in z so3; do spawn "logs/eqvafford_part_kind_handle_heldout_$setting.log" heldout "$setting"; done
 wait_spawned
-evaluate_settings eqvafford _part_kind_balanced "$episodes" runs/eval_part_kind_balanced kind_prior
-evaluate_settings eqvafford _part_kind_balanced "$episodes" runs/eval_part_kind_balanced kind_prior+clearance
+evaluate_settings eqvafford _part_kind_handle "$episodes" runs/eval_part_kind_handle kind_prior
+evaluate_settings eqvafford _part_kind_handle "$episodes" runs/eval_part_kind_handle kind_prior+clearance
 
 cp "$run"/{checkpoint.pt,train_config.json,metrics.jsonl,curves.png,data.txt,heldout_*.json} "$dest/"
-cp runs/eval_part_kind_balanced/*.json models/eval/
+cp runs/eval_part_kind_handle/*.json models/eval/
 $bin report models/eval/*.json --out models/RESULTS

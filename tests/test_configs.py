@@ -16,7 +16,8 @@ SHIPPED = CONFIGS.parent / "models" / "eqvafford_pushpull_z" / "checkpoint.pt"
 def test_config_loads(path):
     if path.name.startswith("train_"):
         config = load_config(path)  # as `eqv-planner train --config` reads it, checks included
-        assert config.data.startswith("data/") and (config.steps[0] > 0 or config.part_kind_steps > 0)
+        assert config.data.startswith("data/") and (config.steps[0] > 0 or config.part_kind_steps > 0
+                                                    or config.handle_steps > 0)
     else:
         # A policy checkpoint is made by an earlier step (runs/ is not in the repo): the shipped
         # one stands in for it, so the rest of the config is still checked.
@@ -97,3 +98,15 @@ def test_the_balanced_head_goes_on_from_the_first_heads_run_which_part_kind_sh_m
     i = script.index("train_head configs/train_eqvafford_part_kind.yaml _part_kind\n")
     assert i < script.index("train_head configs/train_eqvafford_part_kind_balanced.yaml _part_kind_balanced\n")
     assert 'run="runs/eqvafford_z$2"' in script  # _part_kind -> runs/eqvafford_z_part_kind, the init_from
+
+
+def test_the_handle_output_goes_on_from_the_balanced_heads_run_on_whole_clouds():
+    second = load_config(CONFIGS / "train_eqvafford_part_kind_balanced.yaml")
+    third = load_config(CONFIGS / "train_eqvafford_part_kind_handle.yaml")
+    assert third.init_from == "runs/eqvafford_z_part_kind_balanced/checkpoint.pt"
+    assert third.steps == [0, 0, 0, 0] and third.part_kind_steps == 0 and third.handle_steps > 0
+    assert third.data == second.data and third.n_points == 0  # the 2048 points the head sees in episodes
+    script = (CONFIGS.parent / "scripts/part_kind.sh").read_text()
+    i = script.index("train_head configs/train_eqvafford_part_kind_balanced.yaml _part_kind_balanced\n")
+    assert i < script.index("train_head configs/train_eqvafford_part_kind_handle.yaml _part_kind_handle\n")
+    assert "run=runs/eqvafford_z_part_kind_handle\n" in script  # the run the cells and models/ come from

@@ -83,6 +83,12 @@ def test_bad_learned_scenarios(tmp_path):
          "task.kind_prior_min_points=-3: must be an integer >= 0"),
         ("task: {mode: goal, goal: open_door, kind_prior_min_points: 25}",
          "task.kind_prior_min_points=25: gates the part-kind prior, which is off"),
+        ("task: {mode: goal, goal: open_door, kind_prior: 0.125, handle_prior: -1}",
+         "task.handle_prior=-1.0: must be a finite number >= 0"),
+        ("task: {mode: goal, goal: open_door, handle_prior: 0.5}",
+         "task.handle_prior=0.5: weights the part-kind prior's map, which is off"),
+        ("task: {mode: goal, goal: close_door, kind_prior: 0.125, handle_prior: 0.5}",
+         "task.handle_prior=0.5: for a pulling goal only .*got task.goal='close_door'"),
     ]:
         path.write_text(f"s:\n  object: {{family: safe}}\n  {body}\n")
         with pytest.raises(ScenarioError, match=message.replace("(", r"\(")):

@@ -249,7 +249,7 @@ def test_report_tabulates_kind_prior_cells_apart(tmp_path):
     md = report(results=[str(tmp_path / f"{n}.json") for n in ("gated", "gated_both")], out=str(tmp_path / "G"))[0]
     assert "P(the task's part kind)^0.25 where the head finds at least 25 points of that kind" in md.read_text()
     assert "--kind-prior 0.25 --kind-prior-min-points 25 --clearance" in md.read_text()
-    with pytest.raises(ValueError, match="gated.json and .*z_p.json used different kind-prior powers or gates"):
+    with pytest.raises(ValueError, match="gated.json and .*z_p.json used different kind-prior powers, gates or handle powers"):
         report(results=[str(tmp_path / f"{n}.json") for n in ("z_p", "gated")], out=str(tmp_path / "R"))
     (tmp_path / "zero.json").write_text(json.dumps(cell("so3", 0.3, 0.25, min_points=0)))
     report(results=[str(tmp_path / f"{n}.json") for n in ("z_p", "zero")], out=str(tmp_path / "R"))
@@ -339,3 +339,184 @@ def test_a_part_kind_run_through_the_cli_reports_the_heads_recall_and_no_critic_
     assert "part-kind loss weights fixed " in out.err + out.out
     rows = [json.loads(line) for line in (tmp_path / "run/metrics.jsonl").read_text().splitlines()]
     assert [r["lr"] for r in rows] == pytest.approx([1e-3, 0.5e-3])
+    # A handle stage through the CLI: its precision and recall in the summary.
+    config.write_text("\n".join([f"data: {dataset}", f"init_from: {tmp_path / 'run/checkpoint.pt'}",
+                                 "steps: [0, 0, 0, 0]", "handle_steps: 2",
+                                 *(f"{k}: {v}" for k, v in TINY.items())]) + "\n")
+    assert main(["train", "--config", str(config), "--out", str(tmp_path / "handle"), "--threads", "1"]) == 0
+    out = capsys.readouterr()
+    assert "2 steps, handle precision " in out.out and " recall " in out.out and "handle points " in out.err + out.out
+
+
+@pytest.fixture(scope="module")
+def handle_run(dataset, head_run, tmp_path_factory):
+    """head_run's checkpoint with 20 handle steps on whole clouds (handles are 0.7 % of the points)."""
+    out = tmp_path_factory.mktemp("handle_run") / "run"
+    cfg = TrainConfig(data=str(dataset), init_from=str(head_run[0] / "checkpoint.pt"), steps=[0, 0, 0, 0],
+                      handle_steps=20, checkpoint_every_s=0.0, lr=1e-2, **{**TINY, "n_points": 0})
+    train(config=cfg, out=out, progress=False)
+    return out, cfg
+
+
+def test_cloud_batches_carry_the_handle_labels_of_their_whole_clouds(dataset):
+    from eqv_planner.learning.part_kind import handle_points
+
+    ds = Dataset(dataset)
+    clouds = [ds.load(e).observation for e in ds.entries]
+    labels = [handle_points(o.p_W, o.n_W, o.part_id) for o in clouds]
+    assert sum(int(h.sum()) for h in labels) > 0  # the tiny set shows handles
+    batch = CloudLoader(ds, clouds=4, n_points=300, seed=1).batch()
+    assert batch.handle.shape == (4, 300) and batch.handle.dtype == bool
+    for points, handle in zip(batch.points, batch.handle):
+        k = next(k for k, o in enumerate(clouds) if np.isin(points[:5, 0], o.p_W[:, 0].astype(np.float32)).all())
+        lookup = {tuple(p): h for p, h in zip(clouds[k].p_W.astype(np.float32), labels[k])}
+        assert [lookup[tuple(p)] for p in points] == handle.tolist()
+
+
+def test_the_handle_stage_trains_the_handle_output_alone_and_logs_it(dataset, head_run, handle_run):
+    import eqv_planner.train as train_module
+
+    out, cfg = handle_run
+    rows = [json.loads(line) for line in (out / "metrics.jsonl").read_text().splitlines()]
+    assert [r["step"] for r in rows] == list(range(1, 21)) and {r["stage"] for r in rows} == {"handle"}
+    val = [r for r in rows if "val_handle_recall" in r]
+    assert [r["step"] for r in val] == [5, 10, 15, 20]
+    assert all(0 <= r[k] <= 1 or np.isnan(r[k]) for r in val for k in ("val_handle_precision", "val_handle_recall"))
+    model, meta = load_checkpoint(path=out / "checkpoint.pt")
+    start, _ = load_checkpoint(path=head_run[0] / "checkpoint.pt")
+    assert model.has_handle() and meta["stage"] == "handle" and meta["step"] == 20
+    # The policy and P(kind) are the start's bit for bit, batch-norm statistics included.
+    s0, s1 = start.state_dict(), model.state_dict()
+    assert all(torch.equal(s0[k], s1[k]) for k in s0)
+    assert set(s1) - set(s0) == {k for k in s1 if k.startswith("part_kind_head.handle_head.")} != set()
+    assert (out / "curves.png").stat().st_size > 0
+    # It learns the labels: over every point of the set, its loss is below that of the best
+    # constant, P = 0.5 (the loss weights the halves alike), which is log 2 x 2 (1 - handle share).
+    from eqv_planner.learning.common import observation_tensors
+    from eqv_planner.learning.part_kind import handle_loss, handle_points
+    from eqv_planner.train import handle_counts
+
+    counts = handle_counts(Dataset(dataset).select(lambda e: not train_module._is_val(e)))
+    weight = float(counts[0] / counts[1])
+    model.eval()
+    got, constant = [], []
+    for e in Dataset(dataset).entries:
+        o = Dataset(dataset).load(e).observation
+        labels = torch.as_tensor(handle_points(o.p_W, o.n_W, o.part_id))[None]
+        with torch.no_grad():
+            logits = model.part_kind_and_handle_logits(*observation_tensors(o))[1]
+        got.append(float(handle_loss(logits, labels, weight)))
+        constant.append(float(handle_loss(torch.zeros_like(logits), labels, weight)))
+    assert np.mean(got) < 0.9 * np.mean(constant), (np.mean(got), np.mean(constant))
+
+
+def test_a_handle_stage_needs_a_part_kind_head_and_is_checked_by_name(dataset, tmp_path):
+    with pytest.raises(ValueError, match="train.handle_steps=-1: must be an integer >= 0"):
+        TrainConfig(data=str(dataset), handle_steps=-1)
+    with pytest.raises(ValueError, match="train.handle_steps=5: .*'eqvafford' only, not 'where2act'"):
+        TrainConfig(model="where2act", data=str(dataset), handle_steps=5)
+    cfg = TrainConfig(data=str(dataset), init_from=str(SHIPPED), steps=[0, 0, 0, 0], handle_steps=5, **TINY)
+    with pytest.raises(ValueError, match="train.handle_steps=5: the handle output reads a part-kind head's features"):
+        train(config=cfg, out=tmp_path / "run", progress=False)
+
+
+def test_the_handle_prior_weights_the_map_by_p_handle_as_well(dataset, head_run, handle_run, monkeypatch):
+    policy = Policy.from_checkpoint(handle_run[0] / "checkpoint.pt")
+    ds = Dataset(dataset)
+    obs = ds.load(ds.entries[0]).observation
+    plain = policy.decide_with_affordance(observation=obs, primitive="pulling", proposals=2)
+    prior = KindPrior(part_kind="door", power=0.5, handle_power=2.0)
+    weighted = policy.decide_with_affordance(observation=obs, primitive="pulling", proposals=2, kind_prior=prior)
+    probs, handle = weighted.part_kind_probs, weighted.handle_probs
+    assert handle.shape == (len(obs.p_W),) and ((0 < handle) & (handle < 1)).all()
+    assert np.allclose(probs, policy.model.part_kind_probs(obs))  # one pass gave both
+    assert np.allclose(weighted.affordance, plain.affordance * probs[:, 1] ** 0.5 * handle ** 2.0)
+    assert weighted.ranked[0].point_index == int(np.argmax(weighted.affordance))
+    without = policy.decide_with_affordance(observation=obs, primitive="pulling", proposals=2,
+                                            kind_prior=KindPrior(part_kind="door", power=0.5))
+    assert without.handle_probs is None and np.allclose(without.affordance, plain.affordance * probs[:, 1] ** 0.5)
+    # Where the head calls the map's weakest point the only handle, the policy pulls there.
+    weakest = int(np.argmin(plain.affordance))
+    fake = np.full(len(obs.p_W), 1e-6)
+    fake[weakest] = 1.0
+    monkeypatch.setattr(policy.model, "part_kind_and_handle_probs", lambda o: (probs, fake))
+    moved = policy.decide(observation=obs, primitive="pulling", proposals=2,
+                          kind_prior=KindPrior(part_kind="door", power=0.125, handle_power=1.0))
+    assert plain.ranked[0].point_index != weakest and moved[0].point_index == weakest
+    with pytest.raises(ValueError, match="kind_prior.handle_power=2.0: this checkpoint's part-kind head has no handle"):
+        Policy.from_checkpoint(head_run[0] / "checkpoint.pt").decide(observation=obs, primitive="pulling",
+                                                                    kind_prior=prior)
+
+
+def test_evaluate_handle_prior_through_the_cli_weights_the_pulls_only(head_run, handle_run, tmp_path, monkeypatch,
+                                                                     capsys):
+    from eqv_planner.cli import main
+
+    seen = []
+    real = Policy.decide
+
+    def spy(self, **kw):
+        seen.append((kw["primitive"], kw["kind_prior"].handle_power))
+        return real(self, **{**kw, "proposals": 4})
+
+    monkeypatch.setattr(Policy, "decide", spy)
+    checkpoint = str(handle_run[0] / "checkpoint.pt")
+    assert main(["evaluate", "--checkpoint", checkpoint, "--episodes", "1", "--kind-prior", "0.125",
+                 "--kind-prior-min-points", "5", "--handle-prior", "0.5", "--out", str(tmp_path / "h.json")]) == 0
+    assert sorted(set(seen)) == [("pulling", 0.5), ("pushing", 0.0)]
+    assert "; on pulls also x P(handle)^0.5" in capsys.readouterr().out
+    saved = json.loads((tmp_path / "h.json").read_text())
+    assert saved["handle_prior"] == 0.5 and saved["kind_prior"] == 0.125
+    for args, message in (
+            (["--handle-prior", "0.5"], "--handle-prior=0.5: weights the part-kind prior's map on pulls; give "
+                                        "--kind-prior POWER too"),
+            (["--kind-prior", "0.125", "--handle-prior", "-1"], "--handle-prior=-1.0: must be a finite number >= 0"),
+            (["--kind-prior", "0.125", "--handle-prior", "nan"], "--handle-prior=nan: must be a finite number >= 0")):
+        assert main(["evaluate", "--checkpoint", checkpoint, "--episodes", "1", *args]) == 2
+        assert message in capsys.readouterr().err
+    assert main(["evaluate", "--checkpoint", str(head_run[0] / "checkpoint.pt"), "--episodes", "1", "--kind-prior",
+                 "0.125", "--handle-prior", "0.5"]) == 2
+    err = capsys.readouterr().err
+    assert "--handle-prior=0.5: " in err and "part-kind head has no handle output" in err
+
+
+def test_report_states_the_handle_power_and_keeps_one_per_table(tmp_path):
+    def cell(setting, handle=None, clearance=None):
+        task = {"successes": 50, "episodes": 200, "rate": 0.25, "ci95": [0.2, 0.3], "outcomes": {"success": 50}}
+        return {"checkpoint": "c.pt", "model": "eqvafford", "setting": setting, "split": "test-cats", "episodes": 200,
+                "seed": 0, "wall_time": 1.0, "success": {t: task for t in TASKS}, "f1": {}, "clearance": clearance,
+                "kind_prior": 0.125, "kind_prior_min_points": 50, **({} if handle is None else {"handle_prior": handle})}
+    for name, r in {"h": cell("z", 0.5), "hc": cell("so3", 0.5, {"margin": 0.005, "fallback_points": 10}),
+                    "old": cell("so3")}.items():
+        (tmp_path / f"{name}.json").write_text(json.dumps(r))
+    md = report(results=[str(tmp_path / "h.json"), str(tmp_path / "hc.json")], out=str(tmp_path / "R"))[0].read_text()
+    assert "and, for the pulls, by its P(handle)^0.5 on every cloud" in md
+    assert "--kind-prior 0.125 --kind-prior-min-points 50 --handle-prior 0.5 --clearance" in md
+    with pytest.raises(ValueError, match="old.json and .*h.json used different kind-prior powers, gates or handle"):
+        report(results=[str(tmp_path / "h.json"), str(tmp_path / "old.json")], out=str(tmp_path / "R"))
+    md = report(results=[str(tmp_path / "old.json")], out=str(tmp_path / "O"))[0].read_text()
+    assert "P(handle)" not in md and "--handle-prior" not in md  # a file from before the handle: none
+
+
+def test_held_out_figures_give_the_handle_outputs_precision_and_recall(dataset, head_run, handle_run, capsys):
+    from eqv_planner.cli import main
+    from eqv_planner.evaluate import held_out_units, part_kind_figures
+    from eqv_planner.learning.part_kind import handle_points
+
+    policy = Policy.from_checkpoint(handle_run[0] / "checkpoint.pt")
+    h = part_kind_figures(policy=policy, data=str(dataset), setting="so3")["handle"]
+    ds = Dataset(dataset)
+    pred, truth = [], []
+    for _, o, _ in held_out_units(data=ds, setting="so3"):
+        pred.append(policy.model.part_kind_and_handle_probs(o)[1] >= 0.5)
+        truth.append(handle_points(o.p_W, o.n_W, o.part_id))
+    pred, truth = np.concatenate(pred), np.concatenate(truth)
+    assert h["points"] == truth.sum() > 0 and h["predicted"] == pred.sum()
+    assert h["recall"] == pytest.approx((pred & truth).sum() / truth.sum())
+    assert h["precision"] == pytest.approx((pred & truth).sum() / pred.sum())
+    assert main(["evaluate", "--checkpoint", str(handle_run[0] / "checkpoint.pt"), "--episodes", "0", "--split",
+                 "train", "--data", str(dataset)]) == 0
+    assert f"handle output: precision {h['precision']:.3f}, recall " in capsys.readouterr().out
+    # A head without the output gives no such figure.
+    assert "handle" not in part_kind_figures(policy=Policy.from_checkpoint(head_run[0] / "checkpoint.pt"),
+                                             data=str(dataset))

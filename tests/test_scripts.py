@@ -161,3 +161,9 @@ def test_kind_prior_cells_are_evaluated_apart_with_the_power(tmp_path):
                                   and c.endswith("_kind_prior+clearance.json")
                                   for c in both)
     assert all("--checkpoint runs/eqvafford_z_part_kind/checkpoint.pt" in c for c in calls)
+    # The handle power goes with the prior (default 0: off).
+    assert all("--handle-prior 0 " in c for c in calls)
+    before = len(calls)
+    _, calls = _logged(tmp_path, "mkdir -p ev2 && KIND_PRIOR_HANDLE=0.5 evaluate eqvafford _part_kind 5 ev2 z kind_prior")
+    calls = calls[before:]  # the log holds the first run's calls too
+    assert len(calls) == 2 and all("--kind-prior 0.25 --kind-prior-min-points 0 --handle-prior 0.5 " in c for c in calls)

@@ -10,6 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from eqv_planner.learning.part_kind import handle_points
 from eqv_planner.primitives import PRIMITIVES
 
 from .dataset import Dataset
@@ -186,12 +187,13 @@ class BalancedLoader:
 
 @dataclass
 class CloudBatch:
-    """points, normals (U, N, 3) float32; part_kind (U, N) int64 PART_KINDS codes (labels: the
-    part-kind head's supervision)."""
+    """points, normals (U, N, 3) float32; part_kind (U, N) int64 PART_KINDS codes, handle (U, N)
+    bool (labels: the part-kind head's supervision; handles found on the whole cloud)."""
 
     points: np.ndarray
     normals: np.ndarray
     part_kind: np.ndarray
+    handle: np.ndarray
 
 
 class CloudLoader:
@@ -214,4 +216,5 @@ class CloudLoader:
                 if self.n_points and self.n_points < len(o.p_W) else np.arange(len(o.p_W)) for o in obs]
         return CloudBatch(points=np.stack([o.p_W[k] for o, k in zip(obs, keep)]).astype(np.float32),
                           normals=np.stack([o.n_W[k] for o, k in zip(obs, keep)]).astype(np.float32),
-                          part_kind=np.stack([o.part_kind[k] for o, k in zip(obs, keep)]).astype(np.int64))
+                          part_kind=np.stack([o.part_kind[k] for o, k in zip(obs, keep)]).astype(np.int64),
+                          handle=np.stack([handle_points(o.p_W, o.n_W, o.part_id)[k] for o, k in zip(obs, keep)]))

@@ -78,6 +78,9 @@ class AffordanceModel(nn.Module):
     def has_part_kind(self) -> bool:
         return getattr(self, "part_kind_head", None) is not None
 
+    def has_handle(self) -> bool:
+        return self.has_part_kind() and self.part_kind_head.handle_head is not None
+
     def add_part_kind_head(self) -> None:
         raise ValueError(f"a part-kind head is built for 'eqvafford' models only; this one is {self.kind!r}")
 
@@ -89,6 +92,15 @@ class AffordanceModel(nn.Module):
         """One Observation -> (N, len(PART_KINDS)) float64 P(kind) of each point."""
         logits = self.part_kind_logits(*observation_tensors(observation, device))[0]
         return torch.softmax(logits.double(), -1).cpu().numpy()
+
+    @torch.no_grad()
+    def part_kind_and_handle_probs(self, observation, device=None) -> tuple[np.ndarray, np.ndarray]:
+        """One Observation -> P(kind) (N, len(PART_KINDS)) and P(handle) (N,), float64, one pass."""
+        if not self.has_handle():
+            raise ValueError(f"this {self.kind!r} model has no handle output: train one with train.handle_steps > 0")
+        logits, handle = self.part_kind_and_handle_logits(*observation_tensors(observation, device))
+        return (torch.softmax(logits[0].double(), -1).cpu().numpy(),
+                torch.sigmoid(handle[0].double()).cpu().numpy())
 
     def score(self, enc, cloud, point, R_WG, primitive):
         return torch.sigmoid(self.score_logits(enc, cloud, point, R_WG, primitive))

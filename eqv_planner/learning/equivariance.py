@@ -79,6 +79,10 @@ def check_equivariance(model, points: torch.Tensor, *, generator: torch.Generato
         if model.has_part_kind():  # P(kind) must not change when the cloud moves
             report.errors["invariant:part_kind"] = _rel(torch.softmax(model.part_kind_logits(moved, moved_normals), -1),
                                                         torch.softmax(model.part_kind_logits(points, normals), -1))
+        if model.has_handle():  # nor P(handle)
+            report.errors["invariant:handle"] = _rel(
+                torch.sigmoid(model.part_kind_and_handle_logits(moved, moved_normals)[1]),
+                torch.sigmoid(model.part_kind_and_handle_logits(points, normals)[1]))
         prim_cloud = torch.randint(0, 6, (B,), generator=generator)
         report.errors["invariant:affordance"] = _rel(model.affordance(b, prim_cloud), model.affordance(a, prim_cloud))
         report.errors["invariant:score"] = _rel(model.score(b, cloud, point, R @ R_query, primitive),

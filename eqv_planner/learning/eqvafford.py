@@ -30,6 +30,8 @@ class EqvAffordConfig:
     # A part-kind head with its own encoder (learning/part_kind.py), trained by train's part_kind
     # stage; off in checkpoints made before it.
     part_kind: bool = False
+    # Its handle output (train's handle stage); off in checkpoints made before it.
+    part_kind_handle: bool = False
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -54,7 +56,7 @@ class EqvAfford(AffordanceModel):
         self.gates = mlp([D + P + config.latent_dim, H, C])
         self.actor_vn = nn.Sequential(VNBlock(C, C, batch_norm=False), VNLinear(C, 2))
         self.critic_head = mlp([D + 3 * C + P, H, H // 2, 1])
-        self.part_kind_head = PartKindHead(config.encoder) if config.part_kind else None
+        self.part_kind_head = PartKindHead(config.encoder, handle=config.part_kind_handle) if config.part_kind else None
 
     def stage_parameters(self, stage: str) -> list:
         """Parameters trained in each stage: the critic stage trains the encoder with it; joint
@@ -63,7 +65,8 @@ class EqvAfford(AffordanceModel):
                   self.critic_head]
         heads = {"critic": [self.encoder, self.primitive_embedding, self.critic_head],
                  "actor": [self.gates, self.actor_vn], "affordance": [self.affordance_head], "joint": policy,
-                 "part_kind": [self.part_kind_head] if self.part_kind_head is not None else []}
+                 "part_kind": [self.part_kind_head] if self.part_kind_head is not None else [],
+                 "handle": [self.part_kind_head.handle_head] if self.has_handle() else []}
         return [p for m in heads[stage] for p in m.parameters()]
 
     def add_part_kind_head(self) -> None:
@@ -77,12 +80,30 @@ class EqvAfford(AffordanceModel):
         p = next(self.parameters())
         self.part_kind_head = head.to(device=p.device, dtype=p.dtype)
 
-    def part_kind_logits(self, points: torch.Tensor, normals: torch.Tensor | None = None) -> torch.Tensor:
-        """points, normals (U, N, 3) -> (U, N, len(PART_KINDS)) logits, invariant under SE(3)."""
+    def _require_part_kind(self) -> None:
         if self.part_kind_head is None:
             raise ValueError("this model has no part-kind head (config part_kind: false): train one with "
                              "train.part_kind_steps > 0")
+
+    def add_handle_head(self) -> None:
+        """A fresh handle output on the part-kind head's features. No-op when it has one."""
+        if self.part_kind_head is None:
+            raise ValueError("a handle output reads the part-kind head's features, and this model has none: "
+                             "train one first (train.part_kind_steps > 0, or init_from a checkpoint with one)")
+        self.part_kind_head.add_handle()
+        self.config.part_kind_handle = True
+
+    def part_kind_logits(self, points: torch.Tensor, normals: torch.Tensor | None = None) -> torch.Tensor:
+        """points, normals (U, N, 3) -> (U, N, len(PART_KINDS)) logits, invariant under SE(3)."""
+        self._require_part_kind()
         return self.part_kind_head(points, normals)
+
+    def part_kind_and_handle_logits(self, points: torch.Tensor, normals: torch.Tensor | None = None):
+        """points, normals (U, N, 3) -> logits (U, N, len(PART_KINDS)) and (U, N) of P(handle), one
+        encoder pass; both invariant under SE(3)."""
+        self._require_part_kind()
+        f = self.part_kind_head.features(points, normals)
+        return self.part_kind_head.head(f), self.part_kind_head.handle_logits(f)
 
     def encode(self, points: torch.Tensor, normals: torch.Tensor | None = None) -> Encoding:
         """points, normals (U, N, 3) -> Encoding((f_inv (U, N, 3C), f_eqv (U, N, C, 3))). The

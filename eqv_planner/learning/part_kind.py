@@ -7,6 +7,12 @@ observation's labels (free in simulation), a copy of the encoder learns it; mult
 affordance map as a prior it moves the top point off the carcass. Its own encoder, so training it
 leaves the critic, the actor and the map exactly as they were. Invariant by construction: the
 MLP reads only the encoder's invariant features.
+
+An optional handle output, P(handle) per point, reads the same features: a pull succeeds at a
+handle 62-83 % of the time and at 0-18 % elsewhere on its part
+(models/experiments/handles_2026-12-17/), and P(kind) sees a handle, which stands off its part's
+face, as carcass as often as not. It is trained after the kind head with the encoder frozen
+(train.handle_steps), so adding it leaves P(kind) bit for bit.
 """
 
 from dataclasses import dataclass
@@ -21,17 +27,67 @@ from .common import mlp
 from .encoder import EncoderConfig, VNDGCNNEncoder
 
 
-class PartKindHead(nn.Module):
-    """points (U, N, 3) [, normals] -> logits (U, N, len(PART_KINDS))."""
+# A handle point stands this much proud of its part's front plane (handles stand 2.5-4 cm off it).
+HANDLE_PROUD = 0.015  # [m]
 
-    def __init__(self, encoder_config: EncoderConfig) -> None:
+
+class PartKindHead(nn.Module):
+    """points (U, N, 3) [, normals] -> logits (U, N, len(PART_KINDS)); with a handle output,
+    handle_logits(features) -> (U, N)."""
+
+    def __init__(self, encoder_config: EncoderConfig, *, handle: bool = False) -> None:
         super().__init__()
         self.encoder = VNDGCNNEncoder(encoder_config)
         self.head = mlp([3 * encoder_config.out_width, 128, 64, len(PART_KINDS)])
+        self.handle_head = mlp([3 * encoder_config.out_width, 64, 1]) if handle else None
+
+    def add_handle(self) -> None:
+        if self.handle_head is None:
+            p = next(self.parameters())
+            self.handle_head = mlp([3 * self.encoder.config.out_width, 64, 1]).to(device=p.device, dtype=p.dtype)
+
+    def features(self, points: torch.Tensor, normals: torch.Tensor | None = None) -> torch.Tensor:
+        """(U, N, 3 out_width) invariant features, which both outputs read."""
+        return self.encoder(points, normals if self.encoder.config.normals else None)[0]
 
     def forward(self, points: torch.Tensor, normals: torch.Tensor | None = None) -> torch.Tensor:
-        f_inv, _ = self.encoder(points, normals if self.encoder.config.normals else None)
-        return self.head(f_inv)
+        return self.head(self.features(points, normals))
+
+    def handle_logits(self, features: torch.Tensor) -> torch.Tensor:
+        """features (U, N, D) -> (U, N) logits of P(handle)."""
+        if self.handle_head is None:
+            raise ValueError("this part-kind head has no handle output: train one with train.handle_steps > 0")
+        return self.handle_head(features)[..., 0]
+
+
+def handle_points(p_W: np.ndarray, n_W: np.ndarray, part_id: np.ndarray) -> np.ndarray:
+    """(N,) bool: the points of a door or drawer (part_id > 0) that stand more than HANDLE_PROUD
+    proud of their own part's front plane (the median of the part's observed normals, through the
+    median offset of its points). The handle output's labels, read from the observation."""
+    out = np.zeros(len(part_id), dtype=bool)
+    for part in np.unique(part_id[part_id > 0]):
+        on_part = part_id == part
+        n_front = np.median(n_W[on_part], axis=0)
+        n_front = n_front / np.linalg.norm(n_front)
+        offset = p_W @ n_front
+        out |= on_part & (offset > np.median(offset[on_part]) + HANDLE_PROUD)
+    return out
+
+
+def handle_loss(logits: torch.Tensor, handle: torch.Tensor, pos_weight: float) -> torch.Tensor:
+    """Binary cross-entropy over all points: logits (U, N), handle (U, N) bool; handle points
+    weighted by pos_weight (the non-handle / handle ratio of the training points makes both halves
+    of the loss weigh alike: handles are 2-4 % of the points)."""
+    w = torch.as_tensor(pos_weight, dtype=logits.dtype, device=logits.device)
+    return nn.functional.binary_cross_entropy_with_logits(logits, handle.to(logits.dtype), pos_weight=w)
+
+
+def handle_precision_recall(pred: np.ndarray, handle: np.ndarray) -> dict:
+    """Precision and recall of predicted handle points (NaN where undefined)."""
+    pred, handle = np.asarray(pred, bool).ravel(), np.asarray(handle, bool).ravel()
+    tp = int((pred & handle).sum())
+    return {"precision": tp / int(pred.sum()) if pred.any() else float("nan"),
+            "recall": tp / int(handle.sum()) if handle.any() else float("nan")}
 
 
 def part_kind_loss(logits: torch.Tensor, part_kind: torch.Tensor, weight: torch.Tensor | None = None) -> torch.Tensor:
@@ -77,11 +133,15 @@ class KindPrior:
     The shipped head's prior is power 0.125 with min_points 50 (of a cloud's 2048 points), chosen
     on held-out clouds before any episode ran (models/experiments/kind_gate_2026-12-17/). A
     stronger prior pulls pulls off their handles (the head sees a handle as carcass as often as
-    not). min_points 0, the default, applies the prior to every cloud."""
+    not). min_points 0, the default, applies the prior to every cloud.
+    handle_power: the map also times P(handle)^handle_power (a head with a handle output), on
+    every cloud (the gate is about the kind); 0, the default, leaves it out. For pulls, which
+    succeed at handles."""
 
     part_kind: str
     power: float = 0.125
     min_points: int = 0
+    handle_power: float = 0.0
 
     def __post_init__(self) -> None:
         if self.part_kind not in PART_KINDS[1:]:
@@ -91,13 +151,21 @@ class KindPrior:
             raise ValueError(f"kind_prior.power={p!r}: must be a finite number > 0")
         if not (type(self.min_points) is int and self.min_points >= 0):
             raise ValueError(f"kind_prior.min_points={self.min_points!r}: must be an integer >= 0")
+        h = self.handle_power
+        if isinstance(h, bool) or not isinstance(h, (int, float)) or not (np.isfinite(h) and h >= 0):
+            raise ValueError(f"kind_prior.handle_power={h!r}: must be a finite number >= 0 (0: off)")
 
     def applies(self, probs: np.ndarray) -> bool:
         """probs (N, K): does the head find enough of the kind in this cloud for the prior to apply?"""
         return int((probs[:, PART_KINDS.index(self.part_kind)] >= 0.5).sum()) >= self.min_points
 
-    def weight(self, probs: np.ndarray) -> np.ndarray:
-        """probs (N, K) -> (N,) P(part_kind)^power, or ones where the prior does not apply."""
-        if not self.applies(probs):
-            return np.ones(len(probs))
-        return probs[:, PART_KINDS.index(self.part_kind)] ** self.power
+    def weight(self, probs: np.ndarray, handle: np.ndarray | None = None) -> np.ndarray:
+        """probs (N, K), handle (N,) P(handle) (needed when handle_power > 0) -> (N,)
+        P(part_kind)^power (ones where the prior does not apply) x P(handle)^handle_power."""
+        w = probs[:, PART_KINDS.index(self.part_kind)] ** self.power if self.applies(probs) else np.ones(len(probs))
+        if self.handle_power:
+            if handle is None:
+                raise ValueError(f"kind_prior.handle_power={self.handle_power}: needs P(handle) (a head with a "
+                                 "handle output)")
+            w = w * handle ** self.handle_power
+        return w

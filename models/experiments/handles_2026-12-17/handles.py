@@ -30,23 +30,15 @@ import sys
 import numpy as np
 
 import eqv_planner.evaluate as ev
+from eqv_planner.learning import part_kind
 from eqv_planner.observation import PART_KINDS
 from eqv_planner.policy import Policy
 from eqv_planner.primitives import PRIMITIVES
 
-PROUD = 0.015  # [m]
-
-
 def handle_points(observation, mask):
-    """(N,) bool: the points of `mask` that stand proud of their own part's front plane."""
-    out = np.zeros(len(mask), dtype=bool)
-    for part in np.unique(observation.part_id[mask]):
-        on_part = mask & (observation.part_id == part)
-        n_front = np.median(observation.n_W[on_part], axis=0)
-        n_front /= np.linalg.norm(n_front)
-        offset = observation.p_W @ n_front
-        out |= on_part & (offset > np.median(offset[on_part]) + PROUD)
-    return out
+    """(N,) bool: the points of `mask` that stand proud of their own part's front plane (the
+    package's rule, learning/part_kind.handle_points, on the mask's points alone)."""
+    return part_kind.handle_points(observation.p_W, observation.n_W, np.where(mask, observation.part_id, 0))
 
 
 def held_out_clouds(policy, split, clouds):
