@@ -159,3 +159,24 @@ def test_a_kind_prior_run_ranks_by_the_weighted_map_and_moves_with_the_object(tm
         PRIOR_HEAD.parent.parent / "eqvafford_pushpull_z/checkpoint.pt"))
     with pytest.raises(ValueError, match="task.kind_prior=0.25: checkpoint .* has no part-kind head"):
         run(scenario=load_scenario(filename=path)[1])
+
+
+@pytest.mark.skipif(not PRIOR_HEAD.is_file(), reason="no shipped part-kind head")
+def test_a_handle_prior_run_ranks_by_p_handle_too_and_moves_with_the_object(tmp_path):
+    """task.handle_prior on a pulling goal: the shipped head's P(handle) weights the map as well,
+    and the top actions still move with the object."""
+    def prior_run(translation, rpy, handle):
+        path = tmp_path / "h.yaml"
+        path.write_text(textwrap.dedent(BASE % (translation, rpy, "goal")).replace(
+            "max_steps: 2", f"max_steps: 1, kind_prior: 0.125, kind_prior_min_points: 50, handle_prior: {handle}"))
+        return run(scenario=load_scenario(filename=path)[1])
+
+    A = prior_run("[0.3, 0.1, 0.0]", "[0, 0, 30]", 1.0)
+    B = prior_run("[-0.5, 0.8, 1.1]", "[70, -40, 155]", 1.0)
+    g = np.array(B.X_WO) @ np.linalg.inv(np.array(A.X_WO))
+    for x, y in zip(A.steps[0]["top_actions"], B.steps[0]["top_actions"]):
+        np.testing.assert_allclose(g[:3, :3] @ np.array(x["p_W"]) + g[:3, 3], y["p_W"], atol=1e-5)
+        assert abs(x["affordance"] - y["affordance"]) < 1e-3
+    # Without the handle's factor (0: off) the recorded map is another one.
+    C = prior_run("[0.3, 0.1, 0.0]", "[0, 0, 30]", 0.0)
+    assert A.steps[0]["top_actions"][0]["affordance"] != C.steps[0]["top_actions"][0]["affordance"]

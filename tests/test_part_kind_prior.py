@@ -25,6 +25,7 @@ ROOT = Path(__file__).resolve().parent.parent
 SHIPPED = ROOT / "models/eqvafford_pushpull_z/checkpoint.pt"
 SHIPPED_HEAD = ROOT / "models/eqvafford_pushpull_z_part_kind/checkpoint.pt"
 SESSION_12_HEAD_SHA256 = "f5a403f5fd6c4c6c2207190aa44d7449714b84f53aa2d7610d46c3b415263c29"
+SESSION_13_HEAD_SHA256 = "113ff7ba3bf1e785e8f542b99f7a79c09424ffdb03d47021e06ea1856774a06f"
 TINY = dict(batch_size=16, clouds_per_batch=2, n_points=256, val_every=5, val_batches=1, proposals=4)
 
 
@@ -262,15 +263,16 @@ def test_the_shipped_head_is_the_release_plus_a_head_that_finds_parts():
     model, meta = load_checkpoint(path=SHIPPED_HEAD)
     release, _ = load_checkpoint(path=SHIPPED)
     sr, sm = release.state_dict(), model.state_dict()
-    assert model.has_part_kind() and all(torch.equal(sr[k], sm[k]) for k in sr)
-    # It went on from session 12's head (configs/train_eqvafford_part_kind_balanced.yaml), which
-    # was shipped here until session 13 (git history: this path at 1a5eb29) and went on from the
-    # release; every weight but the head's is checked above.
-    assert meta["init_from_sha256"] == SESSION_12_HEAD_SHA256
-    assert meta["train_config"]["part_kind_balance"] == 1.0 and meta["train_config"]["lr_schedule"] == "cosine"
+    assert model.has_part_kind() and model.has_handle() and all(torch.equal(sr[k], sm[k]) for k in sr)
+    # Its handle output went on from session 13's head (configs/train_eqvafford_part_kind_handle.yaml),
+    # shipped here until session 14 (git history: this path at 2fcc430), which went on from session
+    # 12's (at 1a5eb29), which went on from the release; every weight but the head's is checked
+    # above, and the handle stage leaves P(kind) as it was (tests of the stage).
+    assert meta["init_from_sha256"] == SESSION_13_HEAD_SHA256
+    assert meta["train_config"]["handle_steps"] == 1500 and meta["train_config"]["part_kind_steps"] == 0
     report_ = assert_equivariant(model.double(), torch.as_tensor(
         np.random.default_rng(0).normal(size=(1, 400, 3)) * 0.3), generator=torch.Generator().manual_seed(0))
-    assert report_.errors["invariant:part_kind"] < 1e-9
+    assert report_.errors["invariant:part_kind"] < 1e-9 and report_.errors["invariant:handle"] < 1e-9
 
 
 @pytest.mark.skipif(not SHIPPED_HEAD.is_file(), reason="no shipped part-kind head")
@@ -291,6 +293,12 @@ def test_the_shipped_head_finds_doors_and_drawers_on_held_out_shapes(tmp_path):
     # 0.838 / 0.724 / 0.619 (models/README.md). On these 8 clouds it calls more door points drawer
     # than the first head did: the carcass and the drawers tell a trained head from a fresh one.
     assert r["fixed"] >= 0.65 and r["door"] >= 0.3 and r["drawer"] >= 0.9, r
+    # The handle output (measured, session 14's): 203 handle points of 16 384, recall 0.709 and
+    # precision 0.064 at P >= 0.5, 5.1 times the handle points' share. A head that knows nothing
+    # finds handles at their share (1.2 %); over 300 held-out clouds: models/README.md.
+    h = figures["handle"]
+    share = h["points"] / sum(map(sum, figures["confusion"]))
+    assert h["recall"] >= 0.6 and h["precision"] >= 3 * share, (h, share)
 
 
 def test_held_out_part_kind_figures_are_the_same_in_z_and_so3(dataset, head_run, tmp_path, capsys):
