@@ -5,7 +5,8 @@ proposals of the geodesic distance on positives), stage 3 affordance (L2 to the 
 critic score of K proposals), optional joint fine-tuning; encoder frozen after stage 1 so the
 critic the later stages learn from stays fixed. Online adaptive collection can be interleaved
 in stage 1 (the current critic picks new rollouts). One encoded cloud serves many interactions.
-An optional last stage trains a part-kind head (learning/part_kind.py) on the clouds' labels.
+Optional last stages train a part-kind head (learning/part_kind.py) on the clouds' labels, then
+its handle output on their handle points.
 Progress bar, metrics.jsonl, PNG curves, checkpoints every few minutes, --resume, fixed seeds;
 the GPU when present.
 """
@@ -397,7 +398,7 @@ def train(*, config: TrainConfig, out: str | Path, resume: bool = False, progres
     stage_steps = list(config.steps) + [config.part_kind_steps, config.handle_steps]
     total = sum(stage_steps)
     # The part-kind and handle stages' batches and loss weights, made when each starts.
-    clouds = val_clouds = kind_weight = handle_weight = None
+    clouds = val_clouds = kind_weight = handle_weight = cloud_stage = None
     rows = [json.loads(line) for line in metrics_path.read_text().splitlines()] if metrics_path.exists() else []
     if len(rows) > step:  # steps logged after the last checkpoint of a killed run are redone
         rows = [r for r in rows if r["step"] <= step]
@@ -427,22 +428,22 @@ def train(*, config: TrainConfig, out: str | Path, resume: bool = False, progres
             stage_index += 1
             optimizer = None
             continue
-        if stage in ("part_kind", "handle") and (clouds is None or (stage == "handle" and handle_weight is None)):
+        if stage in ("part_kind", "handle") and cloud_stage != stage:
+            cloud_stage, n = stage, config.clouds_per_batch or 8
+            clouds = CloudLoader(train_set, clouds=n, n_points=config.n_points,
+                                 seed=config.seed + (200 if stage == "part_kind" else 300) + step)
+            val_clouds = [_cloud_tensors(b, device) for b in _val_cloud_batches(val_set, train_set, config, n)]
             if stage == "part_kind":
                 model.add_part_kind_head()
+                if config.part_kind_balance:
+                    w = kind_weights(kind_counts(train_set), config.part_kind_balance)
+                    kind_weight = torch.as_tensor(w, dtype=next(model.parameters()).dtype, device=device)
+                    tqdm.write("part-kind loss weights " + ", ".join(f"{k} {v:.3f}" for k, v in zip(PART_KINDS, w)))
             else:
                 model.add_handle_head()
                 counts = handle_counts(train_set)
                 handle_weight = float(counts[0] / max(counts[1], 1))
                 tqdm.write(f"handle points {counts[1]} of {counts.sum()}: loss weight {handle_weight:.1f}")
-            n = config.clouds_per_batch or 8
-            clouds = CloudLoader(train_set, clouds=n, n_points=config.n_points,
-                                 seed=config.seed + (200 if stage == "part_kind" else 300) + step)
-            val_clouds = [_cloud_tensors(b, device) for b in _val_cloud_batches(val_set, train_set, config, n)]
-            if config.part_kind_balance:
-                w = kind_weights(kind_counts(train_set), config.part_kind_balance)
-                kind_weight = torch.as_tensor(w, dtype=next(model.parameters()).dtype, device=device)
-                tqdm.write("part-kind loss weights " + ", ".join(f"{k} {v:.3f}" for k, v in zip(PART_KINDS, w)))
         if optimizer is None:
             optimizer = torch.optim.Adam(model.stage_parameters(stage), lr=config.lr, weight_decay=config.weight_decay)
             if state and state.get("stage") == stage_index and state.get("optimizer"):

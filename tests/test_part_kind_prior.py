@@ -428,6 +428,17 @@ def test_a_handle_stage_needs_a_part_kind_head_and_is_checked_by_name(dataset, t
         train(config=cfg, out=tmp_path / "run", progress=False)
 
 
+def test_one_run_trains_a_part_kind_head_then_its_handle_output(dataset, tmp_path):
+    cfg = TrainConfig(data=str(dataset), init_from=str(SHIPPED), steps=[0, 0, 0, 0], part_kind_steps=2,
+                      handle_steps=2, checkpoint_every_s=0.0, **TINY)
+    train(config=cfg, out=tmp_path / "run", progress=False)
+    rows = [json.loads(line) for line in (tmp_path / "run/metrics.jsonl").read_text().splitlines()]
+    assert [r["stage"] for r in rows] == ["part_kind", "part_kind", "handle", "handle"]
+    assert "val_recall_door" in rows[1] and "val_handle_recall" in rows[3]
+    model, meta = load_checkpoint(path=tmp_path / "run/checkpoint.pt")
+    assert model.has_handle() and meta["stage"] == "handle"
+
+
 def test_the_handle_prior_weights_the_map_by_p_handle_as_well(dataset, head_run, handle_run, monkeypatch):
     policy = Policy.from_checkpoint(handle_run[0] / "checkpoint.pt")
     ds = Dataset(dataset)
