@@ -63,7 +63,11 @@ class PartKindHead(nn.Module):
 def handle_points(p_W: np.ndarray, n_W: np.ndarray, part_id: np.ndarray) -> np.ndarray:
     """(N,) bool: the points of a door or drawer (part_id > 0) that stand more than HANDLE_PROUD
     proud of their own part's front plane (the median of the part's observed normals, through the
-    median offset of its points). The handle output's labels, read from the observation."""
+    median offset of its points). The handle output's labels, read from the observation.
+    The per-axis median of the normals is not rotation-equivariant: where a part's normals scatter,
+    its front plane, and so its handle points, shift a little with the frame (on the held-out
+    clouds, 1.6 % more handle points in SO(3) poses than in z). The labels were made in z; the head
+    that learns them is invariant."""
     out = np.zeros(len(part_id), dtype=bool)
     for part in np.unique(part_id[part_id > 0]):
         on_part = part_id == part
@@ -130,8 +134,9 @@ class KindPrior:
     P(part_kind) >= 0.5; elsewhere the map alone. A head that finds no part of the kind (session
     12's found 1 % of test-category drawer points) ranks the points by noise, which moves the top
     point off the part the map had found.
-    The shipped head's prior is power 0.125 with min_points 50 (of a cloud's 2048 points), chosen
-    on held-out clouds before any episode ran (models/experiments/kind_gate_2026-12-17/). A
+    The shipped head's prior is power 0.125 with min_points 50 (of a cloud's 2048 points), and
+    handle_power 1 on pulls, each chosen on held-out clouds before any episode ran
+    (models/experiments/kind_gate_2026-12-17/ and handle_head_2026-12-17/). A
     stronger prior pulls pulls off their handles (the head sees a handle as carcass as often as
     not). min_points 0, the default, applies the prior to every cloud.
     handle_power: the map also times P(handle)^handle_power (a head with a handle output), on

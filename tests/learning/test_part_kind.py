@@ -187,7 +187,8 @@ def test_handle_points_stand_proud_of_their_own_parts_front():
     n_W = np.array([[0, 0, 1.0]] * len(door) + [[1.0, 0, 0]] * len(drawer) + [[0, 0, 1.0]] * 2)
     part_id = np.array([1] * len(door) + [2] * len(drawer) + [0, 0])
     assert np.flatnonzero(handle_points(p_W, n_W, part_id)).tolist() == [6, 7, 14]
-    # Moved anywhere, the same points: the rule reads offsets along each part's own normal.
+    # Moved anywhere, the same points: with one normal per part, as here, the rule reads offsets
+    # along each part's own normal (scattered normals move their per-axis median a little).
     R = random_rotation(torch.Generator().manual_seed(3), torch.float64).numpy()
     assert np.flatnonzero(handle_points(p_W @ R.T + [1.0, -2.0, 0.5], n_W @ R.T, part_id)).tolist() == [6, 7, 14]
 
