@@ -18,7 +18,6 @@ weighted to a 1:1 balance (not subsampled) and the interval resamples clouds.
 """
 
 import json
-import math
 import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -389,11 +388,13 @@ def evaluate(*, checkpoint: str, setting: str, split: str, episodes: int, seed: 
     if kind_prior_min_points and kind_prior is None:
         raise ValueError(f"--kind-prior-min-points={kind_prior_min_points}: gates the part-kind prior; "
                          "give --kind-prior POWER too")
-    h = handle_prior
-    if isinstance(h, bool) or not isinstance(h, (int, float)) or not (math.isfinite(h) and h >= 0):
-        raise ValueError(f"--handle-prior={h!r}: must be a finite number >= 0 (0: off)")
-    if h and kind_prior is None:
-        raise ValueError(f"--handle-prior={h}: weights the part-kind prior's map on pulls; give --kind-prior POWER too")
+    try:
+        KindPrior(part_kind="door", handle_power=handle_prior)
+    except ValueError:
+        raise ValueError(f"--handle-prior={handle_prior!r}: must be a finite number >= 0 (0: off)") from None
+    if handle_prior and kind_prior is None:
+        raise ValueError(f"--handle-prior={handle_prior}: weights the part-kind prior's map on pulls; give "
+                         "--kind-prior POWER too")
     if data:  # before the episodes, which take minutes
         splits = {e.split for e in Dataset(data).entries}
         if splits != {split_name}:

@@ -90,11 +90,9 @@ class Policy:
         enc = self.encode(observation)
         aff = self.affordance(enc, primitive)
         probs = handle = None
-        if kind_prior is not None and kind_prior.handle_power:
-            probs, handle = self.model.part_kind_and_handle_probs(observation)
-        elif kind_prior is not None:
-            probs = self.model.part_kind_probs(observation)
         if kind_prior is not None:
+            probs, handle = (self.model.part_kind_and_handle_probs(observation) if kind_prior.handle_power
+                             else (self.model.part_kind_probs(observation), None))
             aff = aff * kind_prior.weight(probs, handle)
         order = np.argsort(-aff, kind="stable")
         if candidates is not None:

@@ -129,22 +129,31 @@ PRIOR_HEAD = __import__("pathlib").Path(__file__).resolve().parent.parent / \
     "models/eqvafford_pushpull_z_part_kind/checkpoint.pt"
 
 
+def _prior_run(tmp_path, translation, rpy, task_fields):
+    """BASE's open_drawer goal, one step, posed as given, with `task_fields` (YAML) added."""
+    path = tmp_path / "p.yaml"
+    path.write_text(textwrap.dedent(BASE % (translation, rpy, "goal")).replace(
+        "max_steps: 2", f"max_steps: 1, {task_fields}"))
+    return run(scenario=load_scenario(filename=path)[1])
+
+
+def _assert_top_actions_move_with_the_object(A, B):
+    g = np.array(B.X_WO) @ np.linalg.inv(np.array(A.X_WO))
+    for x, y in zip(A.steps[0]["top_actions"], B.steps[0]["top_actions"]):
+        np.testing.assert_allclose(g[:3, :3] @ np.array(x["p_W"]) + g[:3, 3], y["p_W"], atol=1e-5)
+        assert abs(x["affordance"] - y["affordance"]) < 1e-3
+
+
 @pytest.mark.skipif(not PRIOR_HEAD.is_file(), reason="no shipped part-kind head")
 def test_a_kind_prior_run_ranks_by_the_weighted_map_and_moves_with_the_object(tmp_path):
     """task.kind_prior: the shipped head's checkpoint by default; its top actions are ranked by the
     map x P(drawer)^power and move with the object (the head is invariant)."""
     def prior_run(translation, rpy, power, min_points=0):
-        path = tmp_path / "p.yaml"
-        path.write_text(textwrap.dedent(BASE % (translation, rpy, "goal")).replace(
-            "max_steps: 2", f"max_steps: 1, kind_prior: {power}, kind_prior_min_points: {min_points}"))
-        return run(scenario=load_scenario(filename=path)[1])
+        return _prior_run(tmp_path, translation, rpy, f"kind_prior: {power}, kind_prior_min_points: {min_points}")
 
     A = prior_run("[0.3, 0.1, 0.0]", "[0, 0, 30]", 0.25)
     B = prior_run("[-0.5, 0.8, 1.1]", "[70, -40, 155]", 0.25)
-    g = np.array(B.X_WO) @ np.linalg.inv(np.array(A.X_WO))
-    for x, y in zip(A.steps[0]["top_actions"], B.steps[0]["top_actions"]):
-        np.testing.assert_allclose(g[:3, :3] @ np.array(x["p_W"]) + g[:3, 3], y["p_W"], atol=1e-5)
-        assert abs(x["affordance"] - y["affordance"]) < 1e-3
+    _assert_top_actions_move_with_the_object(A, B)
     # The recorded affordance is the weighted one: a stronger prior changes it.
     C = prior_run("[0.3, 0.1, 0.0]", "[0, 0, 30]", 4.0)
     assert A.steps[0]["top_actions"][0]["affordance"] != C.steps[0]["top_actions"][0]["affordance"]
@@ -166,17 +175,12 @@ def test_a_handle_prior_run_ranks_by_p_handle_too_and_moves_with_the_object(tmp_
     """task.handle_prior on a pulling goal: the shipped head's P(handle) weights the map as well,
     and the top actions still move with the object."""
     def prior_run(translation, rpy, handle):
-        path = tmp_path / "h.yaml"
-        path.write_text(textwrap.dedent(BASE % (translation, rpy, "goal")).replace(
-            "max_steps: 2", f"max_steps: 1, kind_prior: 0.125, kind_prior_min_points: 50, handle_prior: {handle}"))
-        return run(scenario=load_scenario(filename=path)[1])
+        return _prior_run(tmp_path, translation, rpy,
+                          f"kind_prior: 0.125, kind_prior_min_points: 50, handle_prior: {handle}")
 
     A = prior_run("[0.3, 0.1, 0.0]", "[0, 0, 30]", 1.0)
     B = prior_run("[-0.5, 0.8, 1.1]", "[70, -40, 155]", 1.0)
-    g = np.array(B.X_WO) @ np.linalg.inv(np.array(A.X_WO))
-    for x, y in zip(A.steps[0]["top_actions"], B.steps[0]["top_actions"]):
-        np.testing.assert_allclose(g[:3, :3] @ np.array(x["p_W"]) + g[:3, 3], y["p_W"], atol=1e-5)
-        assert abs(x["affordance"] - y["affordance"]) < 1e-3
+    _assert_top_actions_move_with_the_object(A, B)
     # Without the handle's factor (0: off) the recorded map is another one.
     C = prior_run("[0.3, 0.1, 0.0]", "[0, 0, 30]", 0.0)
     assert A.steps[0]["top_actions"][0]["affordance"] != C.steps[0]["top_actions"][0]["affordance"]

@@ -39,7 +39,9 @@ class PartKindHead(nn.Module):
         super().__init__()
         self.encoder = VNDGCNNEncoder(encoder_config)
         self.head = mlp([3 * encoder_config.out_width, 128, 64, len(PART_KINDS)])
-        self.handle_head = mlp([3 * encoder_config.out_width, 64, 1]) if handle else None
+        self.handle_head = None
+        if handle:
+            self.add_handle()
 
     def add_handle(self) -> None:
         if self.handle_head is None:
