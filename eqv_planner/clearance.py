@@ -13,6 +13,13 @@ too, 98 % of the pushes in collision at the start and 68 % of those with unexpec
 3.6 % of the successful pushes. The defaults are the largest margins that flag at most 5 % of
 either primitive's successful trials there. Pulls are not swept: their open fingers pass either
 side of a handle, which the cloud cannot resolve (the sweep flagged 26 % of successful pulls).
+
+A cloud says nothing of what lies behind its surfaces, and most start-pose collisions that pass
+the check above are there: the hand placed behind a door, a drawer or the carcass as the camera
+saw them (`models/experiments/occlusion_2026-12-18/`). With `hidden_limit`, a proposal is also
+blocked where more than that fraction of its hand at the start pose lies in that hidden space
+(`SeenSurface`): space the camera saw through is free, space behind a seen surface is not known
+to be.
 """
 
 from dataclasses import dataclass
@@ -35,9 +42,13 @@ class ClearanceConfig:
     # Policy.decide: where no proposal at the top points is clear, the next points by affordance
     # are tried one at a time, up to this many points in all (1: the top point only).
     fallback_points: int = 10
+    # Blocked where more than this fraction of the hand at its start pose lies behind the seen
+    # surfaces by more than hidden_tolerance (None: not checked).
+    hidden_limit: float | None = None
+    hidden_tolerance: float = 0.01  # [m] depth noise and the surfaces' own thickness as seen
 
     def __post_init__(self) -> None:
-        for name in ("margin", "sweep_margin", "tip_tolerance"):
+        for name in ("margin", "sweep_margin", "tip_tolerance", "hidden_tolerance"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not (
                     np.isfinite(value) and 0.0 <= value <= 0.05):
@@ -47,6 +58,76 @@ class ClearanceConfig:
             raise ValueError(f"clearance.fallback_points={self.fallback_points!r}: must be an integer in [1, 10000]")
         if not isinstance(self.sweep_pushes, bool):
             raise ValueError(f"clearance.sweep_pushes={self.sweep_pushes!r}: must be true or false")
+        limit = self.hidden_limit
+        if limit is not None and (isinstance(limit, bool) or not isinstance(limit, (int, float))
+                                  or not (np.isfinite(limit) and 0.0 <= limit < 1.0)):
+            raise ValueError(f"clearance.hidden_limit={limit!r}: must be a fraction in [0, 1) or None (not checked)")
+
+
+@dataclass(frozen=True)
+class SeenSurface:
+    """What the camera saw of the object, as a coarse depth map: per image cell (about one
+    cloud point's spacing in pixels), the nearest observed depth in it and its 8 neighbours, so
+    that the gaps between the sampled points do not read as holes. Built from the cloud alone
+    (points, their pixels, the camera), so it moves with the object and the camera."""
+
+    R_CW: np.ndarray  # (3, 3)
+    p_CW: np.ndarray  # (3,)
+    focal: float  # [px]
+    center_uv: tuple[float, float]  # [px] the principal point, as observation._back_project uses it
+    shape: tuple[int, int]  # image rows, columns [px]
+    cell: int  # [px]
+    z_min: np.ndarray  # (rows / cell, columns / cell) [m]; inf where nothing was seen
+
+    @classmethod
+    def from_observation(cls, observation) -> "SeenSurface":
+        from eqv_planner.observation import CameraConfig
+
+        meta = observation.meta.get("camera")
+        if not meta:
+            raise ValueError("observation.meta['camera'] is missing: the hidden-space check needs the camera's "
+                             "intrinsics (observation.observe writes them)")
+        info = CameraConfig(width=int(meta["width"]), height=int(meta["height"]),
+                            fov_y_deg=float(meta["fov_y_deg"])).camera_info()
+        X_CW = np.linalg.inv(np.asarray(observation.X_WC, float))
+        z = (np.asarray(observation.p_W, float) @ X_CW[:3, :3].T + X_CW[:3, 3])[:, 2]
+        vu = np.asarray(observation.pixel_vu, int)
+        pixels = observation.meta.get("n_object_pixels") or len(z)
+        cell = max(1, int(np.ceil(np.sqrt(pixels / len(z)))))
+        rows, cols = -(-info.height() // cell), -(-info.width() // cell)
+        z_min = np.full((rows + 2, cols + 2), np.inf)
+        np.minimum.at(z_min, (vu[:, 0] // cell + 1, vu[:, 1] // cell + 1), z)
+        grown = np.full((rows, cols), np.inf)
+        for dv in (0, 1, 2):
+            for du in (0, 1, 2):
+                grown = np.minimum(grown, z_min[dv:dv + rows, du:du + cols])
+        # _back_project: pixel u is the ray through u + 1/2 - center_x.
+        return cls(R_CW=X_CW[:3, :3], p_CW=X_CW[:3, 3], focal=float(info.focal_y()),
+                   center_uv=(info.center_x() - 0.5, info.center_y() - 0.5),
+                   shape=(info.height(), info.width()), cell=cell, z_min=grown)
+
+    def hidden(self, p_W: np.ndarray, *, tolerance: float) -> np.ndarray:
+        """(...) bool: the points p_W (..., 3) lie in the image and farther from the camera than the
+        nearest seen surface there by more than tolerance [m]."""
+        p_C = np.asarray(p_W, float) @ self.R_CW.T + self.p_CW
+        z = p_C[..., 2]
+        ahead = z > 1e-6
+        safe = np.where(ahead, z, 1.0)
+        u = np.rint(p_C[..., 0] / safe * self.focal + self.center_uv[0]).astype(np.int64)
+        v = np.rint(p_C[..., 1] / safe * self.focal + self.center_uv[1]).astype(np.int64)
+        inside = ahead & (u >= 0) & (u < self.shape[1]) & (v >= 0) & (v < self.shape[0])
+        seen = self.z_min[np.where(inside, v, 0) // self.cell, np.where(inside, u, 0) // self.cell]
+        return inside & (z > seen + tolerance)
+
+
+@lru_cache(maxsize=8)
+def hand_samples_G(finger_opening: float, per_axis: int = 4) -> np.ndarray:
+    """(S, 3) points filling the gripper's proximity boxes in G, per_axis^3 per box (corners included)."""
+    g = np.linspace(-1.0, 1.0, per_axis)
+    unit = np.stack(np.meshgrid(g, g, g, indexing="ij"), -1).reshape(-1, 3)
+    out = np.concatenate([(unit * half) @ R_GB.T + p_GB for R_GB, p_GB, half in gripper_boxes_G(finger_opening)])
+    out.flags.writeable = False  # cached: shared by every caller
+    return out
 
 
 @lru_cache(maxsize=8)
@@ -83,13 +164,28 @@ def gripper_boxes_G(finger_opening: float) -> tuple[tuple[np.ndarray, np.ndarray
     return tuple(boxes)
 
 
+def hidden_share(*, seen: SeenSurface, point_W: np.ndarray, R_WG: np.ndarray, primitive: str,
+                 primitive_config: PrimitiveConfig | None = None, tolerance: float = 0.01) -> np.ndarray:
+    """(K,) the fraction of proposal k's hand at its start pose that lies behind the seen
+    surfaces by more than tolerance [m]. point_W (3,) the action point; R_WG (K, 3, 3)."""
+    start = primitive_waypoints(primitive=primitive, config=primitive_config or PrimitiveConfig()).q[0]
+    s_F = hand_samples_G(float(start[6])) + [0.0, 0.0, start[2]]  # F keeps G's axes at the start
+    p_W = np.einsum("kij,sj->ksi", np.asarray(R_WG, float), s_F) + np.asarray(point_W, float)
+    return seen.hidden(p_W, tolerance=tolerance).mean(axis=1)
+
+
 def blocked(*, p_W: np.ndarray, point_W: np.ndarray, R_WG: np.ndarray, primitive: str,
-            primitive_config: PrimitiveConfig | None = None, config: ClearanceConfig | None = None) -> np.ndarray:
+            primitive_config: PrimitiveConfig | None = None, config: ClearanceConfig | None = None,
+            seen: SeenSurface | None = None) -> np.ndarray:
     """(K,) bool: proposal k's gripper would start among observed points (or, for a push, meet
-    them on its approach). p_W (N, 3) the cloud; point_W (3,) the action point; R_WG (K, 3, 3)."""
+    them on its approach), or (config.hidden_limit) with too much of it behind the seen surfaces.
+    p_W (N, 3) the cloud; point_W (3,) the action point; R_WG (K, 3, 3); seen the cloud's
+    SeenSurface (needed with hidden_limit)."""
     check_primitive(primitive)
     primitive_config = primitive_config or PrimitiveConfig()
     config = config or ClearanceConfig()
+    if config.hidden_limit is not None and seen is None:
+        raise ValueError(f"clearance.hidden_limit={config.hidden_limit}: needs seen=SeenSurface.from_observation(...)")
     waypoints = primitive_waypoints(primitive=primitive, config=primitive_config)
     start, contact = waypoints.q[0], waypoints.q[1]  # rows [x y z rx ry rz finger_l finger_r] in F
     boxes = gripper_boxes_G(float(start[6]))
@@ -114,4 +210,7 @@ def blocked(*, p_W: np.ndarray, point_W: np.ndarray, R_WG: np.ndarray, primitive
         for R_GB, p_GB, half in boxes:
             p_B = (p_F - (p_GB + [0.0, 0.0, z_FG])) @ R_GB
             out |= np.any(np.all(np.abs(p_B) <= half + margin, axis=2) & near, axis=1)
+    if config.hidden_limit is not None:
+        out |= hidden_share(seen=seen, point_W=point_W, R_WG=R_WG, primitive=primitive,
+                            primitive_config=primitive_config, tolerance=config.hidden_tolerance) > config.hidden_limit
     return out

@@ -132,13 +132,29 @@ def _f1_text(f: dict) -> str:
     return f"  F1 {f['f1']:.3f}{ci}{ranking}{counts}"
 
 
-def _cmd_evaluate(args) -> int:
+def _clearance(args):
+    """evaluate's ClearanceConfig from --clearance, --hidden-limit and --hidden-tolerance (None: unchecked)."""
     from eqv_planner.clearance import ClearanceConfig
+
+    if not args.clearance:
+        for flag, value in (("--hidden-limit", args.hidden_limit), ("--hidden-tolerance", args.hidden_tolerance)):
+            if value is not None:
+                raise ValueError(f"{flag} {value}: needs --clearance (the hidden-space check is part of it)")
+        return None
+    extra = {"hidden_limit": args.hidden_limit}
+    if args.hidden_tolerance is not None:
+        if args.hidden_limit is None:
+            raise ValueError(f"--hidden-tolerance {args.hidden_tolerance}: needs --hidden-limit")
+        extra["hidden_tolerance"] = args.hidden_tolerance
+    return ClearanceConfig(**extra)
+
+
+def _cmd_evaluate(args) -> int:
     from eqv_planner.evaluate import evaluate
 
     r = evaluate(checkpoint=args.checkpoint, setting=args.setting, split=args.split, episodes=args.episodes,
                  seed=args.seed, data=args.data, out=args.out, files=args.files, oracle_points=args.oracle_points,
-                 clearance=ClearanceConfig() if args.clearance else None, kind_prior=args.kind_prior,
+                 clearance=_clearance(args), kind_prior=args.kind_prior,
                  kind_prior_min_points=args.kind_prior_min_points, handle_prior=args.handle_prior)
     if r.kind_prior is not None:
         gate = (f", where the head finds >= {r.kind_prior_min_points} points of that kind"
@@ -282,6 +298,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--clearance", action="store_true",
                    help="check each proposal's start pose (and a push's approach) against the observed cloud and "
                         "execute the best clear one: a stated change of the protocol, tabulated apart")
+    p.add_argument("--hidden-limit", type=float, metavar="FRACTION",
+                   help="with --clearance, also block a proposal where more than FRACTION of its hand at the start "
+                        "pose lies behind the observed surfaces as the camera saw them (default: not checked)")
+    p.add_argument("--hidden-tolerance", type=float, metavar="METRES",
+                   help="with --hidden-limit: how far behind a seen surface counts as hidden (default 0.01)")
     p.add_argument("--kind-prior", type=float, metavar="POWER",
                    help="multiply the affordance map by the checkpoint's part-kind head's P(the task's part "
                         "kind)^POWER before the top point is taken (a checkpoint trained with train.part_kind_steps; "

@@ -6,7 +6,7 @@ from dataclasses import dataclass
 import numpy as np
 import torch
 
-from eqv_planner.clearance import ClearanceConfig, blocked
+from eqv_planner.clearance import ClearanceConfig, SeenSurface, blocked
 from eqv_planner.learning.checkpoint import load_checkpoint
 from eqv_planner.learning.part_kind import KindPrior
 from eqv_planner.observation import Observation
@@ -55,7 +55,8 @@ class Policy:
                clearance: ClearanceConfig | None = None, kind_prior: KindPrior | None = None) -> list[RankedAction]:
         """Ranked actions (best first) at the top_points highest-affordance points (among
         `candidates`, an (N,) bool mask, when given). With `clearance`, the proposals whose gripper
-        would start among the observed points (a push's approach too) rank after all the others,
+        would start among the observed points (a push's approach too), or with clearance.hidden_limit
+        too much in the space hidden behind them, rank after all the others,
         and where none of those points has a clear one, the next points by affordance are tried,
         one at a time (seed + 1, + 2, ...), up to clearance.fallback_points points in all. With
         `kind_prior`, the points are ranked by the map times the model's part-kind head's
@@ -102,6 +103,8 @@ class Policy:
         groups = [order[:top_points]]
         if clearance is not None:
             groups += [order[i:i + 1] for i in range(top_points, min(clearance.fallback_points, len(order)))]
+        seen = (SeenSurface.from_observation(observation)
+                if clearance is not None and clearance.hidden_limit is not None else None)
         ranked = []
         for g, top in enumerate(groups):
             R, s = self.score_proposals(enc, point_index=top, primitive=[primitive] * len(top), proposals=proposals,
@@ -110,7 +113,7 @@ class Policy:
             if clearance is not None:
                 for i, k in enumerate(top):
                     clear[i] = ~blocked(p_W=observation.p_W, point_W=observation.p_W[k], R_WG=R[i],
-                                        primitive=primitive, config=clearance)
+                                        primitive=primitive, config=clearance, seen=seen)
             ranked += [(float(s[i, j]), int(k), R[i, j], clear[i, j]) for i, k in enumerate(top)
                        for j in range(proposals)]
             if clearance is None or any(bool(c) for c in clear.ravel()):

@@ -4,9 +4,9 @@ invariance to a rigid motion, agreement with Drake's own start-pose check on a r
 import numpy as np
 import pytest
 
-from eqv_planner.clearance import ClearanceConfig, blocked, gripper_boxes_G
+from eqv_planner.clearance import ClearanceConfig, SeenSurface, blocked, gripper_boxes_G, hidden_share
 from eqv_planner.objects import ObjectSpec, build_object
-from eqv_planner.observation import CameraConfig, observe, sample_camera_pose
+from eqv_planner.observation import CameraConfig, Observation, _back_project, observe, sample_camera_pose
 from eqv_planner.planner import PlannerConfig, check_action
 from eqv_planner.rollout import Action
 from eqv_planner.sampling import random_rotation, where2act_rotation
@@ -77,7 +77,9 @@ def test_a_rigid_motion_of_everything_changes_no_verdict():
 
 @pytest.mark.parametrize("field,value", [("margin", -0.001), ("margin", float("nan")), ("margin", "0.01"),
                                          ("sweep_margin", 0.2), ("tip_tolerance", -1.0), ("sweep_pushes", "yes"),
-                                         ("fallback_points", 0), ("fallback_points", True), ("fallback_points", 1.5)])
+                                         ("fallback_points", 0), ("fallback_points", True), ("fallback_points", 1.5),
+                                         ("hidden_limit", 1.0), ("hidden_limit", -0.1), ("hidden_limit", True),
+                                         ("hidden_limit", "0.5"), ("hidden_tolerance", -0.01)])
 def test_bad_config_names_the_field(field, value):
     with pytest.raises(ValueError, match=f"clearance.{field}="):
         ClearanceConfig(**{field: value})
@@ -126,3 +128,95 @@ def test_it_agrees_with_drakes_check_on_a_rendered_cloud(cabinet_view, primitive
     assert drake.sum() >= 30 and (~drake).sum() >= 25  # both kinds, so the test can fail
     assert (ours & ~drake).sum() <= false_share * (~drake).sum()  # hardly a clear proposal flagged
     assert (ours & drake).sum() >= 0.6 * drake.sum()  # most blocked ones caught from the cloud alone
+
+
+def _wall_seen(X_WC=np.eye(4), depth=0.5, dtype=float):
+    """A camera (64 x 48 px, 2 px between cloud points) facing a wall that fills its image at
+    `depth` along z_C; the observation and the wall's point at the image centre, in W."""
+    camera = CameraConfig(width=64, height=48, n_points=16)
+    v, u = np.meshgrid(np.arange(0, 48, 2), np.arange(0, 64, 2), indexing="ij")
+    v, u = v.ravel(), u.ravel()
+    p_C = _back_project(camera.camera_info(), v, u, np.full(v.size, depth))
+    R, p = X_WC[:3, :3], X_WC[:3, 3]
+    n = v.size
+    obs = Observation(p_W=(p_C @ R.T + p).astype(dtype), n_W=np.tile(-R[:, 2], (n, 1)),
+                      part_id=np.zeros(n, np.int32), joint_id=np.full(n, -1, np.int32), part_kind=np.zeros(n, np.int8),
+                      pixel_vu=np.column_stack([v, u]).astype(np.int32), X_WC=X_WC.astype(dtype), X_WO=np.eye(4),
+                      meta={"camera": {"width": 64, "height": 48, "fov_y_deg": camera.fov_y_deg},
+                            "n_object_pixels": 4 * n})
+    return obs, R @ np.array([0.0, 0.0, depth]) + p
+
+
+def test_a_hand_behind_the_seen_surface_is_hidden_and_one_before_it_is_not():
+    obs, point = _wall_seen()
+    seen = SeenSurface.from_observation(obs)
+    assert seen.cell == 2  # one cloud point's spacing
+    front = np.eye(3)  # +z_G along the camera's view: the hand between the camera and the wall
+    behind = _rot_x(np.pi)  # the hand on the far side of the wall
+    R_WG = np.stack([front, behind])
+    for primitive in ("pushing", "pulling"):
+        share = hidden_share(seen=seen, point_W=point, R_WG=R_WG, primitive=primitive)
+        assert share[0] == 0.0 and share[1] == 1.0
+        # Nothing observed is inside either hand: the cloud check alone passes both.
+        assert blocked(p_W=obs.p_W, point_W=point, R_WG=R_WG, primitive=primitive).tolist() == [False, False]
+        assert blocked(p_W=obs.p_W, point_W=point, R_WG=R_WG, primitive=primitive,
+                       config=ClearanceConfig(hidden_limit=0.5), seen=seen).tolist() == [False, True]
+    # Points out of the image, or behind the camera, were never looked at: not hidden.
+    assert not seen.hidden(np.array([[5.0, 0.0, 1.0], [0.0, 0.0, -1.0]]), tolerance=0.01).any()
+    # The tolerance: just behind the wall is hidden only beyond it.
+    assert seen.hidden(np.array([[0.0, 0.0, 0.505]]), tolerance=0.0)[0]
+    assert not seen.hidden(np.array([[0.0, 0.0, 0.505]]), tolerance=0.01)[0]
+    with pytest.raises(ValueError, match=r"clearance.hidden_limit=0.5: needs seen="):
+        blocked(p_W=obs.p_W, point_W=point, R_WG=R_WG, primitive="pushing", config=ClearanceConfig(hidden_limit=0.5))
+
+
+def test_the_hidden_share_moves_with_the_camera_and_the_cloud():
+    rng = np.random.default_rng(2)
+    obs, point = _wall_seen()
+    # Hands tilted across the wall's plane: partly behind it, so the share takes many values.
+    R_WG = np.stack([random_rotation(rng) for _ in range(64)])
+    ref = hidden_share(seen=SeenSurface.from_observation(obs), point_W=point, R_WG=R_WG, primitive="pushing")
+    assert len(np.unique(ref)) > 10 and 0.0 < ref.mean() < 1.0
+    for dtype in (np.float32, np.float64):
+        X = np.eye(4)
+        X[:3, :3], X[:3, 3] = random_rotation(rng), rng.uniform(-1, 1, 3)
+        moved, moved_point = _wall_seen(X_WC=X, dtype=dtype)
+        share = hidden_share(seen=SeenSurface.from_observation(moved), point_W=moved_point.astype(dtype),
+                             R_WG=np.einsum("ij,kjl->kil", X[:3, :3], R_WG).astype(dtype), primitive="pushing")
+        # float32 moves a sample by ~1e-7 m: one landing exactly on a cell's edge or the
+        # tolerance could change side, so allow that one sample in float32, none in float64.
+        one = 1.0 / 192  # the hand's samples: 4^3 per box, 3 boxes
+        assert np.abs(share - ref).max() <= (one + 1e-12 if dtype == np.float32 else 1e-12)
+
+
+def test_the_hidden_space_holds_the_collisions_the_cloud_check_misses(cabinet_view):
+    """Random orientations at observed points of a rendered cabinet: where Drake finds the start
+    pose in collision and no observed point is inside the hand, the hand is behind what the
+    camera saw."""
+    scene, state, obs = cabinet_view
+    seen = SeenSurface.from_observation(obs)
+    config = ClearanceConfig(sweep_pushes=False, hidden_limit=0.5)
+    rng = np.random.default_rng(11)
+    missed, caught, free, flagged_free = 0, 0, 0, 0
+    for _ in range(200):
+        k = int(rng.integers(len(obs.p_W)))
+        R = random_rotation(rng)
+        reason = check_action(scene=scene, state=state, action=Action(p_W=obs.p_W[k], R_WG=R, primitive="pushing"),
+                              config=PlannerConfig(approach_samples=2))
+        if reason == "point_not_on_object":
+            continue
+        cloud = blocked(p_W=obs.p_W, point_W=obs.p_W[k], R_WG=R[None], primitive="pushing",
+                        config=ClearanceConfig(sweep_pushes=False))[0]
+        both = blocked(p_W=obs.p_W, point_W=obs.p_W[k], R_WG=R[None], primitive="pushing", config=config,
+                       seen=seen)[0]
+        assert both or not cloud  # the hidden check only adds
+        if reason == "start_pose_in_collision" and not cloud:
+            missed += 1
+            caught += int(both)
+        elif reason != "start_pose_in_collision":
+            free += 1
+            flagged_free += int(both)
+    assert missed >= 25 and free >= 40  # enough of both, so the test can fail
+    assert caught >= 0.9 * missed
+    # Free hands behind the object are flagged too (the camera cannot tell them free), but not most.
+    assert flagged_free <= 0.35 * free
