@@ -103,11 +103,17 @@ VARIANTS = [
 def _setting(r: dict, name: str):
     """A change's settings in an evaluation: clearance's fields, or the kind prior's power, gate and
     handle power on pulls (files from before the gate or the handle had none: 0); None where the
-    change was not made."""
+    change was not made. Files from before the hidden-space check had none: its tolerance is
+    then no setting of theirs."""
     if name == "kind_prior":
         return {"power": r["kind_prior"], "min_points": r.get("kind_prior_min_points", 0),
                 "handle_power": r.get("handle_prior", 0.0)} if r.get(name) else None
-    return r.get(name)
+    value = r.get(name)
+    if name == "clearance" and value:
+        value = {"hidden_limit": None, **value}
+        if value["hidden_limit"] is None:
+            value.pop("hidden_tolerance", None)
+    return value
 
 
 def _variant(r: dict) -> str:

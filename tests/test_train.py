@@ -567,6 +567,15 @@ def test_report_tabulates_clearance_checked_cells_apart(tmp_path):
     (tmp_path / "other.json").write_text(json.dumps(cell("so3", 0.3, {**checked, "margin": 0.0})))
     with pytest.raises(ValueError, match="other.json and .*z_c.json checked proposals with different clearance"):
         report(results=[str(tmp_path / f"{n}.json") for n in ("z_c", "other")], out=str(tmp_path / "R"))
+    # Files from before the hidden-space check tabulate with new ones that do not use it, not with
+    # those that do.
+    (tmp_path / "new.json").write_text(json.dumps(cell("so3", 0.3, {**checked, "hidden_limit": None,
+                                                                    "hidden_tolerance": 0.01})))
+    report(results=[str(tmp_path / f"{n}.json") for n in ("z_c", "new")], out=str(tmp_path / "R"))
+    (tmp_path / "hidden.json").write_text(json.dumps(cell("so3", 0.3, {**checked, "hidden_limit": 0.5,
+                                                                       "hidden_tolerance": 0.01})))
+    with pytest.raises(ValueError, match="hidden.json and .*z_c.json checked proposals with different clearance"):
+        report(results=[str(tmp_path / f"{n}.json") for n in ("z_c", "hidden")], out=str(tmp_path / "R"))
 
 
 def test_clearance_ranks_clear_proposals_first_and_falls_back_to_the_next_points(dataset, tmp_path, monkeypatch,
@@ -617,6 +626,52 @@ def test_clearance_ranks_clear_proposals_first_and_falls_back_to_the_next_points
     saved = json.loads((tmp_path / "checked.json").read_text())
     assert saved["clearance"] == dataclasses.asdict(ClearanceConfig())
     assert sum(sum(s["outcomes"].values()) for s in saved["success"].values()) == 4
+
+
+def test_the_hidden_space_check_blocks_hidden_hands_in_decide_and_through_the_cli(dataset, tmp_path, monkeypatch,
+                                                                                   capsys):
+    from eqv_planner.clearance import ClearanceConfig, SeenSurface, hidden_share
+    from eqv_planner.data.dataset import Dataset
+    from eqv_planner.policy import Policy
+
+    policy = Policy.from_checkpoint(SHIPPED)
+    ds = Dataset(dataset)
+    mixed = 0  # decisions with both hidden and open hands among their proposals
+    for entry in ds.entries:
+        obs = ds.load(entry).observation
+        seen = SeenSurface.from_observation(obs)
+        for primitive in ("pushing", "pulling"):
+            plain = policy.decide(observation=obs, primitive=primitive, proposals=32, seed=5,
+                                  clearance=ClearanceConfig(fallback_points=1))
+            checked = policy.decide(observation=obs, primitive=primitive, proposals=32, seed=5,
+                                    clearance=ClearanceConfig(hidden_limit=0.25, fallback_points=1))
+            assert len(plain) == len(checked) == 32
+            share = [float(hidden_share(seen=seen, point_W=r.action.p_W, R_WG=r.action.R_WG[None],
+                                        primitive=primitive)[0]) for r in plain]
+            clear = {r.action.R_WG.tobytes(): r.clear and h <= 0.25 for r, h in zip(plain, share)}
+            # The same proposals; the hidden ones now blocked, ranked after the clear ones.
+            assert {r.action.R_WG.tobytes(): r.clear for r in checked} == clear
+            assert [r.clear for r in checked] == sorted(clear.values(), reverse=True)
+            mixed += int(0 < sum(h > 0.25 for h in share) < 32)
+    assert mixed >= 2  # so the comparison above can fail
+    # Through the CLI: recorded in the result; the flags need --clearance.
+    import eqv_planner.evaluate as evaluate_module
+    from eqv_planner.cli import main
+
+    seen_configs = []
+    real = evaluate_module.task_success
+    monkeypatch.setattr(evaluate_module, "task_success",
+                        lambda **kw: seen_configs.append(kw["clearance"]) or real(**{**kw, "proposals": 4}))
+    assert main(["evaluate", "--checkpoint", str(SHIPPED), "--episodes", "1", "--clearance", "--hidden-limit", "0.5",
+                 "--hidden-tolerance", "0.02", "--out", str(tmp_path / "hidden.json")]) == 0
+    assert seen_configs == [ClearanceConfig(hidden_limit=0.5, hidden_tolerance=0.02)] * 4
+    saved = json.loads((tmp_path / "hidden.json").read_text())
+    assert saved["clearance"]["hidden_limit"] == 0.5 and saved["clearance"]["hidden_tolerance"] == 0.02
+    for args, message in ((["--hidden-limit", "0.5"], "--hidden-limit 0.5: needs --clearance"),
+                          (["--clearance", "--hidden-tolerance", "0.02"], "--hidden-tolerance 0.02: needs --hidden-limit"),
+                          (["--clearance", "--hidden-limit", "1.5"], "clearance.hidden_limit=1.5: must be a fraction")):
+        assert main(["evaluate", "--checkpoint", str(SHIPPED), "--episodes", "1", *args]) == 2
+        assert message in capsys.readouterr().err
 
 
 def test_an_affordance_teacher_gives_the_targets(dataset, tmp_path):
