@@ -260,7 +260,7 @@ def bench_decide(*, repeats: int, seed: int, checkpoint: str | None = None) -> l
     what the clearance check adds, and the part-kind prior (its head's pass over the cloud: the
     checkpoint's head, else the shipped one's where it is there)."""
     from eqv_planner.assets import models_dir
-    from eqv_planner.clearance import blocked
+    from eqv_planner.clearance import SeenSurface, blocked
     from eqv_planner.observation import CameraConfig, observe, sample_camera_pose
     from eqv_planner.pipeline import DEFAULT_CHECKPOINT, PART_KIND_CHECKPOINT
     from eqv_planner.planner import plan
@@ -301,7 +301,9 @@ def bench_decide(*, repeats: int, seed: int, checkpoint: str | None = None) -> l
             times = []
             for _ in range(repeats + 1):
                 t0 = time.perf_counter()
-                blocked(p_W=obs.p_W, point_W=ranked[0].action.p_W, R_WG=R_WG, primitive=primitive)
+                # The check as decide runs it: the seen surface once per cloud, then the proposals.
+                blocked(p_W=obs.p_W, point_W=ranked[0].action.p_W, R_WG=R_WG, primitive=primitive,
+                        seen=SeenSurface.from_observation(obs))
                 times.append(time.perf_counter() - t0)
             lines.append(dict(bench="decide", metric="clearance_ms", value=round(float(np.median(times[1:])) * 1e3, 1),
                               unit="ms", n_points=n, k=len(R_WG), primitive=primitive, repeats=repeats, seed=seed))

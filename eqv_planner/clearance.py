@@ -43,8 +43,8 @@ class ClearanceConfig:
     # are tried one at a time, up to this many points in all (1: the top point only).
     fallback_points: int = 10
     # Blocked where more than this fraction of the hand at its start pose lies behind the seen
-    # surfaces by more than hidden_tolerance (None: not checked).
-    hidden_limit: float | None = None
+    # surfaces by more than hidden_tolerance (None: not checked; then `blocked` needs no `seen`).
+    hidden_limit: float | None = 0.5
     hidden_tolerance: float = 0.01  # [m] depth noise and the surfaces' own thickness as seen
 
     def __post_init__(self) -> None:

@@ -141,12 +141,22 @@ def _clearance(args):
             if value is not None:
                 raise ValueError(f"{flag} {value}: needs --clearance (the hidden-space check is part of it)")
         return None
-    extra = {"hidden_limit": args.hidden_limit}
+    extra = {}
+    if args.hidden_limit is not None:
+        extra["hidden_limit"] = None if args.hidden_limit == "off" else _fraction("--hidden-limit", args.hidden_limit)
     if args.hidden_tolerance is not None:
-        if args.hidden_limit is None:
-            raise ValueError(f"--hidden-tolerance {args.hidden_tolerance}: needs --hidden-limit")
+        if extra.get("hidden_limit", ClearanceConfig.hidden_limit) is None:
+            raise ValueError(f"--hidden-tolerance {args.hidden_tolerance}: the hidden-space check is off "
+                             "(--hidden-limit off)")
         extra["hidden_tolerance"] = args.hidden_tolerance
     return ClearanceConfig(**extra)
+
+
+def _fraction(flag: str, text: str) -> float:
+    try:
+        return float(text)
+    except ValueError:
+        raise ValueError(f"{flag} {text}: expected a fraction in [0, 1) or 'off'") from None
 
 
 def _cmd_evaluate(args) -> int:
@@ -298,11 +308,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--clearance", action="store_true",
                    help="check each proposal's start pose (and a push's approach) against the observed cloud and "
                         "execute the best clear one: a stated change of the protocol, tabulated apart")
-    p.add_argument("--hidden-limit", type=float, metavar="FRACTION",
-                   help="with --clearance, also block a proposal where more than FRACTION of its hand at the start "
-                        "pose lies behind the observed surfaces as the camera saw them (default: not checked)")
+    p.add_argument("--hidden-limit", metavar="FRACTION|off",
+                   help="with --clearance: a proposal is also blocked where more than FRACTION of its hand at the "
+                        "start pose lies behind the observed surfaces as the camera saw them (default 0.5; off: "
+                        "the cloud check alone, as before 2026-12-18)")
     p.add_argument("--hidden-tolerance", type=float, metavar="METRES",
-                   help="with --hidden-limit: how far behind a seen surface counts as hidden (default 0.01)")
+                   help="with --clearance: how far behind a seen surface counts as hidden (default 0.01)")
     p.add_argument("--kind-prior", type=float, metavar="POWER",
                    help="multiply the affordance map by the checkpoint's part-kind head's P(the task's part "
                         "kind)^POWER before the top point is taken (a checkpoint trained with train.part_kind_steps; "

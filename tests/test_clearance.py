@@ -20,6 +20,10 @@ def _wall(z=0.0, half=0.3, step=0.005):
     return np.stack([x.ravel(), y.ravel(), np.full(x.size, z)], axis=1)
 
 
+# The observed points alone (the check before 2026-12-18; the hidden space is tested below).
+CLOUD = ClearanceConfig(hidden_limit=None)
+
+
 def _rot_x(angle):
     c, s = np.cos(angle), np.sin(angle)
     return np.array([[1, 0, 0], [0, c, -s], [0, s, c]])
@@ -43,7 +47,8 @@ def test_a_head_on_approach_is_clear_and_one_along_the_wall_is_blocked():
     # Tilted 90 deg: the hand lies in the wall's plane and the palm is inside it.
     along = _rot_x(np.pi / 2)[None]
     for primitive in ("pushing", "pulling"):
-        assert blocked(p_W=wall, point_W=point, R_WG=np.concatenate([head_on, along]), primitive=primitive).tolist() \
+        assert blocked(p_W=wall, point_W=point, R_WG=np.concatenate([head_on, along]), primitive=primitive,
+                       config=CLOUD).tolist() \
             == [False, True]
 
 
@@ -52,12 +57,12 @@ def test_only_a_push_is_swept_up_to_its_contact():
     # push's path to contact.
     cloud = np.concatenate([_wall(), _wall(z=-0.03, half=0.04)])
     R = np.eye(3)[None]
-    assert blocked(p_W=cloud, point_W=np.zeros(3), R_WG=R, primitive="pushing")[0]
+    assert blocked(p_W=cloud, point_W=np.zeros(3), R_WG=R, primitive="pushing", config=CLOUD)[0]
     assert not blocked(p_W=cloud, point_W=np.zeros(3), R_WG=R, primitive="pushing",
-                       config=ClearanceConfig(sweep_pushes=False))[0]
-    assert not blocked(p_W=cloud, point_W=np.zeros(3), R_WG=R, primitive="pulling")[0]
+                       config=ClearanceConfig(sweep_pushes=False, hidden_limit=None))[0]
+    assert not blocked(p_W=cloud, point_W=np.zeros(3), R_WG=R, primitive="pulling", config=CLOUD)[0]
     # The target's own surface is what a push arrives at: never an obstacle of the sweep.
-    assert not blocked(p_W=_wall(), point_W=np.zeros(3), R_WG=R, primitive="pushing")[0]
+    assert not blocked(p_W=_wall(), point_W=np.zeros(3), R_WG=R, primitive="pushing", config=CLOUD)[0]
 
 
 def test_a_rigid_motion_of_everything_changes_no_verdict():
@@ -66,12 +71,12 @@ def test_a_rigid_motion_of_everything_changes_no_verdict():
     # Approaches within 60 deg of head-on, from a point off the small wall's edge.
     R_WG = np.stack([R for R in (random_rotation(rng) for _ in range(2000)) if R[2, 2] > 0.5][:64])
     point = np.array([0.07, 0.0, 0.0])
-    ref = blocked(p_W=cloud, point_W=point, R_WG=R_WG, primitive="pushing")
+    ref = blocked(p_W=cloud, point_W=point, R_WG=R_WG, primitive="pushing", config=CLOUD)
     assert 0 < ref.sum() < len(ref)  # both verdicts occur, so the comparison can fail
     for dtype in (np.float32, np.float64):
         R, p = random_rotation(rng), rng.uniform(-1, 1, 3)
         moved = blocked(p_W=(cloud @ R.T + p).astype(dtype), point_W=(R @ point + p).astype(dtype),
-                        R_WG=np.einsum("ij,kjl->kil", R, R_WG).astype(dtype), primitive="pushing")
+                        R_WG=np.einsum("ij,kjl->kil", R, R_WG).astype(dtype), primitive="pushing", config=CLOUD)
         assert np.array_equal(moved, ref)
 
 
@@ -101,9 +106,9 @@ def cabinet_view():
 # pose and approach. Pushes get Where2Act's into-the-surface orientations only: most random ones
 # collide. Drake's approach check stops 1 cm before contact and the sweep ignores the last 2 cm,
 # so a push may be flagged a little more often than Drake finds it blocked.
-CASES = {"pulling": (ClearanceConfig(margin=0.0), PlannerConfig(approach_samples=2), ("start_pose_in_collision",),
-                     0.05),
-         "pushing": (ClearanceConfig(), PlannerConfig(), ("start_pose_in_collision", "approach_in_collision"), 0.1)}
+CASES = {"pulling": (ClearanceConfig(margin=0.0, hidden_limit=None), PlannerConfig(approach_samples=2),
+                     ("start_pose_in_collision",), 0.05),
+         "pushing": (CLOUD, PlannerConfig(), ("start_pose_in_collision", "approach_in_collision"), 0.1)}
 
 
 @pytest.mark.parametrize("primitive", list(CASES))
@@ -158,7 +163,8 @@ def test_a_hand_behind_the_seen_surface_is_hidden_and_one_before_it_is_not():
         share = hidden_share(seen=seen, point_W=point, R_WG=R_WG, primitive=primitive)
         assert share[0] == 0.0 and share[1] == 1.0
         # Nothing observed is inside either hand: the cloud check alone passes both.
-        assert blocked(p_W=obs.p_W, point_W=point, R_WG=R_WG, primitive=primitive).tolist() == [False, False]
+        assert blocked(p_W=obs.p_W, point_W=point, R_WG=R_WG, primitive=primitive,
+                       config=CLOUD).tolist() == [False, False]
         assert blocked(p_W=obs.p_W, point_W=point, R_WG=R_WG, primitive=primitive,
                        config=ClearanceConfig(hidden_limit=0.5), seen=seen).tolist() == [False, True]
     # Points out of the image, or behind the camera, were never looked at: not hidden.
@@ -166,8 +172,9 @@ def test_a_hand_behind_the_seen_surface_is_hidden_and_one_before_it_is_not():
     # The tolerance: just behind the wall is hidden only beyond it.
     assert seen.hidden(np.array([[0.0, 0.0, 0.505]]), tolerance=0.0)[0]
     assert not seen.hidden(np.array([[0.0, 0.0, 0.505]]), tolerance=0.01)[0]
+    assert ClearanceConfig().hidden_limit == 0.5  # the default since 2026-12-18
     with pytest.raises(ValueError, match=r"clearance.hidden_limit=0.5: needs seen="):
-        blocked(p_W=obs.p_W, point_W=point, R_WG=R_WG, primitive="pushing", config=ClearanceConfig(hidden_limit=0.5))
+        blocked(p_W=obs.p_W, point_W=point, R_WG=R_WG, primitive="pushing")
 
 
 def test_the_hidden_share_moves_with_the_camera_and_the_cloud():
@@ -206,7 +213,7 @@ def test_the_hidden_space_holds_the_collisions_the_cloud_check_misses(cabinet_vi
         if reason == "point_not_on_object":
             continue
         cloud = blocked(p_W=obs.p_W, point_W=obs.p_W[k], R_WG=R[None], primitive="pushing",
-                        config=ClearanceConfig(sweep_pushes=False))[0]
+                        config=ClearanceConfig(sweep_pushes=False, hidden_limit=None))[0]
         both = blocked(p_W=obs.p_W, point_W=obs.p_W[k], R_WG=R[None], primitive="pushing", config=config,
                        seen=seen)[0]
         assert both or not cloud  # the hidden check only adds

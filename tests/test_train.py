@@ -642,7 +642,7 @@ def test_the_hidden_space_check_blocks_hidden_hands_in_decide_and_through_the_cl
         seen = SeenSurface.from_observation(obs)
         for primitive in ("pushing", "pulling"):
             plain = policy.decide(observation=obs, primitive=primitive, proposals=32, seed=5,
-                                  clearance=ClearanceConfig(fallback_points=1))
+                                  clearance=ClearanceConfig(hidden_limit=None, fallback_points=1))
             checked = policy.decide(observation=obs, primitive=primitive, proposals=32, seed=5,
                                     clearance=ClearanceConfig(hidden_limit=0.25, fallback_points=1))
             assert len(plain) == len(checked) == 32
@@ -667,8 +667,14 @@ def test_the_hidden_space_check_blocks_hidden_hands_in_decide_and_through_the_cl
     assert seen_configs == [ClearanceConfig(hidden_limit=0.5, hidden_tolerance=0.02)] * 4
     saved = json.loads((tmp_path / "hidden.json").read_text())
     assert saved["clearance"]["hidden_limit"] == 0.5 and saved["clearance"]["hidden_tolerance"] == 0.02
+    seen_configs.clear()
+    assert main(["evaluate", "--checkpoint", str(SHIPPED), "--episodes", "1", "--clearance", "--hidden-limit", "off",
+                 "--out", str(tmp_path / "cloud.json")]) == 0
+    assert seen_configs == [ClearanceConfig(hidden_limit=None)] * 4
     for args, message in ((["--hidden-limit", "0.5"], "--hidden-limit 0.5: needs --clearance"),
-                          (["--clearance", "--hidden-tolerance", "0.02"], "--hidden-tolerance 0.02: needs --hidden-limit"),
+                          (["--clearance", "--hidden-limit", "off", "--hidden-tolerance", "0.02"],
+                           "--hidden-tolerance 0.02: the hidden-space check is off"),
+                          (["--clearance", "--hidden-limit", "x"], "--hidden-limit x: expected a fraction"),
                           (["--clearance", "--hidden-limit", "1.5"], "clearance.hidden_limit=1.5: must be a fraction")):
         assert main(["evaluate", "--checkpoint", str(SHIPPED), "--episodes", "1", *args]) == 2
         assert message in capsys.readouterr().err
