@@ -16,10 +16,12 @@ side of a handle, which the cloud cannot resolve (the sweep flagged 26 % of succ
 
 A cloud says nothing of what lies behind its surfaces, and most start-pose collisions that pass
 the check above are there: the hand placed behind a door, a drawer or the carcass as the camera
-saw them (`models/experiments/occlusion_2026-12-18/`). With `hidden_limit`, a proposal is also
-blocked where more than that fraction of its hand at the start pose lies in that hidden space
-(`SeenSurface`): space the camera saw through is free, space behind a seen surface is not known
-to be.
+saw them (`models/experiments/occlusion_2026-12-18/`). So a proposal is also blocked where more
+than `hidden_limit` of its hand at the start pose lies in that hidden space (`SeenSurface`):
+space the camera saw through is free, space behind a seen surface is not known to be. On fresh
+episodes (seed 1, z, the shipped part-kind settings) it raised push drawer from 49.0 to 64.5 %
+on training-category shapes and the 8 task cells by 23 points in all, no cell more than 1 point
+lower; it is on by default since then (`hidden_limit=None`: the observed points alone).
 """
 
 from dataclasses import dataclass
@@ -165,7 +167,8 @@ def gripper_boxes_G(finger_opening: float) -> tuple[tuple[np.ndarray, np.ndarray
 
 
 def hidden_share(*, seen: SeenSurface, point_W: np.ndarray, R_WG: np.ndarray, primitive: str,
-                 primitive_config: PrimitiveConfig | None = None, tolerance: float = 0.01) -> np.ndarray:
+                 primitive_config: PrimitiveConfig | None = None,
+                 tolerance: float = ClearanceConfig.hidden_tolerance) -> np.ndarray:
     """(K,) the fraction of proposal k's hand at its start pose that lies behind the seen
     surfaces by more than tolerance [m]. point_W (3,) the action point; R_WG (K, 3, 3)."""
     start = primitive_waypoints(primitive=primitive, config=primitive_config or PrimitiveConfig()).q[0]

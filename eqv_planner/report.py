@@ -86,7 +86,8 @@ VARIANTS = [
     Variant("clearance", "the clearance check", ", clearance check", " checked",
             "proposals checked against the observed cloud (`evaluate --clearance`)",
             "A stated change of the protocol: each proposal's start pose (and a push's approach) is checked against "
-            "the observed points (`eqv_planner.clearance`, settings `{clearance}`), the best clear one is executed, "
+            "the observed points, and (with a hidden_limit) its hand against the space hidden behind them as the "
+            "camera saw them (`eqv_planner.clearance`, settings `{clearance}`), the best clear one is executed, "
             "and where the top point has none the next points by affordance are tried."),
     Variant("kind_prior", "the part-kind prior", ", kind prior", " prior",
             "the part-kind prior (`evaluate --kind-prior`)",
