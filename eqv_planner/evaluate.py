@@ -32,7 +32,7 @@ from eqv_planner.data.dataset import Dataset
 from eqv_planner.jsonio import write_json_atomic
 from eqv_planner.learning.part_kind import KindPrior, confusion, handle_points, handle_precision_recall, recall
 from eqv_planner.objects import ObjectSpec, build_object, sample_initial_q
-from eqv_planner.observation import PART_KINDS, CameraConfig, observe, sample_camera_pose
+from eqv_planner.observation import PART_KINDS, CameraConfig, ObserveResult, observe, sample_camera_pose
 from eqv_planner.policy import Policy
 from eqv_planner.primitives import PRIMITIVES
 from eqv_planner.rollout import execute
@@ -79,39 +79,34 @@ class EvalResult:
     part_kind: dict = field(default_factory=dict)  # part_kind_figures on the held-out set (a head's checkpoint)
 
 
-def task_success(*, policy: Policy, split: str, setting: str, task: str, episodes: int, seed: int,
-                 proposals: int = 100, progress: bool = False, files: list[str] | None = None,
-                 oracle_points: bool = False, clearance: ClearanceConfig | None = None,
-                 kind_prior: float | None = None, kind_prior_min_points: int = 0, handle_prior: float = 0.0) -> dict:
-    """files: evaluate on these model files (bring your own objects) instead of the split.
-    oracle_points: a diagnostic, never the protocol: the top point is taken among the observed
-    points of the task's part kind (ground-truth labels), so the success rate tells the affordance
-    map's cost apart from the proposals' and the critic's. Episodes where no such point is seen
-    use all points.
-    clearance: the proposals are checked against the observed cloud first (`eqv_planner.clearance`),
-    a stated change of the protocol: the best clear one is executed, the best of all where none is
-    clear (counted as `no_clear_proposal` in outcomes when it fails).
-    kind_prior: a power X; the map is multiplied by the policy's part-kind head's P(the task's part
-    kind)^X before the top point is taken (learning/part_kind.KindPrior), another stated change;
-    kind_prior_min_points its gate (KindPrior.min_points); handle_prior a power Y of the head's
-    P(handle) on the pulls' map as well (KindPrior.handle_power; pushes do not grasp)."""
-    primitive, kind = TASKS[task]
-    prior = None if kind_prior is None else KindPrior(
-        part_kind=kind, power=kind_prior, min_points=kind_prior_min_points,
-        handle_power=handle_prior if primitive == "pulling" else 0.0)
+def task_specs(*, task: str, split: str, files: list[str] | None = None) -> list[ObjectSpec]:
+    """The shapes a task's episodes draw from: the split's (split.SPLITS names), or the model
+    files', that have a part of the task's kind."""
+    kind = TASKS[task][1]
     pool = ([ObjectSpec(family="file", seed=0, params={"path": str(Path(f).resolve())}) for f in files]
             if files else load_split().specs(split))
-    specs = [s for s in pool if any(p.kind == kind for p in build_object(spec=s).parts)]
-    if not specs:
-        return {"successes": 0, "episodes": 0, "rate": 0.0, "ci95": [0.0, 1.0]}
+    return [s for s in pool if any(p.kind == kind for p in build_object(spec=s).parts)]
+
+
+@dataclass
+class Episode:
+    """One drawn episode: its scene and state, what observing it gave (the last attempt's
+    result), and its random stream, where the decision's seed is drawn next."""
+
+    index: int
+    scene: Scene
+    state: ObjectState
+    observed: ObserveResult
+    rng: np.random.Generator
+
+
+def task_episodes(*, specs: list[ObjectSpec], setting: str, task: str, episodes: int, seed: int,
+                  progress: bool = False):
+    """The protocol's episodes of a task, drawn as task_success draws them (experiments that
+    replay them call this too). Yields Episode, one per index; one scene is kept at a time."""
+    primitive, kind = TASKS[task]
     camera = CameraConfig()
     scenes: dict = {}
-    successes, outcomes = 0, {}  # outcomes: why episodes end as they do (diagnostics)
-    fallback = 0  # oracle_points episodes with no point of the task's part kind in view
-
-    def count(reason: str) -> None:
-        outcomes[reason] = outcomes.get(reason, 0) + 1
-
     for i in tqdm(range(episodes), disable=not progress, desc=task, unit="ep"):
         rng = np.random.default_rng([seed, list(TASKS).index(task), i])
         spec = specs[int(rng.integers(len(specs)))]
@@ -135,23 +130,69 @@ def task_success(*, policy: Policy, split: str, setting: str, task: str, episode
                              config=camera, rng=rng)
             if result.ok:
                 break
-        if not result.ok:
-            count(f"observation_{result.status}")
+        yield Episode(index=i, scene=scene, state=state, observed=result, rng=rng)
+
+
+def episode_outcome(*, best, outcome, kind: str) -> str:
+    """How an executed episode ends: "success" (by the one rule, on a part of the task's kind),
+    "no_clear_proposal" (the clearance check found none), the trial's invalid reason,
+    "moved_wrong_kind" or "no_motion". best: the executed policy.RankedAction."""
+    if outcome.success and outcome.target_kind == kind:
+        return "success"
+    if best.clear is False:
+        return "no_clear_proposal"
+    if not outcome.valid:
+        return outcome.reason
+    return "moved_wrong_kind" if outcome.success else "no_motion"
+
+
+def task_success(*, policy: Policy, split: str, setting: str, task: str, episodes: int, seed: int,
+                 proposals: int = 100, progress: bool = False, files: list[str] | None = None,
+                 oracle_points: bool = False, clearance: ClearanceConfig | None = None,
+                 kind_prior: float | None = None, kind_prior_min_points: int = 0, handle_prior: float = 0.0) -> dict:
+    """files: evaluate on these model files (bring your own objects) instead of the split.
+    oracle_points: a diagnostic, never the protocol: the top point is taken among the observed
+    points of the task's part kind (ground-truth labels), so the success rate tells the affordance
+    map's cost apart from the proposals' and the critic's. Episodes where no such point is seen
+    use all points.
+    clearance: the proposals are checked against the observed cloud first (`eqv_planner.clearance`),
+    a stated change of the protocol: the best clear one is executed, the best of all where none is
+    clear (counted as `no_clear_proposal` in outcomes when it fails).
+    kind_prior: a power X; the map is multiplied by the policy's part-kind head's P(the task's part
+    kind)^X before the top point is taken (learning/part_kind.KindPrior), another stated change;
+    kind_prior_min_points its gate (KindPrior.min_points); handle_prior a power Y of the head's
+    P(handle) on the pulls' map as well (KindPrior.handle_power; pushes do not grasp)."""
+    primitive, kind = TASKS[task]
+    prior = None if kind_prior is None else KindPrior(
+        part_kind=kind, power=kind_prior, min_points=kind_prior_min_points,
+        handle_power=handle_prior if primitive == "pulling" else 0.0)
+    specs = task_specs(task=task, split=split, files=files)
+    if not specs:
+        return {"successes": 0, "episodes": 0, "rate": 0.0, "ci95": [0.0, 1.0]}
+    successes, outcomes = 0, {}  # outcomes: why episodes end as they do (diagnostics)
+    fallback = 0  # oracle_points episodes with no point of the task's part kind in view
+
+    def count(reason: str) -> None:
+        outcomes[reason] = outcomes.get(reason, 0) + 1
+
+    for ep in task_episodes(specs=specs, setting=setting, task=task, episodes=episodes, seed=seed,
+                            progress=progress):
+        if not ep.observed.ok:
+            count(f"observation_{ep.observed.status}")
             continue  # counted as a failure: the policy had nothing to act on
+        observation = ep.observed.observation
         candidates = None
         if oracle_points:
-            candidates = result.observation.part_kind == PART_KINDS.index(kind)
+            candidates = observation.part_kind == PART_KINDS.index(kind)
             fallback += int(not candidates.any())
             candidates = candidates if candidates.any() else None
-        best = policy.decide(observation=result.observation, primitive=primitive, proposals=proposals,
-                             seed=int(rng.integers(1 << 31)), candidates=candidates, clearance=clearance,
+        best = policy.decide(observation=observation, primitive=primitive, proposals=proposals,
+                             seed=int(ep.rng.integers(1 << 31)), candidates=candidates, clearance=clearance,
                              kind_prior=prior)[0]
-        outcome = execute(scene=scene, action=best.action, state=state)
-        ok = outcome.success and outcome.target_kind == kind
-        successes += int(ok)
-        count("success" if ok else ("no_clear_proposal" if best.clear is False else
-                                   outcome.reason if not outcome.valid else
-                                   ("moved_wrong_kind" if outcome.success else "no_motion")))
+        outcome = execute(scene=ep.scene, action=best.action, state=ep.state)
+        reason = episode_outcome(best=best, outcome=outcome, kind=kind)
+        successes += int(reason == "success")
+        count(reason)
     low, high = wilson(successes, episodes)
     return {"successes": successes, "episodes": episodes, "rate": successes / max(episodes, 1), "ci95": [low, high],
             "outcomes": dict(sorted(outcomes.items())), **({"oracle_fallback": fallback} if oracle_points else {})}

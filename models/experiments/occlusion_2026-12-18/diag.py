@@ -17,29 +17,16 @@ import sys
 import numpy as np
 from pydrake.math import RigidTransform, RotationMatrix
 
-from eqv_planner.clearance import ClearanceConfig, SeenSurface, gripper_boxes_G, hidden_share
-from eqv_planner.data.collect import OBSERVE_ATTEMPTS
-from eqv_planner.evaluate import POSE_STREAM, TASKS
+from eqv_planner.clearance import ClearanceConfig, SeenSurface, hand_samples_G, hidden_share
+from eqv_planner.evaluate import TASKS, task_episodes, task_specs
 from eqv_planner.learning.part_kind import KindPrior
-from eqv_planner.objects import build_object, sample_initial_q
-from eqv_planner.observation import CameraConfig, observe, sample_camera_pose
+from eqv_planner.observation import CameraConfig
 from eqv_planner.policy import Policy
 from eqv_planner.primitives import PrimitiveConfig, primitive_waypoints
 from eqv_planner.rollout import execute, gripper_contacts
-from eqv_planner.scene import ObjectState, Scene
-from eqv_planner.split import load_split, sample_object_pose
 
 CKPT = "models/eqvafford_pushpull_z_part_kind/checkpoint.pt"
 TOLS = (0.005, 0.01, 0.02, 0.04)
-
-
-def hand_samples_G(finger, n=4):
-    out = []
-    for R_GB, p_GB, half in gripper_boxes_G(finger):
-        g = np.linspace(-1, 1, n)
-        c = np.stack(np.meshgrid(g, g, g, indexing="ij"), -1).reshape(-1, 3) * half
-        out.append(c @ R_GB.T + p_GB)
-    return np.concatenate(out)
 
 
 def hidden_fraction(obs, p_W_samples, cam):
@@ -62,6 +49,13 @@ def hidden_fraction(obs, p_W_samples, cam):
     return out
 
 
+def package_shares(obs, best, primitive):
+    """The package's hidden_share (SeenSurface's coarse cells) of the executed hand, per tolerance."""
+    seen = SeenSurface.from_observation(obs)
+    return {str(t): float(hidden_share(seen=seen, point_W=best.action.p_W, R_WG=best.action.R_WG[None],
+                                       primitive=primitive, tolerance=t)[0]) for t in TOLS}
+
+
 def main():
     task, split, episodes, out_path = sys.argv[1], sys.argv[2], int(sys.argv[3]), sys.argv[4]
     setting = sys.argv[5] if len(sys.argv) > 5 else "z"
@@ -72,37 +66,21 @@ def main():
     policy = Policy.from_checkpoint(CKPT)
     primitive, kind = TASKS[task]
     prior = KindPrior(part_kind=kind, power=0.125, min_points=50, handle_power=1.0 if primitive == "pulling" else 0.0)
-    clearance = ClearanceConfig()
+    # Session 14's check, the observed points alone (the records were made before the hidden
+    # space joined the default).
+    clearance = ClearanceConfig(hidden_limit=None)
     split_name = {"train-cats": "test_shapes", "test-cats": "test_cats", "train": "train"}[split]
-    specs = [s for s in load_split().specs(split_name) if any(p.kind == kind for p in build_object(spec=s).parts)]
     camera = CameraConfig()
     waypoints = primitive_waypoints(primitive=primitive, config=PrimitiveConfig())
     samples_G = hand_samples_G(float(waypoints.q[0][6]))
-    scenes = {}
     with open(out_path, "w") as fh:
-        for i in range(episodes):
-            rng = np.random.default_rng([seed, list(TASKS).index(task), i])
-            spec = specs[int(rng.integers(len(specs)))]
-            if spec not in scenes:
-                scenes.clear()
-                scenes[spec] = Scene(object_model=build_object(spec=spec), render=True)
-            scene = scenes[spec]
-            model = scene.object_model
-            q = sample_initial_q(model=model, rng=rng)
-            if primitive == "pushing":
-                for p in model.movable_parts:
-                    if p.kind == kind:
-                        q[p.joint_name] = p.lower + rng.uniform(0.3, 0.9) * (p.upper - p.lower)
-            pose_rng = np.random.default_rng([seed, list(TASKS).index(task), i, POSE_STREAM])
-            state = ObjectState(X_WO=sample_object_pose(setting=setting, rng=pose_rng), q=q)
-            for _ in range(OBSERVE_ATTEMPTS):
-                res = observe(scene=scene, state=state, X_OC=sample_camera_pose(scene=scene, config=camera, rng=rng),
-                              config=camera, rng=rng)
-                if res.ok:
-                    break
-            if not res.ok:
+        for ep in task_episodes(specs=task_specs(task=task, split=split_name), setting=setting, task=task,
+                                episodes=episodes, seed=seed):
+            i, scene, state, rng = ep.index, ep.scene, ep.state, ep.rng
+            if not ep.observed.ok:
                 continue
-            obs = res.observation
+            model = scene.object_model
+            obs = ep.observed.observation
             ranked = policy.decide(observation=obs, primitive=primitive, proposals=100, seed=int(rng.integers(1 << 31)),
                                    clearance=clearance, kind_prior=prior)
             best = ranked[0]
@@ -111,9 +89,7 @@ def main():
             if i in replay:
                 old = replay[i]
                 assert abs(old["approach_dot_view"] - float(-R[:, 2] @ view / np.linalg.norm(view))) < 1e-9, i
-                rec = {**old, "hidden_pkg": {str(t): float(hidden_share(
-                    seen=SeenSurface.from_observation(obs), point_W=best.action.p_W, R_WG=R[None],
-                    primitive=primitive, tolerance=t)[0]) for t in TOLS}}
+                rec = {**old, "hidden_pkg": package_shares(obs, best, primitive)}
                 fh.write(json.dumps(rec) + "\n")
                 continue
             outcome = execute(scene=scene, action=best.action, state=state)
@@ -123,10 +99,9 @@ def main():
             touched = sorted(gripper_contacts(scene))
             kinds = [("carcass" if t == 0 else model.parts[t].kind) + ("*" if t == outcome.target_part_id else "")
                      for t in touched]
-            R = best.action.R_WG
             p_W = (samples_G + [0, 0, waypoints.q[0][2]]) @ R.T + best.action.p_W
-            # the approach axis against the camera's view ray: > 0 when the hand comes from the camera's side
-            view = obs.X_WC[:3, 3] - best.action.p_W
+            # (view: the camera's ray; the approach's dot with it is > 0 from the camera's side)
+            # Its own labels, made without evaluate.episode_outcome's no_clear_proposal.
             rec = {"task": task, "split": split, "setting": setting, "seed": seed, "i": i, "ok": bool(ok),
                    "reason": "success" if ok else (outcome.reason if not outcome.valid else
                                                    ("moved_wrong_kind" if outcome.success else "no_motion")),
@@ -134,9 +109,7 @@ def main():
                    "approach_dot_view": float(-R[:, 2] @ view / np.linalg.norm(view)),
                    "hidden": hidden_fraction(obs, p_W, camera),
                    # the package's SeenSurface (coarse cells), per tolerance
-                   "hidden_pkg": {str(t): float(hidden_share(seen=SeenSurface.from_observation(obs), point_W=best.action.p_W,
-                                                             R_WG=R[None], primitive=primitive, tolerance=t)[0])
-                                  for t in TOLS},
+                   "hidden_pkg": package_shares(obs, best, primitive),
                    "n_clear": int(sum(1 for r in ranked if r.clear)), "n_ranked": len(ranked)}
             fh.write(json.dumps(rec) + "\n")
             fh.flush()
