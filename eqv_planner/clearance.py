@@ -48,6 +48,10 @@ class ClearanceConfig:
     # surfaces by more than hidden_tolerance (None: not checked; then `blocked` needs no `seen`).
     hidden_limit: float | None = 0.5
     hidden_tolerance: float = 0.01  # [m] depth noise and the surfaces' own thickness as seen
+    # Pulls: also blocked where observed points lie inside the open fingers, grown by this, at the
+    # approach's end (the grasp pose): the fingers would meet them instead of straddling them, as
+    # fingers closing along a handle's bar do (None: not checked).
+    grasp_margin: float | None = None
 
     def __post_init__(self) -> None:
         for name in ("margin", "sweep_margin", "tip_tolerance", "hidden_tolerance"):
@@ -60,6 +64,10 @@ class ClearanceConfig:
             raise ValueError(f"clearance.fallback_points={self.fallback_points!r}: must be an integer in [1, 10000]")
         if not isinstance(self.sweep_pushes, bool):
             raise ValueError(f"clearance.sweep_pushes={self.sweep_pushes!r}: must be true or false")
+        grasp = self.grasp_margin
+        if grasp is not None and (isinstance(grasp, bool) or not isinstance(grasp, (int, float))
+                                  or not (np.isfinite(grasp) and 0.0 <= grasp <= 0.05)):
+            raise ValueError(f"clearance.grasp_margin={grasp!r}: must be a number in [0, 0.05] m or None (not checked)")
         limit = self.hidden_limit
         if limit is not None and (isinstance(limit, bool) or not isinstance(limit, (int, float))
                                   or not (np.isfinite(limit) and 0.0 <= limit < 1.0)):
@@ -132,10 +140,15 @@ def hand_samples_G(finger_opening: float, per_axis: int = 4) -> np.ndarray:
     return out
 
 
+FINGER_BODIES = ("finger_left", "finger_right")
+
+
 @lru_cache(maxsize=8)
-def gripper_boxes_G(finger_opening: float) -> tuple[tuple[np.ndarray, np.ndarray, np.ndarray], ...]:
+def gripper_boxes_G(finger_opening: float,
+                    bodies: tuple[str, ...] | None = None) -> tuple[tuple[np.ndarray, np.ndarray, np.ndarray], ...]:
     """The gripper's proximity boxes in G at this finger opening [m per finger], read from its
-    SDFormat through Drake: (R_GB (3, 3), p_GB (3,), half extents (3,)) each."""
+    SDFormat through Drake: (R_GB (3, 3), p_GB (3,), half extents (3,)) each; those of `bodies`
+    only where given (e.g. FINGER_BODIES)."""
     from pydrake.geometry import Role
     from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
     from pydrake.systems.framework import DiagramBuilder
@@ -154,6 +167,8 @@ def gripper_boxes_G(finger_opening: float) -> tuple[tuple[np.ndarray, np.ndarray
     frame_G = plant.GetBodyByName(TOOL_BODY, handles.instance).body_frame()
     boxes = []
     for name in handles.body_names:
+        if bodies is not None and name not in bodies:
+            continue
         body = plant.GetBodyByName(name, handles.instance)
         X_GBody = plant.CalcRelativeTransform(context, frame_G, body.body_frame())
         for gid in inspector.GetGeometries(plant.GetBodyFrameIdOrThrow(body.index()), Role.kProximity):
@@ -181,7 +196,8 @@ def blocked(*, p_W: np.ndarray, point_W: np.ndarray, R_WG: np.ndarray, primitive
             primitive_config: PrimitiveConfig | None = None, config: ClearanceConfig | None = None,
             seen: SeenSurface | None = None) -> np.ndarray:
     """(K,) bool: proposal k's gripper would start among observed points (or, for a push, meet
-    them on its approach), or (config.hidden_limit) with too much of it behind the seen surfaces.
+    them on its approach; with config.grasp_margin, for a pull, hold them inside its open fingers
+    at the grasp pose), or (config.hidden_limit) with too much of it behind the seen surfaces.
     p_W (N, 3) the cloud; point_W (3,) the action point; R_WG (K, 3, 3); seen the cloud's
     SeenSurface (needed with hidden_limit)."""
     check_primitive(primitive)
@@ -213,7 +229,32 @@ def blocked(*, p_W: np.ndarray, point_W: np.ndarray, R_WG: np.ndarray, primitive
         for R_GB, p_GB, half in boxes:
             p_B = (p_F - (p_GB + [0.0, 0.0, z_FG])) @ R_GB
             out |= np.any(np.all(np.abs(p_B) <= half + margin, axis=2) & near, axis=1)
+    if config.grasp_margin is not None and primitive.startswith("pulling"):
+        out |= grasp_blocked(p_W=p_W, point_W=point_W, R_WG=R_WG, primitive=primitive,
+                             primitive_config=primitive_config, margin=config.grasp_margin)
     if config.hidden_limit is not None:
         out |= hidden_share(seen=seen, point_W=point_W, R_WG=R_WG, primitive=primitive,
                             primitive_config=primitive_config, tolerance=config.hidden_tolerance) > config.hidden_limit
+    return out
+
+
+def grasp_blocked(*, p_W: np.ndarray, point_W: np.ndarray, R_WG: np.ndarray, primitive: str,
+                  primitive_config: PrimitiveConfig | None = None, margin: float = 0.0) -> np.ndarray:
+    """(K,) bool: a pull's open fingers, grown by margin [m], hold observed points at the
+    approach's end (where they close). p_W (N, 3) the cloud; point_W (3,); R_WG (K, 3, 3).
+    The points between the fingers are what they grasp; points inside a finger are what it
+    would run into on the way there (a bar the fingers lie along, the face behind a shallow part)."""
+    check_primitive(primitive)
+    if not primitive.startswith("pulling"):
+        raise ValueError(f"primitive={primitive!r}: the grasp check is for pulls (pulling, pulling-up, pulling-left)")
+    grasp = primitive_waypoints(primitive=primitive, config=primitive_config or PrimitiveConfig()).q[1]
+    boxes = gripper_boxes_G(float(grasp[6]), FINGER_BODIES)
+    d_W = np.asarray(p_W, float) - np.asarray(point_W, float)
+    reach = max(np.linalg.norm(p_GB) + np.linalg.norm(half + margin) for _, p_GB, half in boxes) + abs(grasp[2])
+    d_W = d_W[np.einsum("nj,nj->n", d_W, d_W) <= reach * reach]
+    p_F = np.einsum("nj,kji->kni", d_W, np.asarray(R_WG, float))
+    out = np.zeros(len(p_F), dtype=bool)
+    for R_GB, p_GB, half in boxes:
+        p_B = (p_F - (p_GB + [0.0, 0.0, grasp[2]])) @ R_GB
+        out |= np.any(np.all(np.abs(p_B) <= half + margin, axis=2), axis=1)
     return out

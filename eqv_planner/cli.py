@@ -133,15 +133,19 @@ def _f1_text(f: dict) -> str:
 
 
 def _clearance(args):
-    """evaluate's ClearanceConfig from --clearance, --hidden-limit and --hidden-tolerance (None: unchecked)."""
+    """evaluate's ClearanceConfig from --clearance, --hidden-limit, --hidden-tolerance and
+    --grasp-margin (None: unchecked)."""
     from eqv_planner.clearance import ClearanceConfig
 
     if not args.clearance:
-        for flag, value in (("--hidden-limit", args.hidden_limit), ("--hidden-tolerance", args.hidden_tolerance)):
+        for flag, value in (("--hidden-limit", args.hidden_limit), ("--hidden-tolerance", args.hidden_tolerance),
+                            ("--grasp-margin", args.grasp_margin)):
             if value is not None:
-                raise ValueError(f"{flag} {value}: needs --clearance (the hidden-space check is part of it)")
+                raise ValueError(f"{flag} {value}: needs --clearance (the check is part of it)")
         return None
     extra = {}
+    if args.grasp_margin is not None:
+        extra["grasp_margin"] = None if args.grasp_margin == "off" else _metres("--grasp-margin", args.grasp_margin)
     if args.hidden_limit is not None:
         extra["hidden_limit"] = None if args.hidden_limit == "off" else _fraction("--hidden-limit", args.hidden_limit)
     if args.hidden_tolerance is not None:
@@ -152,11 +156,34 @@ def _clearance(args):
     return ClearanceConfig(**extra)
 
 
+def _metres(flag: str, text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        value = None
+    if value is None or not (0.0 <= value <= 0.05):
+        raise ValueError(f"{flag} {text}: expected a length in [0, 0.05] m or 'off'")
+    return value
+
+
 def _fraction(flag: str, text: str) -> float:
     try:
         return float(text)
     except ValueError:
         raise ValueError(f"{flag} {text}: expected a fraction in [0, 1) or 'off'") from None
+
+
+def _tasks(text: str | None) -> list | None:
+    """--tasks "pull door,pull drawer" -> a list (None: all four)."""
+    from eqv_planner.evaluate import TASKS
+
+    if text is None:
+        return None
+    names = [t.strip() for t in text.split(",") if t.strip()]
+    bad = [t for t in names if t not in TASKS]
+    if not names or bad or len(set(names)) != len(names):
+        raise ValueError(f"--tasks {text!r}: expected distinct names from {list(TASKS)}, comma-separated")
+    return names
 
 
 def _cmd_evaluate(args) -> int:
@@ -165,7 +192,8 @@ def _cmd_evaluate(args) -> int:
     r = evaluate(checkpoint=args.checkpoint, setting=args.setting, split=args.split, episodes=args.episodes,
                  seed=args.seed, data=args.data, out=args.out, files=args.files, oracle_points=args.oracle_points,
                  clearance=_clearance(args), kind_prior=args.kind_prior,
-                 kind_prior_min_points=args.kind_prior_min_points, handle_prior=args.handle_prior)
+                 kind_prior_min_points=args.kind_prior_min_points, handle_prior=args.handle_prior,
+                 tasks=_tasks(args.tasks))
     if r.kind_prior is not None:
         gate = (f", where the head finds >= {r.kind_prior_min_points} points of that kind"
                 if r.kind_prior_min_points else "")
@@ -314,6 +342,12 @@ def build_parser() -> argparse.ArgumentParser:
                         "the cloud check alone, as before 2026-12-18)")
     p.add_argument("--hidden-tolerance", type=float, metavar="METRES",
                    help="with --clearance: how far behind a seen surface counts as hidden (default 0.01)")
+    p.add_argument("--grasp-margin", metavar="METRES|off",
+                   help="with --clearance: a pull is also blocked where observed points lie inside its open fingers, "
+                        "grown by METRES, where they close (default off)")
+    p.add_argument("--tasks", metavar="LIST",
+                   help="evaluate these tasks only, comma-separated (default: push door, pull door, push drawer, "
+                        "pull drawer)")
     p.add_argument("--kind-prior", type=float, metavar="POWER",
                    help="multiply the affordance map by the checkpoint's part-kind head's P(the task's part "
                         "kind)^POWER before the top point is taken (a checkpoint trained with train.part_kind_steps; "

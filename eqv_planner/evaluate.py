@@ -411,7 +411,10 @@ def evaluate(*, checkpoint: str, setting: str, split: str, episodes: int, seed: 
              out: str | None = None, progress: bool = True, files: list[str] | None = None,
              oracle_points: bool = False, clearance: ClearanceConfig | None = None,
              kind_prior: float | None = None, kind_prior_min_points: int = 0,
-             handle_prior: float = 0.0) -> EvalResult:
+             handle_prior: float = 0.0, tasks: list | None = None) -> EvalResult:
+    """tasks: a subset of TASKS (None: all four, the protocol's table)."""
+    if tasks is not None and (not tasks or any(t not in TASKS for t in tasks) or len(set(tasks)) != len(tasks)):
+        raise ValueError(f"tasks={tasks!r}: expected distinct names from {list(TASKS)}")
     if setting not in SETTINGS:
         raise ValueError(f"--setting={setting!r}: allowed {list(SETTINGS)}")
     split_name = CLI_SPLITS.get(split, split)
@@ -453,7 +456,7 @@ def evaluate(*, checkpoint: str, setting: str, split: str, episodes: int, seed: 
                         episodes=episodes, seed=seed, oracle_points=oracle_points, data=data,
                         clearance=None if clearance is None else asdict(clearance), kind_prior=kind_prior,
                         kind_prior_min_points=kind_prior_min_points, handle_prior=handle_prior)
-    for task in TASKS if episodes else ():
+    for task in (tasks or TASKS) if episodes else ():
         result.success[task] = task_success(policy=policy, split=split_name, setting=setting, task=task,
                                             episodes=episodes, seed=seed, progress=progress, files=files,
                                             oracle_points=oracle_points, clearance=clearance, kind_prior=kind_prior,

@@ -86,8 +86,9 @@ VARIANTS = [
     Variant("clearance", "the clearance check", ", clearance check", " checked",
             "proposals checked against the observed cloud (`evaluate --clearance`)",
             "A stated change of the protocol: each proposal's start pose (and a push's approach) is checked against "
-            "the observed points, and (with a hidden_limit) its hand against the space hidden behind them as the "
-            "camera saw them (`eqv_planner.clearance`, settings `{clearance}`), the best clear one is executed, "
+            "the observed points, (with a hidden_limit) its hand against the space hidden behind them as the "
+            "camera saw them, and (with a grasp_margin) a pull's open fingers where they close against the observed "
+            "points (`eqv_planner.clearance`, settings `{clearance}`), the best clear one is executed, "
             "and where the top point has none the next points by affordance are tried."),
     Variant("kind_prior", "the part-kind prior", ", kind prior", " prior",
             "the part-kind prior (`evaluate --kind-prior`)",
@@ -105,13 +106,13 @@ def _setting(r: dict, name: str):
     """A change's settings in an evaluation: clearance's fields, or the kind prior's power, gate and
     handle power on pulls (files from before the gate or the handle had none: 0); None where the
     change was not made. Files from before the hidden-space check had none: its tolerance is
-    then no setting of theirs."""
+    then no setting of theirs; nor had they the grasp check (off)."""
     if name == "kind_prior":
         return {"power": r["kind_prior"], "min_points": r.get("kind_prior_min_points", 0),
                 "handle_power": r.get("handle_prior", 0.0)} if r.get(name) else None
     value = r.get(name)
     if name == "clearance" and value:
-        value = {"hidden_limit": None, **value}
+        value = {"hidden_limit": None, "grasp_margin": None, **value}
         if value["hidden_limit"] is None:
             value.pop("hidden_tolerance", None)
     return value
@@ -159,8 +160,8 @@ def report(*, results: list[str], out: str) -> list[Path]:
         parts = []
         for split in ("train_cats", "test_cats"):
             r = table.get((model, setting, split))
-            if r is None:
-                parts.append("–")
+            if r is None or (what == "success" and task not in r["success"]):
+                parts.append("–")  # not evaluated (evaluate --tasks)
             elif what == "success":
                 s = r["success"][task]
                 parts.append(f"{100 * s['rate']:.1f}")
@@ -230,6 +231,8 @@ def report(*, results: list[str], out: str) -> list[Path]:
         for key, cells_ in tables.items():
             note = {"": "", **{v.key: v.bar for v in VARIANTS}}[key]
             for (model, setting, split), r in cells_.items():
+                if task not in r["success"]:
+                    continue
                 s = r["success"][task]
                 table[task][f"{NAMES[model]} {NAMES[setting]} {split}{note}"] = (s["rate"], *s["ci95"])
     results_bars(table=table, path=png, title="task success rate (95 % Wilson intervals)")

@@ -680,6 +680,38 @@ def test_the_hidden_space_check_blocks_hidden_hands_in_decide_and_through_the_cl
         assert message in capsys.readouterr().err
 
 
+def test_the_grasp_check_and_a_task_subset_through_the_cli(tmp_path, monkeypatch, capsys):
+    """--grasp-margin reaches task_success's ClearanceConfig (pulls only, by blocked); --tasks
+    evaluates those tasks alone, and report leaves the others' cells empty."""
+    from eqv_planner.clearance import ClearanceConfig
+    import eqv_planner.evaluate as evaluate_module
+    from eqv_planner.cli import main
+
+    seen = []
+    real = evaluate_module.task_success
+    monkeypatch.setattr(evaluate_module, "task_success",
+                        lambda **kw: seen.append((kw["task"], kw["clearance"])) or real(**{**kw, "proposals": 4}))
+    out = tmp_path / "pulls.json"
+    assert main(["evaluate", "--checkpoint", str(SHIPPED), "--episodes", "1", "--clearance", "--grasp-margin",
+                 "0.0025", "--tasks", "pull door, pull drawer", "--out", str(out)]) == 0
+    assert seen == [(t, ClearanceConfig(grasp_margin=0.0025)) for t in ("pull door", "pull drawer")]
+    saved = json.loads(out.read_text())
+    assert list(saved["success"]) == ["pull door", "pull drawer"] and saved["clearance"]["grasp_margin"] == 0.0025
+    assert main(["report", str(out), "--out", str(tmp_path / "R")]) == 0
+    checked = (tmp_path / "R.md").read_text().split("## Task success rate, proposals checked")[1].split("##")[0]
+    assert "a pull's open fingers" in checked
+    eqv_z = {row.split(" | ")[0][2:]: row.split(" | ")[3] for row in checked.splitlines() if row.startswith("| pu")}
+    assert eqv_z["push door"] == eqv_z["push drawer"] == "– / –"  # not evaluated
+    assert all(eqv_z[t] in ("0.0 / –", "100.0 / –") for t in ("pull door", "pull drawer"))
+    for args, message in ((["--grasp-margin", "0.01"], "--grasp-margin 0.01: needs --clearance"),
+                          (["--clearance", "--grasp-margin", "x"], "--grasp-margin x: expected a length"),
+                          (["--clearance", "--grasp-margin", "0.1"], "--grasp-margin 0.1: expected a length"),
+                          (["--tasks", "pull doors"], "--tasks 'pull doors': expected distinct names"),
+                          (["--tasks", "pull door,pull door"], "expected distinct names")):
+        assert main(["evaluate", "--checkpoint", str(SHIPPED), "--episodes", "1", *args]) == 2
+        assert message in capsys.readouterr().err
+
+
 def test_an_affordance_teacher_gives_the_targets(dataset, tmp_path):
     """The affordance stage regresses the teacher's critic scores of its own proposals: a teacher
     whose critic says sigmoid(2) everywhere makes that the target, and its checksum is recorded."""
