@@ -131,11 +131,13 @@ class SeenSurface:
 
 
 @lru_cache(maxsize=8)
-def hand_samples_G(finger_opening: float, per_axis: int = 4) -> np.ndarray:
-    """(S, 3) points filling the gripper's proximity boxes in G, per_axis^3 per box (corners included)."""
+def hand_samples_G(finger_opening: float, per_axis: int = 4, bodies: tuple[str, ...] | None = None) -> np.ndarray:
+    """(S, 3) points filling the gripper's proximity boxes in G (those of `bodies` where given),
+    per_axis^3 per box (corners included)."""
     g = np.linspace(-1.0, 1.0, per_axis)
     unit = np.stack(np.meshgrid(g, g, g, indexing="ij"), -1).reshape(-1, 3)
-    out = np.concatenate([(unit * half) @ R_GB.T + p_GB for R_GB, p_GB, half in gripper_boxes_G(finger_opening)])
+    out = np.concatenate([(unit * half) @ R_GB.T + p_GB
+                          for R_GB, p_GB, half in gripper_boxes_G(finger_opening, bodies)])
     out.flags.writeable = False  # cached: shared by every caller
     return out
 
@@ -258,3 +260,4 @@ def grasp_blocked(*, p_W: np.ndarray, point_W: np.ndarray, R_WG: np.ndarray, pri
         p_B = (p_F - (p_GB + [0.0, 0.0, grasp[2]])) @ R_GB
         out |= np.any(np.all(np.abs(p_B) <= half + margin, axis=2), axis=1)
     return out
+

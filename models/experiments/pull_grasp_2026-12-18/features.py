@@ -1,14 +1,14 @@
 """The calibration records' trials again, without executing them: the same draws and decisions
 as diag3.py (checked: each trial's recorded critic score), with the dense grasp measure
-`clearance.grasp_hidden_share` of each trial at tolerances 0.005 and 0.01 m, and the number of
+`grasp_hidden_share` of each trial (rule 2's candidate, not adopted, so kept here) at tolerances 0.005 and 0.01 m, and the number of
 observed points inside the open fingers at the grasp pose. Usage: features.py TASK CALIB.jsonl OUT.jsonl"""
 import json
 import sys
 
 import numpy as np
 
-from eqv_planner.clearance import (FINGER_BODIES, ClearanceConfig, SeenSurface, gripper_boxes_G,
-                                   grasp_hidden_share)
+from eqv_planner.clearance import FINGER_BODIES, ClearanceConfig, SeenSurface, gripper_boxes_G, hand_samples_G
+from eqv_planner.primitives import check_primitive
 from eqv_planner.evaluate import TASKS, task_episodes, task_specs
 from eqv_planner.learning.part_kind import KindPrior
 from eqv_planner.policy import Policy
@@ -16,6 +16,16 @@ from eqv_planner.primitives import PrimitiveConfig, primitive_waypoints
 
 CKPT = "models/eqvafford_pushpull_z_part_kind/checkpoint.pt"
 TOLERANCES = (0.005, 0.01)
+
+
+def grasp_hidden_share(*, seen, point_W, R_WG, primitive, tolerance):
+    """(K,) the fraction of a pull's open fingers at the grasp pose (the approach's end) that lies
+    behind the seen surfaces by more than tolerance [m]."""
+    check_primitive(primitive)
+    grasp = primitive_waypoints(primitive=primitive, config=PrimitiveConfig()).q[1]
+    s_F = hand_samples_G(float(grasp[6]), 4, FINGER_BODIES) + [0.0, 0.0, grasp[2]]
+    p_W = np.einsum("kij,sj->ksi", np.asarray(R_WG, float), s_F) + np.asarray(point_W, float)
+    return seen.hidden(p_W, tolerance=tolerance).mean(axis=1)
 
 
 def inside_count(p_W, point_W, R_WG, grasp):
