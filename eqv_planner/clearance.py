@@ -231,12 +231,15 @@ def blocked(*, p_W: np.ndarray, point_W: np.ndarray, R_WG: np.ndarray, primitive
         for R_GB, p_GB, half in boxes:
             p_B = (p_F - (p_GB + [0.0, 0.0, z_FG])) @ R_GB
             out |= np.any(np.all(np.abs(p_B) <= half + margin, axis=2) & near, axis=1)
-    if config.grasp_margin is not None and primitive.startswith("pulling"):
-        out |= grasp_blocked(p_W=p_W, point_W=point_W, R_WG=R_WG, primitive=primitive,
-                             primitive_config=primitive_config, margin=config.grasp_margin)
-    if config.hidden_limit is not None:
-        out |= hidden_share(seen=seen, point_W=point_W, R_WG=R_WG, primitive=primitive,
-                            primitive_config=primitive_config, tolerance=config.hidden_tolerance) > config.hidden_limit
+    # The further checks only for the proposals still clear: a verdict needs one reason.
+    R_WG = np.asarray(R_WG, float)
+    if config.grasp_margin is not None and primitive.startswith("pulling") and not out.all():
+        out[~out] = grasp_blocked(p_W=p_W, point_W=point_W, R_WG=R_WG[~out], primitive=primitive,
+                                  primitive_config=primitive_config, margin=config.grasp_margin)
+    if config.hidden_limit is not None and not out.all():
+        out[~out] = hidden_share(seen=seen, point_W=point_W, R_WG=R_WG[~out], primitive=primitive,
+                                 primitive_config=primitive_config,
+                                 tolerance=config.hidden_tolerance) > config.hidden_limit
     return out
 
 
