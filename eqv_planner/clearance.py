@@ -22,6 +22,11 @@ space the camera saw through is free, space behind a seen surface is not known t
 episodes (seed 1, z, the shipped part-kind settings) it raised push drawer from 49.0 to 64.5 %
 on training-category shapes and the 8 task cells by 23 points in all, no cell more than 1 point
 lower; it is on by default since then (`hidden_limit=None`: the observed points alone).
+
+`grasp_margin` (off by default) also blocks a pull whose open fingers hold observed points where
+they close: fingers closing along a handle's bar, which fail while the critic scores them as high
+as fingers across it. On fresh episodes it moved the pull cells by +1.0 in all, too little to
+adopt (`models/experiments/pull_grasp_2026-12-18/`): most pulls fail at the wrong point.
 """
 
 from dataclasses import dataclass
