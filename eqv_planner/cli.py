@@ -174,16 +174,8 @@ def _fraction(flag: str, text: str) -> float:
 
 
 def _tasks(text: str | None) -> list | None:
-    """--tasks "pull door,pull drawer" -> a list (None: all four)."""
-    from eqv_planner.evaluate import TASKS
-
-    if text is None:
-        return None
-    names = [t.strip() for t in text.split(",") if t.strip()]
-    bad = [t for t in names if t not in TASKS]
-    if not names or bad or len(set(names)) != len(names):
-        raise ValueError(f"--tasks {text!r}: expected distinct names from {list(TASKS)}, comma-separated")
-    return names
+    """--tasks "pull door,pull drawer" -> a list (None: all four; evaluate checks the names)."""
+    return None if text is None else [t.strip() for t in text.split(",")]
 
 
 def _cmd_evaluate(args) -> int:

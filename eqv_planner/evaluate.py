@@ -414,7 +414,7 @@ def evaluate(*, checkpoint: str, setting: str, split: str, episodes: int, seed: 
              handle_prior: float = 0.0, tasks: list | None = None) -> EvalResult:
     """tasks: a subset of TASKS (None: all four, the protocol's table)."""
     if tasks is not None and (not tasks or any(t not in TASKS for t in tasks) or len(set(tasks)) != len(tasks)):
-        raise ValueError(f"tasks={tasks!r}: expected distinct names from {list(TASKS)}")
+        raise ValueError(f"--tasks={tasks!r}: expected distinct names from {list(TASKS)}, comma-separated")
     if setting not in SETTINGS:
         raise ValueError(f"--setting={setting!r}: allowed {list(SETTINGS)}")
     split_name = CLI_SPLITS.get(split, split)

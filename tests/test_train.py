@@ -706,8 +706,9 @@ def test_the_grasp_check_and_a_task_subset_through_the_cli(tmp_path, monkeypatch
     for args, message in ((["--grasp-margin", "0.01"], "--grasp-margin 0.01: needs --clearance"),
                           (["--clearance", "--grasp-margin", "x"], "--grasp-margin x: expected a length"),
                           (["--clearance", "--grasp-margin", "0.1"], "--grasp-margin 0.1: expected a length"),
-                          (["--tasks", "pull doors"], "--tasks 'pull doors': expected distinct names"),
-                          (["--tasks", "pull door,pull door"], "expected distinct names")):
+                          (["--tasks", "pull doors"], "--tasks=['pull doors']: expected distinct names"),
+                          (["--tasks", "pull door,pull door"], "expected distinct names"),
+                          (["--tasks", "pull door,"], "--tasks=['pull door', '']: expected distinct names")):
         assert main(["evaluate", "--checkpoint", str(SHIPPED), "--episodes", "1", *args]) == 2
         assert message in capsys.readouterr().err
 
