@@ -215,13 +215,9 @@ def blocked(*, p_W: np.ndarray, point_W: np.ndarray, R_WG: np.ndarray, primitive
     waypoints = primitive_waypoints(primitive=primitive, config=primitive_config)
     start, contact = waypoints.q[0], waypoints.q[1]  # rows [x y z rx ry rz finger_l finger_r] in F
     boxes = gripper_boxes_G(float(start[6]))
-    d_W = np.asarray(p_W, float) - np.asarray(point_W, float)
-    # Only points within the hand's reach of the action point can be inside a box (any R_WG).
-    grown = max(config.margin, config.sweep_margin)
-    reach = max(np.linalg.norm(p_GB) + np.linalg.norm(half + grown) for _, p_GB, half in boxes)
-    reach += max(abs(start[2]), abs(contact[2]))
-    d_W = d_W[np.einsum("nj,nj->n", d_W, d_W) <= reach * reach]
-    p_F = np.einsum("nj,kji->kni", d_W, np.asarray(R_WG, float))
+    p_F = _points_in_F(p_W=p_W, point_W=point_W, R_WG=R_WG, boxes=boxes,
+                       grown=max(config.margin, config.sweep_margin),
+                       travel=max(abs(start[2]), abs(contact[2])))
     # In F the hand keeps G's axes and moves along z_F only. The sweep places it every SWEEP_STEP
     # from start to contact; the boxes are longer than that along z, so together they cover it.
     z = [start[2]]
@@ -233,9 +229,7 @@ def blocked(*, p_W: np.ndarray, point_W: np.ndarray, R_WG: np.ndarray, primitive
         # tip_tolerance behind the action point's plane (z_F = 0) are where the fingertips arrive.
         near = p_F[..., 2] < -config.tip_tolerance if i > 0 else True
         margin = config.sweep_margin if i > 0 else config.margin
-        for R_GB, p_GB, half in boxes:
-            p_B = (p_F - (p_GB + [0.0, 0.0, z_FG])) @ R_GB
-            out |= np.any(np.all(np.abs(p_B) <= half + margin, axis=2) & near, axis=1)
+        out |= _any_in_boxes(p_F, boxes, z_FG=z_FG, margin=margin, mask=near)
     # The further checks only for the proposals still clear: a verdict needs one reason.
     R_WG = np.asarray(R_WG, float)
     if config.grasp_margin is not None and primitive.startswith("pulling") and not out.all():
@@ -259,13 +253,24 @@ def grasp_blocked(*, p_W: np.ndarray, point_W: np.ndarray, R_WG: np.ndarray, pri
         raise ValueError(f"primitive={primitive!r}: the grasp check is for pulls (pulling, pulling-up, pulling-left)")
     grasp = primitive_waypoints(primitive=primitive, config=primitive_config or PrimitiveConfig()).q[1]
     boxes = gripper_boxes_G(float(grasp[6]), FINGER_BODIES)
+    p_F = _points_in_F(p_W=p_W, point_W=point_W, R_WG=R_WG, boxes=boxes, grown=margin, travel=abs(grasp[2]))
+    return _any_in_boxes(p_F, boxes, z_FG=grasp[2], margin=margin)
+
+
+def _points_in_F(*, p_W, point_W, R_WG, boxes, grown: float, travel: float) -> np.ndarray:
+    """(K, M, 3) the cloud's points within reach of the boxes (grown by `grown`, moved up to
+    `travel` along z_F, any R_WG) in each proposal's flight frame F (origin at point_W, axes R_WG)."""
     d_W = np.asarray(p_W, float) - np.asarray(point_W, float)
-    reach = max(np.linalg.norm(p_GB) + np.linalg.norm(half + margin) for _, p_GB, half in boxes) + abs(grasp[2])
+    reach = max(np.linalg.norm(p_GB) + np.linalg.norm(half + grown) for _, p_GB, half in boxes) + travel
     d_W = d_W[np.einsum("nj,nj->n", d_W, d_W) <= reach * reach]
-    p_F = np.einsum("nj,kji->kni", d_W, np.asarray(R_WG, float))
+    return np.einsum("nj,kji->kni", d_W, np.asarray(R_WG, float))
+
+
+def _any_in_boxes(p_F: np.ndarray, boxes, *, z_FG: float, margin: float, mask=True) -> np.ndarray:
+    """(K,) bool: some point of p_F (K, M, 3) (where mask, (K, M) or True) lies inside a box
+    grown by margin, with the hand at z_FG along z_F (it keeps G's axes in F)."""
     out = np.zeros(len(p_F), dtype=bool)
     for R_GB, p_GB, half in boxes:
-        p_B = (p_F - (p_GB + [0.0, 0.0, grasp[2]])) @ R_GB
-        out |= np.any(np.all(np.abs(p_B) <= half + margin, axis=2), axis=1)
+        p_B = (p_F - (p_GB + [0.0, 0.0, z_FG])) @ R_GB
+        out |= np.any(np.all(np.abs(p_B) <= half + margin, axis=2) & mask, axis=1)
     return out
-
