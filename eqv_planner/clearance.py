@@ -35,6 +35,7 @@ from functools import lru_cache
 import numpy as np
 
 from eqv_planner.primitives import PrimitiveConfig, check_primitive, primitive_waypoints
+from eqv_planner.validation import is_real
 
 
 SWEEP_STEP = 0.01  # [m]
@@ -61,8 +62,7 @@ class ClearanceConfig:
     def __post_init__(self) -> None:
         for name in ("margin", "sweep_margin", "tip_tolerance", "hidden_tolerance"):
             value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not (
-                    np.isfinite(value) and 0.0 <= value <= 0.05):
+            if not (is_real(value) and 0.0 <= value <= 0.05):
                 raise ValueError(f"clearance.{name}={value!r}: must be a number in [0, 0.05] m")
         if not (isinstance(self.fallback_points, int) and not isinstance(self.fallback_points, bool)
                 and 1 <= self.fallback_points <= 10_000):
@@ -70,12 +70,10 @@ class ClearanceConfig:
         if not isinstance(self.sweep_pushes, bool):
             raise ValueError(f"clearance.sweep_pushes={self.sweep_pushes!r}: must be true or false")
         grasp = self.grasp_margin
-        if grasp is not None and (isinstance(grasp, bool) or not isinstance(grasp, (int, float))
-                                  or not (np.isfinite(grasp) and 0.0 <= grasp <= 0.05)):
+        if grasp is not None and not (is_real(grasp) and 0.0 <= grasp <= 0.05):
             raise ValueError(f"clearance.grasp_margin={grasp!r}: must be a number in [0, 0.05] m or None (not checked)")
         limit = self.hidden_limit
-        if limit is not None and (isinstance(limit, bool) or not isinstance(limit, (int, float))
-                                  or not (np.isfinite(limit) and 0.0 <= limit < 1.0)):
+        if limit is not None and not (is_real(limit) and 0.0 <= limit < 1.0):
             raise ValueError(f"clearance.hidden_limit={limit!r}: must be a fraction in [0, 1) or None (not checked)")
 
 

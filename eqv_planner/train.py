@@ -32,6 +32,7 @@ from eqv_planner.learning.part_kind import (confusion, handle_loss, handle_point
                                             kind_weights, part_kind_loss, recall)
 from eqv_planner.observation import PART_KINDS
 from eqv_planner.primitives import PRIMITIVES
+from eqv_planner.validation import is_real
 
 # The policy's stages (train.steps), then the part-kind head's (train.part_kind_steps).
 POLICY_STAGES = ("critic", "actor", "affordance", "joint")
@@ -135,7 +136,7 @@ class TrainConfig:
         if not (type(self.handle_steps) is int and self.handle_steps >= 0):
             raise ValueError(f"train.handle_steps={self.handle_steps!r}: must be an integer >= 0")
         b = self.part_kind_balance
-        if isinstance(b, bool) or not isinstance(b, (int, float)) or not (np.isfinite(b) and 0 <= b <= 2):
+        if not (is_real(b) and 0 <= b <= 2):
             raise ValueError(f"train.part_kind_balance={b!r}: must be a number in [0, 2]")
         if self.lr_schedule not in LR_SCHEDULES:
             raise ValueError(f"train.lr_schedule={self.lr_schedule!r}: allowed {list(LR_SCHEDULES)}")
@@ -148,7 +149,7 @@ class TrainConfig:
         if self.affordance_target not in ("mean", "topk"):
             raise ValueError(f"train.affordance_target={self.affordance_target!r}: allowed ['mean', 'topk']")
         w = self.affordance_outcome_weight
-        if isinstance(w, bool) or not isinstance(w, (int, float)) or not 0.0 <= w <= 1.0:
+        if not (is_real(w) and 0.0 <= w <= 1.0):
             raise ValueError(f"train.affordance_outcome_weight={w!r}: must be a number in [0, 1]")
         for name in ("affordance_points", "affordance_top_points"):
             if not (type(getattr(self, name)) is int and getattr(self, name) >= 0):

@@ -4,6 +4,13 @@ import numpy as np
 from pydrake.math import RigidTransform
 
 
+def is_real(value) -> bool:
+    """A finite int or float, not a bool (YAML's true is no number) and not a string."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        return False
+    return isinstance(value, int) or bool(np.isfinite(value))  # an int is finite, however large
+
+
 def check_rotation(R: np.ndarray, *, field_name: str) -> np.ndarray:
     R = np.asarray(R, dtype=float)
     if R.shape != (3, 3):

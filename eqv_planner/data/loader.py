@@ -12,6 +12,7 @@ import numpy as np
 
 from eqv_planner.learning.part_kind import handle_points
 from eqv_planner.primitives import PRIMITIVES
+from eqv_planner.validation import is_real
 
 from .dataset import Dataset
 
@@ -40,7 +41,7 @@ class InteractionBatch:
 def check_flip_fraction(value, *, clouds_per_batch, prefix: str = "") -> None:
     """The one check of a flipped-negative share, for the loader and for TrainConfig (`prefix`
     "train." names its fields)."""
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0.0 < value <= 1.0:
+    if not (is_real(value) and 0.0 < value <= 1.0):
         raise ValueError(f"{prefix}flip_fraction={value!r}: must be a number in (0, 1]")
     if value != 0.5 and not clouds_per_batch:
         raise ValueError(f"{prefix}flip_fraction={value!r}: applies to cloud batches ({prefix}clouds_per_batch > 0); "

@@ -22,6 +22,7 @@ import torch
 from torch import nn
 
 from eqv_planner.observation import PART_KINDS
+from eqv_planner.validation import is_real
 
 from .common import mlp
 from .encoder import EncoderConfig, VNDGCNNEncoder
@@ -154,12 +155,12 @@ class KindPrior:
         if self.part_kind not in PART_KINDS[1:]:
             raise ValueError(f"kind_prior.part_kind={self.part_kind!r}: allowed {list(PART_KINDS[1:])}")
         p = self.power
-        if isinstance(p, bool) or not isinstance(p, (int, float)) or not (np.isfinite(p) and p > 0):
+        if not (is_real(p) and p > 0):
             raise ValueError(f"kind_prior.power={p!r}: must be a finite number > 0")
         if not (type(self.min_points) is int and self.min_points >= 0):
             raise ValueError(f"kind_prior.min_points={self.min_points!r}: must be an integer >= 0")
         h = self.handle_power
-        if isinstance(h, bool) or not isinstance(h, (int, float)) or not (np.isfinite(h) and h >= 0):
+        if not (is_real(h) and h >= 0):
             raise ValueError(f"kind_prior.handle_power={h!r}: must be a finite number >= 0 (0: off)")
 
     def applies(self, probs: np.ndarray) -> bool:
