@@ -145,9 +145,9 @@ def _clearance(args):
         return None
     extra = {}
     if args.grasp_margin is not None:
-        extra["grasp_margin"] = None if args.grasp_margin == "off" else _metres("--grasp-margin", args.grasp_margin)
+        extra["grasp_margin"] = _number_or_off("--grasp-margin", args.grasp_margin, "a length in [0, 0.05] m")
     if args.hidden_limit is not None:
-        extra["hidden_limit"] = None if args.hidden_limit == "off" else _fraction("--hidden-limit", args.hidden_limit)
+        extra["hidden_limit"] = _number_or_off("--hidden-limit", args.hidden_limit, "a fraction in [0, 1)")
     if args.hidden_tolerance is not None:
         if extra.get("hidden_limit", ClearanceConfig.hidden_limit) is None:
             raise ValueError(f"--hidden-tolerance {args.hidden_tolerance}: the hidden-space check is off "
@@ -156,21 +156,14 @@ def _clearance(args):
     return ClearanceConfig(**extra)
 
 
-def _metres(flag: str, text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        value = None
-    if value is None or not (0.0 <= value <= 0.05):
-        raise ValueError(f"{flag} {text}: expected a length in [0, 0.05] m or 'off'")
-    return value
-
-
-def _fraction(flag: str, text: str) -> float:
+def _number_or_off(flag: str, text: str, expected: str) -> float | None:
+    """A flag's number, or None for 'off'; ClearanceConfig checks its range and names the field."""
+    if text == "off":
+        return None
     try:
         return float(text)
     except ValueError:
-        raise ValueError(f"{flag} {text}: expected a fraction in [0, 1) or 'off'") from None
+        raise ValueError(f"{flag} {text}: expected {expected} or 'off'") from None
 
 
 def _tasks(text: str | None) -> list | None:

@@ -705,7 +705,7 @@ def test_the_grasp_check_and_a_task_subset_through_the_cli(tmp_path, monkeypatch
     assert all(eqv_z[t] in ("0.0 / –", "100.0 / –") for t in ("pull door", "pull drawer"))
     for args, message in ((["--grasp-margin", "0.01"], "--grasp-margin 0.01: needs --clearance"),
                           (["--clearance", "--grasp-margin", "x"], "--grasp-margin x: expected a length"),
-                          (["--clearance", "--grasp-margin", "0.1"], "--grasp-margin 0.1: expected a length"),
+                          (["--clearance", "--grasp-margin", "0.1"], "clearance.grasp_margin=0.1: must be a number"),
                           (["--tasks", "pull doors"], "--tasks=['pull doors']: expected distinct names"),
                           (["--tasks", "pull door,pull door"], "expected distinct names"),
                           (["--tasks", "pull door,"], "--tasks=['pull door', '']: expected distinct names")):
