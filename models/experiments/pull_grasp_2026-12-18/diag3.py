@@ -39,6 +39,15 @@ def geometry(scene, state, part_id, start_q):
     return R_WP @ np.array([1.0, 0.0, 0.0]), (None if axis is None else R_WP @ axis), part.handle
 
 
+def top_point_trials(ranked, *, seed, index):
+    """The proposals tried at the top point: the 8 best-ranked (the executed one first) and up
+    to 8 random others of the rest (features.py replays this choice)."""
+    same = [r for r in ranked if r.point_index == ranked[0].point_index]
+    rng = np.random.default_rng([seed, index, 7])
+    others = [same[j] for j in 8 + rng.choice(len(same) - 8, size=min(8, len(same) - 8), replace=False)]
+    return same[:8], others
+
+
 def trial(ep, ranked, kind, n_W, bar_W, cloud_W):
     flags = {str(m): bool(grasp_blocked(p_W=cloud_W, point_W=ranked.action.p_W, R_WG=ranked.action.R_WG[None],
                                         primitive=ranked.action.primitive, margin=m)[0]) for m in MARGINS}
@@ -74,14 +83,12 @@ def main():
             n_W, bar_W, handle = geometry(ep.scene, ep.state, part_id, start_q)
             if not part_id:  # the carcass: its front as the object's
                 n_W = ep.state.X_WO.rotation().matrix() @ np.array([1.0, 0.0, 0.0])
-            same = [r for r in ranked if r.point_index == k]
-            rng = np.random.default_rng([seed, ep.index, 7])
-            others = [same[j] for j in 8 + rng.choice(len(same) - 8, size=min(8, len(same) - 8), replace=False)]
+            best, others = top_point_trials(ranked, seed=seed, index=ep.index)
             rec = {"task": task, "seed": seed, "i": ep.index, "part_kind": PART_KINDS[int(obs.part_kind[k])],
                    "at_handle": at_handle,
                    "handle": handle, "n_obs": obs.n_W[k].tolist(),
                    "executed": trial(ep, ranked[0], kind, n_W, bar_W, obs.p_W),
-                   "best8": [trial(ep, r, kind, n_W, bar_W, obs.p_W) for r in same[1:8]],
+                   "best8": [trial(ep, r, kind, n_W, bar_W, obs.p_W) for r in best[1:]],
                    "random8": [trial(ep, r, kind, n_W, bar_W, obs.p_W) for r in others]}
             fh.write(json.dumps(rec) + "\n")
             fh.flush()

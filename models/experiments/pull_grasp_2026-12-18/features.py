@@ -8,11 +8,12 @@ import sys
 import numpy as np
 
 from eqv_planner.clearance import FINGER_BODIES, ClearanceConfig, SeenSurface, gripper_boxes_G, hand_samples_G
-from eqv_planner.primitives import check_primitive
 from eqv_planner.evaluate import TASKS, task_episodes, task_specs
 from eqv_planner.learning.part_kind import KindPrior
 from eqv_planner.policy import Policy
-from eqv_planner.primitives import PrimitiveConfig, primitive_waypoints
+from eqv_planner.primitives import PrimitiveConfig, check_primitive, primitive_waypoints
+
+from diag3 import top_point_trials  # run as a script: its folder is on the path
 
 CKPT = "models/eqvafford_pushpull_z_part_kind/checkpoint.pt"
 TOLERANCES = (0.005, 0.01)
@@ -54,10 +55,8 @@ def main():
             ranked = policy.decide(observation=obs, primitive=primitive, proposals=100,
                                    seed=int(ep.rng.integers(1 << 31)), clearance=ClearanceConfig(), kind_prior=prior)
             k = ranked[0].point_index
-            same = [r for r in ranked if r.point_index == k]
-            rng = np.random.default_rng([seed, ep.index, 7])
-            others = [same[j] for j in 8 + rng.choice(len(same) - 8, size=min(8, len(same) - 8), replace=False)]
-            trials = [ranked[0], *same[1:8], *others]
+            best, others = top_point_trials(ranked, seed=seed, index=ep.index)
+            trials = [*best, *others]
             rec = calib[ep.index]
             recorded = [rec["executed"], *rec["best8"], *rec["random8"]]
             assert [round(t.score, 6) for t in trials] == [round(t["score"], 6) for t in recorded], ep.index
