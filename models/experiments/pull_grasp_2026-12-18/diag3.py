@@ -81,8 +81,6 @@ def main():
             at_handle = bool(handle_points(obs.p_W, obs.n_W, obs.part_id)[k])
             part_id = int(obs.part_id[k])
             n_W, bar_W, handle = geometry(ep.scene, ep.state, part_id, start_q)
-            if not part_id:  # the carcass: its front as the object's
-                n_W = ep.state.X_WO.rotation().matrix() @ np.array([1.0, 0.0, 0.0])
             best, others = top_point_trials(ranked, seed=seed, index=ep.index)
             rec = {"task": task, "seed": seed, "i": ep.index, "part_kind": PART_KINDS[int(obs.part_kind[k])],
                    "at_handle": at_handle,
