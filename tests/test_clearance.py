@@ -94,12 +94,17 @@ def test_bad_config_names_the_field(field, value):
 def cabinet_view():
     scene = Scene(object_model=build_object(spec=ObjectSpec(family="storage_cabinet", seed=3)), render=True)
     state = ObjectState(q={p.joint_name: 0.5 * p.upper for p in scene.object_model.movable_parts})
+    return scene, state, _rendered(scene, state)
+
+
+def _rendered(scene, state):
+    """The scene's object at `state`, seen from a camera pose of seed 7: its 2048-point cloud."""
     rng = np.random.default_rng(7)
     camera = CameraConfig(width=320, height=240, n_points=2048)
     result = observe(scene=scene, state=state, X_OC=sample_camera_pose(scene=scene, config=camera, rng=rng),
                      config=camera, rng=rng)
     assert result.ok
-    return scene, state, result.observation
+    return result.observation
 
 
 # Drake's verdicts: a pull's start pose (the cloud check's only test for pulls), a push's start
@@ -248,9 +253,9 @@ def _rot_z(angle):
 
 def test_fingers_that_straddle_a_bar_are_clear_and_fingers_along_it_are_blocked():
     cloud, point = _bar_front(), np.zeros(3)
-    across = np.eye(3)  # +z_G into the bar; the fingers close along y_G, the bar's axis: they meet it
+    along = np.eye(3)  # +z_G into the bar; the fingers close along y_G, the bar's axis: they meet it
     # Straddling, along, 10 deg off it (still on it), 45 deg off it (across its width: clear).
-    R = np.stack([_rot_z(np.pi / 2), across, _rot_z(np.pi / 18), _rot_z(np.pi / 4)])
+    R = np.stack([_rot_z(np.pi / 2), along, _rot_z(np.pi / 18), _rot_z(np.pi / 4)])
     for margin in (0.0, 0.005):
         assert grasp_blocked(p_W=cloud, point_W=point, R_WG=R, primitive="pulling", margin=margin).tolist() \
             == [False, True, True, False]
@@ -297,10 +302,7 @@ def test_the_grasp_check_flags_the_pulls_that_fail_along_a_real_bar():
     scene = Scene(object_model=build_object(spec=ObjectSpec(family="storage_cabinet", seed=1)), render=True)
     assert [p.handle for p in scene.object_model.movable_parts] == ["bar_v"]
     state = ObjectState()
-    rng = np.random.default_rng(7)
-    camera = CameraConfig(width=320, height=240, n_points=2048)
-    obs = observe(scene=scene, state=state, X_OC=sample_camera_pose(scene=scene, config=camera, rng=rng),
-                  config=camera, rng=rng).observation
+    obs = _rendered(scene, state)
     handle = np.flatnonzero(handle_points(obs.p_W, obs.n_W, obs.part_id))
     points = handle[::max(1, len(handle) // 6)][:6]
     assert len(points) == 6
