@@ -21,3 +21,16 @@ def drawer_scene(drawer_model):
 @pytest.fixture
 def rng():
     return np.random.default_rng(12345)
+
+
+@pytest.fixture
+def task_success_calls():
+    """evaluate.task_success with 4 proposals (fast), each call's keyword arguments recorded: what
+    the CLI's flags reached. Its own patch, so a test's monkeypatch.undo() leaves it in place."""
+    import eqv_planner.evaluate as evaluate_module
+
+    calls = []
+    real = evaluate_module.task_success
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(evaluate_module, "task_success", lambda **kw: calls.append(kw) or real(**{**kw, "proposals": 4}))
+        yield calls

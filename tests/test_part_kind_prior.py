@@ -185,19 +185,13 @@ def test_the_kind_prior_weights_the_map_and_moves_the_top_point(dataset, head_ru
         policy.decide(observation=obs, primitive="pushing", kind_prior=0.25)
 
 
-def test_evaluate_kind_prior_through_the_cli(head_run, tmp_path, monkeypatch, capsys):
-    import eqv_planner.evaluate as evaluate_module
+def test_evaluate_kind_prior_through_the_cli(head_run, tmp_path, task_success_calls, capsys):
     from eqv_planner.cli import main
 
     out, _ = head_run
-    seen = []
-    real = evaluate_module.task_success
-    monkeypatch.setattr(evaluate_module, "task_success",
-                        lambda **kw: seen.append((kw["kind_prior"], kw["kind_prior_min_points"]))
-                        or real(**{**kw, "proposals": 4}))
     assert main(["evaluate", "--checkpoint", str(out / "checkpoint.pt"), "--episodes", "1", "--kind-prior", "0.25",
                  "--kind-prior-min-points", "5", "--out", str(tmp_path / "prior.json")]) == 0
-    assert seen == [(0.25, 5)] * 4
+    assert [(kw["kind_prior"], kw["kind_prior_min_points"]) for kw in task_success_calls] == [(0.25, 5)] * 4
     assert ("part-kind prior: the map x P(the task's part kind)^0.25, where the head finds >= 5 points of that kind"
             in capsys.readouterr().out)
     saved = json.loads((tmp_path / "prior.json").read_text())

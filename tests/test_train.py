@@ -465,7 +465,7 @@ def test_candidates_restrict_the_top_points_and_bad_masks_name_the_field(dataset
             policy.decide(observation=obs, primitive="pulling", candidates=bad)
 
 
-def test_oracle_points_act_on_the_tasks_part_kind_and_stay_out_of_the_table(tmp_path, monkeypatch, capsys):
+def test_oracle_points_act_on_the_tasks_part_kind_and_stay_out_of_the_table(tmp_path, task_success_calls, capsys):
     from eqv_planner.evaluate import task_success
     from eqv_planner.observation import PART_KINDS
     from eqv_planner.policy import Policy
@@ -491,16 +491,13 @@ def test_oracle_points_act_on_the_tasks_part_kind_and_stay_out_of_the_table(tmp_
             assert candidates is None
     assert any(c is not None for _, c, _ in policy.calls)
     # Through the CLI: the flag reaches every task's episodes and is recorded.
-    import eqv_planner.evaluate as evaluate_module
     from eqv_planner.cli import main
 
-    seen = []
-    real = evaluate_module.task_success
-    monkeypatch.setattr(evaluate_module, "task_success",
-                        lambda **kw: seen.append(kw["oracle_points"]) or real(**{**kw, "proposals": 4}))
+    task_success_calls.clear()  # the direct call above went through the recorder as well
     assert main(["evaluate", "--checkpoint", str(SHIPPED), "--setting", "z", "--episodes", "1", "--oracle-points",
                  "--out", str(tmp_path / "oracle.json")]) == 0
-    assert seen == [True] * 4 and "oracle-points diagnostic" in capsys.readouterr().out
+    assert [kw["oracle_points"] for kw in task_success_calls] == [True] * 4
+    assert "oracle-points diagnostic" in capsys.readouterr().out
     saved = json.loads((tmp_path / "oracle.json").read_text())
     assert saved["oracle_points"] is True and all("oracle_fallback" in s for s in saved["success"].values())
     with pytest.raises(ValueError, match="oracle.json is an oracle-points diagnostic"):
@@ -579,7 +576,7 @@ def test_report_tabulates_clearance_checked_cells_apart(tmp_path):
 
 
 def test_clearance_ranks_clear_proposals_first_and_falls_back_to_the_next_points(dataset, tmp_path, monkeypatch,
-                                                                                capsys):
+                                                                                task_success_calls):
     import eqv_planner.policy as policy_module
     from eqv_planner.clearance import ClearanceConfig
     from eqv_planner.data.dataset import Dataset
@@ -613,22 +610,17 @@ def test_clearance_ranks_clear_proposals_first_and_falls_back_to_the_next_points
     assert {r.point_index for r in ranked} == {int(order[0]), int(order[1])} and ranked[0].clear is False
     monkeypatch.undo()
     # Through the CLI: the flag reaches the episodes and is recorded in the result.
-    import eqv_planner.evaluate as evaluate_module
     from eqv_planner.cli import main
 
-    seen = []
-    real = evaluate_module.task_success
-    monkeypatch.setattr(evaluate_module, "task_success",
-                        lambda **kw: seen.append(kw["clearance"]) or real(**{**kw, "proposals": 4}))
     assert main(["evaluate", "--checkpoint", str(SHIPPED), "--episodes", "1", "--clearance",
                  "--out", str(tmp_path / "checked.json")]) == 0
-    assert seen == [ClearanceConfig()] * 4
+    assert [kw["clearance"] for kw in task_success_calls] == [ClearanceConfig()] * 4
     saved = json.loads((tmp_path / "checked.json").read_text())
     assert saved["clearance"] == dataclasses.asdict(ClearanceConfig())
     assert sum(sum(s["outcomes"].values()) for s in saved["success"].values()) == 4
 
 
-def test_the_hidden_space_check_blocks_hidden_hands_in_decide_and_through_the_cli(dataset, tmp_path, monkeypatch,
+def test_the_hidden_space_check_blocks_hidden_hands_in_decide_and_through_the_cli(dataset, tmp_path, task_success_calls,
                                                                                    capsys):
     from eqv_planner.clearance import ClearanceConfig, SeenSurface, hidden_share
     from eqv_planner.data.dataset import Dataset
@@ -655,22 +647,18 @@ def test_the_hidden_space_check_blocks_hidden_hands_in_decide_and_through_the_cl
             mixed += int(0 < sum(h > 0.25 for h in share) < 32)
     assert mixed >= 2  # so the comparison above can fail
     # Through the CLI: recorded in the result; the flags need --clearance.
-    import eqv_planner.evaluate as evaluate_module
     from eqv_planner.cli import main
 
-    seen_configs = []
-    real = evaluate_module.task_success
-    monkeypatch.setattr(evaluate_module, "task_success",
-                        lambda **kw: seen_configs.append(kw["clearance"]) or real(**{**kw, "proposals": 4}))
     assert main(["evaluate", "--checkpoint", str(SHIPPED), "--episodes", "1", "--clearance", "--hidden-limit", "0.5",
                  "--hidden-tolerance", "0.02", "--out", str(tmp_path / "hidden.json")]) == 0
-    assert seen_configs == [ClearanceConfig(hidden_limit=0.5, hidden_tolerance=0.02)] * 4
+    assert [kw["clearance"] for kw in task_success_calls] == \
+        [ClearanceConfig(hidden_limit=0.5, hidden_tolerance=0.02)] * 4
     saved = json.loads((tmp_path / "hidden.json").read_text())
     assert saved["clearance"]["hidden_limit"] == 0.5 and saved["clearance"]["hidden_tolerance"] == 0.02
-    seen_configs.clear()
+    task_success_calls.clear()
     assert main(["evaluate", "--checkpoint", str(SHIPPED), "--episodes", "1", "--clearance", "--hidden-limit", "off",
                  "--out", str(tmp_path / "cloud.json")]) == 0
-    assert seen_configs == [ClearanceConfig(hidden_limit=None)] * 4
+    assert [kw["clearance"] for kw in task_success_calls] == [ClearanceConfig(hidden_limit=None)] * 4
     for args, message in ((["--hidden-limit", "0.5"], "--hidden-limit 0.5: needs --clearance"),
                           (["--clearance", "--hidden-limit", "off", "--hidden-tolerance", "0.02"],
                            "--hidden-tolerance 0.02: the hidden-space check is off"),
@@ -680,21 +668,17 @@ def test_the_hidden_space_check_blocks_hidden_hands_in_decide_and_through_the_cl
         assert message in capsys.readouterr().err
 
 
-def test_the_grasp_check_and_a_task_subset_through_the_cli(tmp_path, monkeypatch, capsys):
+def test_the_grasp_check_and_a_task_subset_through_the_cli(tmp_path, task_success_calls, capsys):
     """--grasp-margin reaches task_success's ClearanceConfig (pulls only, by blocked); --tasks
     evaluates those tasks alone, and report leaves the others' cells empty."""
     from eqv_planner.clearance import ClearanceConfig
-    import eqv_planner.evaluate as evaluate_module
     from eqv_planner.cli import main
 
-    seen = []
-    real = evaluate_module.task_success
-    monkeypatch.setattr(evaluate_module, "task_success",
-                        lambda **kw: seen.append((kw["task"], kw["clearance"])) or real(**{**kw, "proposals": 4}))
     out = tmp_path / "pulls.json"
     assert main(["evaluate", "--checkpoint", str(SHIPPED), "--episodes", "1", "--clearance", "--grasp-margin",
                  "0.0025", "--tasks", "pull door, pull drawer", "--out", str(out)]) == 0
-    assert seen == [(t, ClearanceConfig(grasp_margin=0.0025)) for t in ("pull door", "pull drawer")]
+    assert [(kw["task"], kw["clearance"]) for kw in task_success_calls] == \
+        [(t, ClearanceConfig(grasp_margin=0.0025)) for t in ("pull door", "pull drawer")]
     saved = json.loads(out.read_text())
     assert list(saved["success"]) == ["pull door", "pull drawer"] and saved["clearance"]["grasp_margin"] == 0.0025
     assert main(["report", str(out), "--out", str(tmp_path / "R")]) == 0
