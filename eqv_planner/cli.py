@@ -178,7 +178,10 @@ def _cmd_evaluate(args) -> int:
                  seed=args.seed, data=args.data, out=args.out, files=args.files, oracle_points=args.oracle_points,
                  clearance=_clearance(args), kind_prior=args.kind_prior,
                  kind_prior_min_points=args.kind_prior_min_points, handle_prior=args.handle_prior,
-                 tasks=_tasks(args.tasks))
+                 tasks=_tasks(args.tasks), friction=args.friction)
+    if r.friction is not None:
+        print(f"friction diagnostic: every gripper and object surface at Coulomb friction {r.friction} "
+              "(not the benchmark's physics; not tabulated)")
     if r.kind_prior is not None:
         gate = (f", where the head finds >= {r.kind_prior_min_points} points of that kind"
                 if r.kind_prior_min_points else "")
@@ -318,6 +321,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--oracle-points", action="store_true",
                    help="diagnostic, not the protocol: take the top point among the ground-truth points of the "
                         "task's part kind, to tell the affordance map's cost from the proposals' (not tabulated)")
+    p.add_argument("--friction", type=float, metavar="MU",
+                   help="diagnostic, not the protocol: every gripper and object surface gets Coulomb friction MU "
+                        "(the benchmark's is 1.0; Where2Act's SAPIEN scenes use 4); the episodes and decisions are "
+                        "the same, only their execution changes (not tabulated)")
     p.add_argument("--clearance", action="store_true",
                    help="check each proposal's start pose (and a push's approach) against the observed cloud and "
                         "execute the best clear one: a stated change of the protocol, tabulated apart")

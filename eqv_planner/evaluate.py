@@ -36,7 +36,7 @@ from eqv_planner.observation import PART_KINDS, CameraConfig, ObserveResult, obs
 from eqv_planner.policy import Policy
 from eqv_planner.primitives import PRIMITIVES
 from eqv_planner.rollout import execute
-from eqv_planner.scene import ObjectState, Scene
+from eqv_planner.scene import FRICTION_RANGE, ObjectState, PhysicsConfig, Scene
 from eqv_planner.split import SETTINGS, load_split, sample_object_pose
 
 TASKS = {"push door": ("pushing", "door"), "pull door": ("pulling", "door"),
@@ -77,6 +77,7 @@ class EvalResult:
     kind_prior_min_points: int = 0  # ... applied where the head found this many points of the kind
     handle_prior: float = 0.0  # ... and the pulls' map also weighted by P(handle)^this (0: not)
     part_kind: dict = field(default_factory=dict)  # part_kind_figures on the held-out set (a head's checkpoint)
+    friction: float | None = None  # a diagnostic run's PhysicsConfig.friction (None: the benchmark's physics)
 
 
 def task_specs(*, task: str, split: str, files: list[str] | None = None) -> list[ObjectSpec]:
@@ -101,9 +102,11 @@ class Episode:
 
 
 def task_episodes(*, specs: list[ObjectSpec], setting: str, task: str, episodes: int, seed: int,
-                  progress: bool = False):
+                  progress: bool = False, physics: PhysicsConfig | None = None):
     """The protocol's episodes of a task, drawn as task_success draws them (experiments that
-    replay them call this too). Yields Episode, one per index; one scene is kept at a time."""
+    replay them call this too). Yields Episode, one per index; one scene is kept at a time.
+    physics: the scenes' (None: the benchmark's, PhysicsConfig()); it changes no draw, so the
+    episodes, and what the camera sees, are the same under any physics."""
     primitive, kind = TASKS[task]
     camera = CameraConfig()
     scenes: dict = {}
@@ -112,7 +115,7 @@ def task_episodes(*, specs: list[ObjectSpec], setting: str, task: str, episodes:
         spec = specs[int(rng.integers(len(specs)))]
         if spec not in scenes:
             scenes.clear()  # keep memory flat: one renderer at a time
-            scenes[spec] = Scene(object_model=build_object(spec=spec), render=True)
+            scenes[spec] = Scene(object_model=build_object(spec=spec), physics=physics, render=True)
         scene = scenes[spec]
         model = scene.object_model
         q = sample_initial_q(model=model, rng=rng)
@@ -149,7 +152,8 @@ def episode_outcome(*, best, outcome, kind: str) -> str:
 def task_success(*, policy: Policy, split: str, setting: str, task: str, episodes: int, seed: int,
                  proposals: int = 100, progress: bool = False, files: list[str] | None = None,
                  oracle_points: bool = False, clearance: ClearanceConfig | None = None,
-                 kind_prior: float | None = None, kind_prior_min_points: int = 0, handle_prior: float = 0.0) -> dict:
+                 kind_prior: float | None = None, kind_prior_min_points: int = 0, handle_prior: float = 0.0,
+                 physics: PhysicsConfig | None = None) -> dict:
     """files: evaluate on these model files (bring your own objects) instead of the split.
     oracle_points: a diagnostic, never the protocol: the top point is taken among the observed
     points of the task's part kind (ground-truth labels), so the success rate tells the affordance
@@ -161,7 +165,10 @@ def task_success(*, policy: Policy, split: str, setting: str, task: str, episode
     kind_prior: a power X; the map is multiplied by the policy's part-kind head's P(the task's part
     kind)^X before the top point is taken (learning/part_kind.KindPrior), another stated change;
     kind_prior_min_points its gate (KindPrior.min_points); handle_prior a power Y of the head's
-    P(handle) on the pulls' map as well (KindPrior.handle_power; pushes do not grasp)."""
+    P(handle) on the pulls' map as well (KindPrior.handle_power; pushes do not grasp).
+    physics: a diagnostic, never the protocol: the scenes' physics (e.g. PhysicsConfig(friction=4),
+    Where2Act's friction); the episodes and the policy's decisions stay the same, only their
+    execution changes."""
     primitive, kind = TASKS[task]
     prior = None if kind_prior is None else KindPrior(
         part_kind=kind, power=kind_prior, min_points=kind_prior_min_points,
@@ -176,7 +183,7 @@ def task_success(*, policy: Policy, split: str, setting: str, task: str, episode
         outcomes[reason] = outcomes.get(reason, 0) + 1
 
     for ep in task_episodes(specs=specs, setting=setting, task=task, episodes=episodes, seed=seed,
-                            progress=progress):
+                            progress=progress, physics=physics):
         if not ep.observed.ok:
             count(f"observation_{ep.observed.status}")
             continue  # counted as a failure: the policy had nothing to act on
@@ -411,8 +418,9 @@ def evaluate(*, checkpoint: str, setting: str, split: str, episodes: int, seed: 
              out: str | None = None, progress: bool = True, files: list[str] | None = None,
              oracle_points: bool = False, clearance: ClearanceConfig | None = None,
              kind_prior: float | None = None, kind_prior_min_points: int = 0,
-             handle_prior: float = 0.0, tasks: list | None = None) -> EvalResult:
-    """tasks: a subset of TASKS (None: all four, the protocol's table)."""
+             handle_prior: float = 0.0, tasks: list | None = None, friction: float | None = None) -> EvalResult:
+    """tasks: a subset of TASKS (None: all four, the protocol's table). friction: a diagnostic,
+    PhysicsConfig.friction in every episode's scene (None: the benchmark's physics)."""
     if tasks is not None and (not tasks or any(t not in TASKS for t in tasks) or len(set(tasks)) != len(tasks)):
         raise ValueError(f"--tasks={tasks!r}: expected distinct names from {list(TASKS)}, comma-separated")
     if setting not in SETTINGS:
@@ -439,6 +447,11 @@ def evaluate(*, checkpoint: str, setting: str, split: str, episodes: int, seed: 
     if handle_prior and kind_prior is None:
         raise ValueError(f"--handle-prior={handle_prior}: weights the part-kind prior's map on pulls; give "
                          "--kind-prior POWER too")
+    try:
+        physics = None if friction is None else PhysicsConfig(friction=friction)
+    except ValueError:
+        raise ValueError(f"--friction={friction!r}: must be a number in [{FRICTION_RANGE[0]}, {FRICTION_RANGE[1]}] "
+                         "(every gripper and object surface's Coulomb friction)") from None
     if data:  # before the episodes, which take minutes
         splits = {e.split for e in Dataset(data).entries}
         if splits != {split_name}:
@@ -455,13 +468,13 @@ def evaluate(*, checkpoint: str, setting: str, split: str, episodes: int, seed: 
     result = EvalResult(checkpoint=str(checkpoint), model=policy.model.kind, setting=setting, split=split,
                         episodes=episodes, seed=seed, oracle_points=oracle_points, data=data,
                         clearance=None if clearance is None else asdict(clearance), kind_prior=kind_prior,
-                        kind_prior_min_points=kind_prior_min_points, handle_prior=handle_prior)
+                        kind_prior_min_points=kind_prior_min_points, handle_prior=handle_prior, friction=friction)
     for task in (tasks or TASKS) if episodes else ():
         result.success[task] = task_success(policy=policy, split=split_name, setting=setting, task=task,
                                             episodes=episodes, seed=seed, progress=progress, files=files,
                                             oracle_points=oracle_points, clearance=clearance, kind_prior=kind_prior,
                                             kind_prior_min_points=kind_prior_min_points,
-                                            handle_prior=handle_prior)
+                                            handle_prior=handle_prior, physics=physics)
     if data:
         result.f1, result.affordance, result.part_kind = held_out_figures(
             policy=policy, data=data, setting=setting, seed=seed, part_kind=True, progress=progress)

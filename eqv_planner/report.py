@@ -134,6 +134,9 @@ def report(*, results: list[str], out: str) -> list[Path]:
         if r.get("oracle_points"):
             raise ValueError(f"report: {path} is an oracle-points diagnostic (evaluate --oracle-points, ground-truth "
                              "points); the table holds the protocol's results only")
+        if r.get("friction") is not None:
+            raise ValueError(f"report: {path} is a friction diagnostic (evaluate --friction {r['friction']}, not the "
+                             "benchmark's physics); the table holds the protocol's results only")
         if not r["success"]:
             raise ValueError(f"report: {path} holds no episodes (evaluate --episodes 0: held-out figures alone); "
                              "the table holds task success")

@@ -10,9 +10,9 @@ parameter, joint damping is a Context parameter. So one Scene serves any number 
 from dataclasses import dataclass, field
 
 import numpy as np
-from pydrake.geometry import MakeRenderEngineVtk, RenderEngineVtkParams, Role
+from pydrake.geometry import MakeRenderEngineVtk, ProximityProperties, RenderEngineVtkParams, Role, RoleAssign
 from pydrake.math import RigidTransform
-from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
+from pydrake.multibody.plant import AddMultibodyPlant, CoulombFriction, MultibodyPlantConfig
 from pydrake.multibody.tree import FixedOffsetFrame
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
@@ -22,11 +22,12 @@ from pydrake.trajectories import PiecewisePolynomial
 from eqv_planner.gripper import FINGER_JOINTS, FLIGHT_JOINTS, GripperHandles, add_gripper, finalize_gripper
 from eqv_planner.objects.loading import add_object_to_plant, part_of_body
 from eqv_planner.objects.types import ObjectModel
-from eqv_planner.validation import check_pose
+from eqv_planner.validation import check_pose, is_real
 
 RENDERER = "vtk"
 _CONTACT_MODELS = ("point", "hydroelastic_with_fallback")
 _APPROXIMATIONS = ("lagged", "sap", "similar")
+FRICTION_RANGE = (0.05, 10.0)  # PhysicsConfig.friction's allowed values
 
 
 @dataclass
@@ -36,6 +37,10 @@ class PhysicsConfig:
     time_step: float = 0.005  # [s] discrete plant step; validation uses 0.001
     contact_model: str = "point"  # point contact: boxes only, ~2x faster than hydroelastic
     discrete_contact_approximation: str = "lagged"  # tamsi ignores PD actuators; never use it
+    # Coulomb friction (static = dynamic) of every gripper and object surface; None keeps the files'
+    # own (the gripper SDF's 1.0, each object's surface_mu, 1.0 unless overridden). Where2Act's SAPIEN
+    # scenes use 4 on both: a way to ask how much of a success rate is the benchmark's physics.
+    friction: float | None = None
 
     def __post_init__(self) -> None:
         if not (np.isfinite(self.time_step) and 1e-4 <= self.time_step <= 0.02):
@@ -47,6 +52,9 @@ class PhysicsConfig:
                 f"physics.discrete_contact_approximation={self.discrete_contact_approximation!r}: "
                 f"allowed {list(_APPROXIMATIONS)}"
             )
+        if self.friction is not None and not (is_real(self.friction) and FRICTION_RANGE[0] <= self.friction <= FRICTION_RANGE[1]):
+            raise ValueError(f"physics.friction={self.friction!r}: must be null (the models' own) or a number in "
+                             f"[{FRICTION_RANGE[0]}, {FRICTION_RANGE[1]}]")
 
 
 @dataclass(frozen=True)
@@ -55,6 +63,26 @@ class ObjectState:
 
     X_WO: RigidTransform = field(default_factory=RigidTransform)
     q: dict = field(default_factory=dict)  # joint name -> value; missing joints are closed (lower limit)
+
+
+def set_friction(*, plant, scene_graph, instances, mu: float) -> int:
+    """Gives every proximity geometry of the model instances' bodies the Coulomb friction mu
+    (static and dynamic), keeping their other contact properties. Before the context is made: the
+    plant reads friction from the geometries' properties when it computes contact. Returns how
+    many geometries changed."""
+    inspector = scene_graph.model_inspector()
+    changed = 0
+    for instance in instances:
+        for body in plant.GetBodyIndices(instance):
+            frame_id = plant.GetBodyFrameIdIfExists(body)
+            if frame_id is None:
+                continue
+            for gid in inspector.GetGeometries(frame_id, Role.kProximity):
+                props = ProximityProperties(inspector.GetProximityProperties(gid))
+                props.UpdateProperty("material", "coulomb_friction", CoulombFriction(mu, mu))
+                scene_graph.AssignRole(plant.get_source_id(), gid, props, RoleAssign.kReplace)
+                changed += 1
+    return changed
 
 
 class Scene:
@@ -100,6 +128,9 @@ class Scene:
                     continue
                 for gid in inspector.GetGeometries(frame_id, Role.kPerception):
                     self.scene_graph.RemoveRole(plant.get_source_id(), gid, Role.kPerception)
+        if self.physics.friction is not None:
+            set_friction(plant=plant, scene_graph=self.scene_graph, instances=[self.object_instance, gripper.instance],
+                         mu=self.physics.friction)
         plant.Finalize()
         self.gripper: GripperHandles = finalize_gripper(plant=plant, handles=gripper)
 

@@ -130,3 +130,20 @@ def test_eqvafford_critic_f1_is_the_same_in_z_and_so3(held_out):
     for task, v in z.items():  # the ranking too, up to float32 round-off of near-tied scores
         if v["auc"] is not None:
             assert so3[task]["auc"] == pytest.approx(v["auc"], abs=1e-3)
+
+
+def test_physics_changes_no_episode_draw():
+    """task_episodes under another physics draws the same episodes: same shape, joint state, pose
+    and cloud; only the scene's physics differs (so a friction diagnostic executes the protocol's
+    own decisions)."""
+    from eqv_planner.evaluate import task_episodes, task_specs
+    from eqv_planner.scene import PhysicsConfig
+
+    specs = task_specs(task="pull door", split="test_shapes")
+    kw = dict(specs=specs, setting="so3", task="pull door", episodes=2, seed=3)
+    for own, high in zip(task_episodes(**kw), task_episodes(**kw, physics=PhysicsConfig(friction=4))):
+        assert own.scene.physics.friction is None and high.scene.physics.friction == 4
+        assert own.scene.object_model.sdf == high.scene.object_model.sdf and own.state.q == high.state.q
+        np.testing.assert_array_equal(own.state.X_WO.GetAsMatrix4(), high.state.X_WO.GetAsMatrix4())
+        np.testing.assert_array_equal(own.observed.observation.p_W, high.observed.observation.p_W)
+        assert own.rng.integers(1 << 31) == high.rng.integers(1 << 31)  # the decision's seed

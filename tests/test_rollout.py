@@ -189,3 +189,20 @@ def test_non_finite_state_is_an_invalid_outcome(drawer_scene, monkeypatch):
     monkeypatch.setattr(drawer_scene, "plant", NanPlant())
     out = execute(scene=drawer_scene, action=action, state=state)
     assert not out.valid and out.reason == "non_finite_state" and not out.success
+
+
+def test_friction_decides_whether_a_pinched_bar_holds(drawer_model):
+    """The same pull on a drawer's bar handle, PhysicsConfig.friction set: at 0.1 the fingers slide
+    off the bar and the drawer hardly moves; at the benchmark's 1.0 and Where2Act's 4 it opens by the
+    stroke. So the setting reaches the contact computation, not only the geometry's properties."""
+    from eqv_planner.scene import PhysicsConfig, Scene
+
+    part = drawer_link(drawer_model)
+    dq = {}
+    for mu in (0.1, None, 4.0):
+        scene = Scene(object_model=drawer_model, physics=PhysicsConfig(friction=mu))
+        state = ObjectState()
+        out = execute(scene=scene, action=handle_action(scene, state, part.link_name, "pulling"), state=state)
+        assert out.valid and out.contacts.target_contact, (mu, out)
+        dq[mu] = out.dq
+    assert dq[0.1] < 0.005 and dq[None] > 0.04 and dq[4.0] > 0.04, dq

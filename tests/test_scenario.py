@@ -41,6 +41,8 @@ def test_named_scenarios_and_anchors(tmp_path):
         ("s: {action: {primitive: poke, part: d}}", r"action.primitive='poke'.*allowed"),
         ("s: {action: {part: d}, physics: {time_step: 0.5}}", r"physics.time_step=0.5"),
         ("s: {action: {part: d}, physics: {contact_model: tamsi}}", r"physics.contact_model='tamsi'"),
+        ("s: {action: {part: d}, physics: {friction: true}}", r"float.*for 'friction'.*bool"),
+        ("s: {action: {part: d}, physics: {friction: 40}}", r"physics.friction=40.0: must be null .* \[0.05, 10.0\]"),
         ("s: {action: {part: d, point: [0, 0, 0]}}", r"exactly one of point"),
         ("s: {action: {point: [0, 0]}}", r"action.point=\[0.0, 0.0\]: expected 3"),
         ("s: {action: {part: d, at: knob}}", r"action.at='knob'"),

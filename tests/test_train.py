@@ -697,6 +697,27 @@ def test_the_grasp_check_and_a_task_subset_through_the_cli(tmp_path, task_succes
         assert message in capsys.readouterr().err
 
 
+def test_the_friction_diagnostic_through_the_cli(tmp_path, task_success_calls, capsys):
+    """--friction reaches every episode's scene as PhysicsConfig(friction=MU); the result says so,
+    report refuses it (it is not the benchmark's physics), and a bad MU is refused naming the flag."""
+    from eqv_planner.cli import main
+    from eqv_planner.scene import PhysicsConfig
+
+    out = tmp_path / "mu4.json"
+    assert main(["evaluate", "--checkpoint", str(SHIPPED), "--episodes", "1", "--tasks", "pull drawer",
+                 "--friction", "4", "--out", str(out)]) == 0
+    assert "friction diagnostic" in capsys.readouterr().out
+    assert [(kw["task"], kw["physics"]) for kw in task_success_calls] == [("pull drawer", PhysicsConfig(friction=4.0))]
+    assert json.loads(out.read_text())["friction"] == 4.0
+    assert main(["report", str(out), "--out", str(tmp_path / "R")]) == 2
+    assert "is a friction diagnostic (evaluate --friction 4.0" in capsys.readouterr().err
+    assert not (tmp_path / "R.md").exists()
+    for value in ("0", "11", "nan"):
+        assert main(["evaluate", "--checkpoint", str(SHIPPED), "--episodes", "1", "--friction", value]) == 2
+        assert f"--friction={float(value)}: must be a number in [0.05, 10.0]" in capsys.readouterr().err
+    assert len(task_success_calls) == 1  # refused before any episode
+
+
 def test_an_affordance_teacher_gives_the_targets(dataset, tmp_path):
     """The affordance stage regresses the teacher's critic scores of its own proposals: a teacher
     whose critic says sigmoid(2) everywhere makes that the target, and its checksum is recorded."""
