@@ -447,6 +447,8 @@ def evaluate(*, checkpoint: str, setting: str, split: str, episodes: int, seed: 
     if handle_prior and kind_prior is None:
         raise ValueError(f"--handle-prior={handle_prior}: weights the part-kind prior's map on pulls; give "
                          "--kind-prior POWER too")
+    if friction is not None and not episodes:
+        raise ValueError(f"--friction={friction}: changes how episodes execute, and --episodes 0 runs none")
     try:
         physics = None if friction is None else PhysicsConfig(friction=friction)
     except ValueError:

@@ -272,6 +272,10 @@ def _check_object(scenario: Scenario) -> None:
         raise ValueError(
             f"object: give exactly one of family (got {scenario.object.family!r}) or file (got {scenario.object.file!r})"
         )
+    if scenario.physics.friction is not None and "surface_mu" in scenario.object.params:
+        raise ValueError(f"physics.friction={scenario.physics.friction} and object.params.surface_mu="
+                         f"{scenario.object.params['surface_mu']}: give one (physics.friction sets every surface, "
+                         "the gripper's too)")
     if not isinstance(scenario.pose, Transform) or scenario.pose.base_frame not in (None, "", "world"):
         raise ValueError(f"pose.base_frame={scenario.pose.base_frame!r}: only the world frame is supported")
 

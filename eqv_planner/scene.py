@@ -27,7 +27,9 @@ from eqv_planner.validation import check_pose, is_real
 RENDERER = "vtk"
 _CONTACT_MODELS = ("point", "hydroelastic_with_fallback")
 _APPROXIMATIONS = ("lagged", "sap", "similar")
-FRICTION_RANGE = (0.05, 10.0)  # PhysicsConfig.friction's allowed values
+# PhysicsConfig.friction's allowed values: wider than the families' surface_mu schema (0.1-4, what
+# furniture surfaces plausibly have), since a diagnostic may ask what a slippery or a sticky world does.
+FRICTION_RANGE = (0.05, 10.0)
 
 
 @dataclass
@@ -52,9 +54,10 @@ class PhysicsConfig:
                 f"physics.discrete_contact_approximation={self.discrete_contact_approximation!r}: "
                 f"allowed {list(_APPROXIMATIONS)}"
             )
-        if self.friction is not None and not (is_real(self.friction) and FRICTION_RANGE[0] <= self.friction <= FRICTION_RANGE[1]):
+        low, high = FRICTION_RANGE
+        if self.friction is not None and not (is_real(self.friction) and low <= self.friction <= high):
             raise ValueError(f"physics.friction={self.friction!r}: must be null (the models' own) or a number in "
-                             f"[{FRICTION_RANGE[0]}, {FRICTION_RANGE[1]}]")
+                             f"[{low}, {high}]")
 
 
 @dataclass(frozen=True)
@@ -65,24 +68,18 @@ class ObjectState:
     q: dict = field(default_factory=dict)  # joint name -> value; missing joints are closed (lower limit)
 
 
-def set_friction(*, plant, scene_graph, instances, mu: float) -> int:
-    """Gives every proximity geometry of the model instances' bodies the Coulomb friction mu
-    (static and dynamic), keeping their other contact properties. Before the context is made: the
-    plant reads friction from the geometries' properties when it computes contact. Returns how
-    many geometries changed."""
+def set_friction(*, plant, scene_graph, mu: float) -> int:
+    """Gives every proximity geometry the plant registered (the object's, the gripper's, and any a
+    model file put on the world body) the Coulomb friction mu, static and dynamic, keeping their
+    other contact properties. Before the context is made: the plant reads friction from the
+    geometries' properties when it computes contact. Returns how many geometries changed."""
     inspector = scene_graph.model_inspector()
-    changed = 0
-    for instance in instances:
-        for body in plant.GetBodyIndices(instance):
-            frame_id = plant.GetBodyFrameIdIfExists(body)
-            if frame_id is None:
-                continue
-            for gid in inspector.GetGeometries(frame_id, Role.kProximity):
-                props = ProximityProperties(inspector.GetProximityProperties(gid))
-                props.UpdateProperty("material", "coulomb_friction", CoulombFriction(mu, mu))
-                scene_graph.AssignRole(plant.get_source_id(), gid, props, RoleAssign.kReplace)
-                changed += 1
-    return changed
+    ids = inspector.GetAllGeometryIds(Role.kProximity)
+    for gid in ids:
+        props = ProximityProperties(inspector.GetProximityProperties(gid))
+        props.UpdateProperty("material", "coulomb_friction", CoulombFriction(mu, mu))
+        scene_graph.AssignRole(plant.get_source_id(), gid, props, RoleAssign.kReplace)
+    return len(ids)
 
 
 class Scene:
@@ -129,8 +126,7 @@ class Scene:
                 for gid in inspector.GetGeometries(frame_id, Role.kPerception):
                     self.scene_graph.RemoveRole(plant.get_source_id(), gid, Role.kPerception)
         if self.physics.friction is not None:
-            set_friction(plant=plant, scene_graph=self.scene_graph, instances=[self.object_instance, gripper.instance],
-                         mu=self.physics.friction)
+            set_friction(plant=plant, scene_graph=self.scene_graph, mu=self.physics.friction)
         plant.Finalize()
         self.gripper: GripperHandles = finalize_gripper(plant=plant, handles=gripper)
 

@@ -630,7 +630,7 @@ def _trial_outcomes(b: dict, config: TrainConfig, affordance_at: tuple | None = 
 
 
 def _adaptive_round(*, model, config: TrainConfig, round_index: int, device) -> None:
-    from eqv_planner.data.adaptive import collect_adaptive
+    from eqv_planner.data.adaptive import collect_adaptive, dataset_physics
     from eqv_planner.data.collect import CollectConfig
 
     @torch.no_grad()
@@ -644,9 +644,11 @@ def _adaptive_round(*, model, config: TrainConfig, round_index: int, device) -> 
         model.train()
         return s.cpu().numpy()
 
+    physics = dataset_physics(config.data)  # the trials it appends are labelled as the data's were
     for k, primitive in enumerate(config.primitives):
         done = collect_adaptive(out=config.data, config=CollectConfig(observations=config.adaptive_observations,
-                                                                      seed=config.adaptive_seed + 97 * round_index + k),
+                                                                      seed=config.adaptive_seed + 97 * round_index + k,
+                                                                      physics=physics),
                                 score_fn=score_fn, primitive=primitive)
         if done.units_skipped:
             tqdm.write(f"adaptive round {round_index} ({primitive}): {config.data} already holds it (run {done.run}); "

@@ -43,6 +43,8 @@ def test_named_scenarios_and_anchors(tmp_path):
         ("s: {action: {part: d}, physics: {contact_model: tamsi}}", r"physics.contact_model='tamsi'"),
         ("s: {action: {part: d}, physics: {friction: true}}", r"float.*for 'friction'.*bool"),
         ("s: {action: {part: d}, physics: {friction: 40}}", r"physics.friction=40.0: must be null .* \[0.05, 10.0\]"),
+        ("s: {object: {family: safe, params: {surface_mu: 2}}, action: {part: d}, physics: {friction: 4}}",
+         r"physics.friction=4.0 and object.params.surface_mu=2.0: give one"),
         ("s: {action: {part: d, point: [0, 0, 0]}}", r"exactly one of point"),
         ("s: {action: {point: [0, 0]}}", r"action.point=\[0.0, 0.0\]: expected 3"),
         ("s: {action: {part: d, at: knob}}", r"action.at='knob'"),

@@ -262,6 +262,30 @@ def test_adaptive_rounds_append_model_chosen_interactions(dataset, tmp_path):
     assert [r["config"]["seed"] for r in ds.meta["runs"][3:]] == [20_000, 20_001]
 
 
+def test_an_adaptive_round_collects_under_its_datas_physics(dataset, tmp_path, monkeypatch):
+    """The trials an adaptive round appends are labelled under the physics the data's runs were
+    collected with (here friction 4), not the defaults."""
+    import shutil
+    from types import SimpleNamespace
+
+    import eqv_planner.data.adaptive as adaptive
+    from eqv_planner.scene import PhysicsConfig
+    from eqv_planner.train import _adaptive_round
+
+    data = tmp_path / "ds"
+    shutil.copytree(dataset, data)
+    meta = json.loads((data / "dataset.json").read_text())
+    for run in meta["runs"]:
+        run["config"]["physics"]["friction"] = 4.0
+    (data / "dataset.json").write_text(json.dumps(meta))
+    configs = []
+    monkeypatch.setattr(adaptive, "collect_adaptive",
+                        lambda **kw: configs.append(kw["config"]) or SimpleNamespace(units_skipped=0))
+    cfg = TrainConfig(data=str(data), **{**TINY, "primitives": ["pushing", "pulling"]}, adaptive_observations=1)
+    _adaptive_round(model=None, config=cfg, round_index=0, device="cpu")
+    assert [c.physics for c in configs] == [PhysicsConfig(friction=4.0)] * 2
+
+
 def test_warm_start_from_a_checkpoint(dataset, tmp_path):
     base = TrainConfig(data=str(dataset), **{**TINY, "steps": [2, 0, 0, 0]})
     train(config=base, out=tmp_path / "a", progress=False)
@@ -715,6 +739,9 @@ def test_the_friction_diagnostic_through_the_cli(tmp_path, task_success_calls, c
     for value in ("0", "11", "nan"):
         assert main(["evaluate", "--checkpoint", str(SHIPPED), "--episodes", "1", "--friction", value]) == 2
         assert f"--friction={float(value)}: must be a number in [0.05, 10.0]" in capsys.readouterr().err
+    assert main(["evaluate", "--checkpoint", str(SHIPPED), "--episodes", "0", "--data", str(tmp_path),
+                 "--friction", "4"]) == 2
+    assert "--friction=4.0: changes how episodes execute, and --episodes 0 runs none" in capsys.readouterr().err
     assert len(task_success_calls) == 1  # refused before any episode
 
 

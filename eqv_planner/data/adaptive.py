@@ -6,6 +6,7 @@ scored; the better one is kept; points are drawn in proportion to that score ove
 mask (labels may be used while collecting, never by the policy).
 """
 
+import json
 from typing import Callable
 
 import numpy as np
@@ -14,6 +15,7 @@ from eqv_planner.observation import Observation
 from eqv_planner.primitives import PRIMITIVES
 from eqv_planner.rollout import Action
 from eqv_planner.sampling import where2act_rotation
+from eqv_planner.scene import PhysicsConfig
 
 from .collect import CollectConfig, UnitRunner, part_kind_chars, run_config, unit_tasks
 from .loader import FLIP_G
@@ -55,6 +57,19 @@ def _existing_run(*, out, config: dict) -> int | None:
         if run["kind"] == "adaptive" and run["config"] == config:
             return int(run["run"])
     return None
+
+
+def dataset_physics(out) -> PhysicsConfig:
+    """The physics that dataset `out`'s runs were collected under (their stored configs; none
+    stored: the defaults). An adaptive round appends trials to them, so it must share it; refuses a
+    dataset whose runs differ, for no one physics would match them all."""
+    meta = read_meta(out)
+    seen = sorted({json.dumps(run["config"].get("physics", {}), sort_keys=True) for run in meta["runs"]}
+                  if meta else set())
+    if len(seen) > 1:
+        raise ValueError(f"train.data={str(out)!r}: its runs were collected under different physics "
+                         f"({' vs '.join(seen)}); an adaptive round appends to one physics")
+    return PhysicsConfig(**json.loads(seen[0])) if seen else PhysicsConfig()
 
 
 def collect_adaptive(*, out, config: CollectConfig, score_fn: ScoreFn, primitive: str,

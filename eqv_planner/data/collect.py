@@ -105,8 +105,11 @@ def run_config(config: CollectConfig) -> dict:
     """What a run stores as its config (resume and merge compare it): a random run's is as it was
     before on-policy collection existed (so older runs still resume and adaptive rounds are
     still recognised); an on-policy run's also names its weights by sha256, so a resume with
-    other weights at the same path is refused instead of mixing two policies in one run."""
+    other weights at the same path is refused instead of mixing two policies in one run. The
+    physics' friction is stored only where it is set, so runs from before it existed still match."""
     d = config_dict(config)
+    if d["physics"].get("friction") is None:
+        d["physics"].pop("friction", None)
     if not config.policy:
         return {k: v for k, v in d.items() if k not in POLICY_FIELDS}
     from eqv_planner.jsonio import file_sha256

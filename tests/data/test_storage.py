@@ -14,7 +14,8 @@ from conftest import ROOT, SMALL, assert_same_data, cli
 from eqv_planner.data.collect import CollectConfig
 from eqv_planner.data.dataset import Dataset
 from eqv_planner.data.run import collect
-from eqv_planner.data.storage import read_index
+from eqv_planner.data.storage import read_index, read_meta
+from eqv_planner.scene import PhysicsConfig
 
 
 def test_format_and_checks(serial_dataset, tmp_path):
@@ -103,3 +104,29 @@ def test_dataset_stats_cli(serial_dataset):
         assert sum(sum(v.values()) for v in stats[group].values()) == sum(total.values())
     r = cli("dataset", "stats", serial_dataset.root / "nope")
     assert r.returncode == 2 and "not a dataset" in r.stderr
+
+
+def test_friction_is_stored_only_where_set_and_adaptive_rounds_share_it(serial_dataset, tmp_path):
+    """A run at the models' own friction stores its physics as runs did before physics.friction
+    existed (so those still resume, and adaptive rounds are still recognised); a run at friction 4
+    stores it, is not the same configuration, and an adaptive round on its data collects at 4;
+    a dataset mixing the two is refused for adaptive rounds."""
+    from eqv_planner.data.adaptive import dataset_physics
+
+    physics = read_meta(serial_dataset.root)["runs"][0]["config"]["physics"]
+    assert physics == {"time_step": 0.005, "contact_model": "point", "discrete_contact_approximation": "lagged"}
+    assert dataset_physics(serial_dataset.root) == PhysicsConfig()
+    root = tmp_path / "ds"
+    shutil.copytree(serial_dataset.root, root)
+    with pytest.raises(ValueError, match="another configuration"):
+        collect(config=CollectConfig(**SMALL, physics=PhysicsConfig(friction=4)), out=root, executor="serial",
+                resume=True, progress=False)
+    sticky = tmp_path / "sticky"
+    collect(config=CollectConfig(**{**SMALL, "observations": 1}, physics=PhysicsConfig(friction=4)), out=sticky,
+            executor="serial", progress=False)
+    assert read_meta(sticky)["runs"][0]["config"]["physics"]["friction"] == 4.0
+    assert dataset_physics(sticky) == PhysicsConfig(friction=4.0)
+    collect(config=CollectConfig(**{**SMALL, "observations": 1, "seed": 5}), out=sticky, executor="serial",
+            progress=False)
+    with pytest.raises(ValueError, match=r"train.data=.*sticky.*collected under different physics"):
+        dataset_physics(sticky)
