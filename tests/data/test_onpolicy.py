@@ -118,4 +118,6 @@ def test_random_runs_store_the_config_they_stored_before_on_policy_collection():
 
     stored = run_config(CollectConfig())
     assert not set(POLICY_FIELDS) & set(stored) and "policy_sha256" not in stored
-    assert stored == {k: v for k, v in config_dict(CollectConfig()).items() if k not in POLICY_FIELDS}
+    before = {k: v for k, v in config_dict(CollectConfig()).items() if k not in POLICY_FIELDS}
+    before["physics"] = {k: v for k, v in before["physics"].items() if k != "friction"}  # newer than those runs
+    assert stored == before
