@@ -71,6 +71,19 @@ def main() -> None:
     lines.append("")
     lines += [f"- sum, {split}: " + ", ".join(f"{name} {sums[(split, name)]:.1f}" for name in ("protocol", "control", "mu4", "mu1 any", "mu4 any")
                                               if (split, name) in sums) for split in ("train-cats", "test-cats")]
+    lines += ["", "Where2Act baseline, clearance check (`evaluate --clearance`), train-cats / test-cats:", "",
+              "| task | z, mu 1 | z, mu 4 | SO(3), mu 1 | SO(3), mu 4 |", "|---|---|---|---|---|"]
+    base = {(setting, mu, split): load(Path(f"models/eval/where2act_{setting}_{split}_clearance.json")) if mu == 1
+            else load(HERE / f"where2act_mu4_{setting}_{split}.json")
+            for setting in ("z", "so3") for mu in (1, 4) for split in ("train-cats", "test-cats")}
+    for task in TASKS:
+        row = []
+        for setting in ("z", "so3"):
+            for mu in (1, 4):
+                row.append(" / ".join("–" if base[(setting, mu, split)] is None else
+                                      f"{100 * base[(setting, mu, split)][task]['rate']:.1f}"
+                                      for split in ("train-cats", "test-cats")))
+        lines.append(f"| {task} | " + " | ".join(row) + " |")
     text = "\n".join(lines) + "\n"
     print(text)
     (HERE / "TABLE.md").write_text(text)
