@@ -149,6 +149,39 @@ def episode_outcome(*, best, outcome, kind: str) -> str:
     return "moved_wrong_kind" if outcome.success else "no_motion"
 
 
+@dataclass
+class Decided:
+    """One episode and the policy's decision in it. ranked: policy.decide's RankedActions, best
+    first; None where the observation failed (nothing to act on). oracle_fallback: oracle points
+    were asked for and none of the task's part kind was in view, so all points were used."""
+
+    episode: Episode
+    ranked: list | None
+    oracle_fallback: bool = False
+
+
+def decided_episodes(*, policy: Policy, specs: list[ObjectSpec], setting: str, task: str, episodes: int, seed: int,
+                     proposals: int = 100, clearance: ClearanceConfig | None = None,
+                     kind_prior: KindPrior | None = None, oracle_points: bool = False,
+                     physics: PhysicsConfig | None = None, progress: bool = False):
+    """task_success's episodes (task_episodes) and its decision in each, before any execution:
+    yields Decided. The decision's seed is the episode stream's next draw, so experiments that
+    replay the protocol's decisions, with or without executing them, call this too."""
+    primitive, kind = TASKS[task]
+    for ep in task_episodes(specs=specs, setting=setting, task=task, episodes=episodes, seed=seed,
+                            progress=progress, physics=physics):
+        if not ep.observed.ok:
+            yield Decided(episode=ep, ranked=None)
+            continue
+        observation = ep.observed.observation
+        candidates = observation.part_kind == PART_KINDS.index(kind) if oracle_points else None
+        fallback = candidates is not None and not candidates.any()
+        ranked = policy.decide(observation=observation, primitive=primitive, proposals=proposals,
+                               seed=int(ep.rng.integers(1 << 31)), candidates=None if fallback else candidates,
+                               clearance=clearance, kind_prior=kind_prior)
+        yield Decided(episode=ep, ranked=ranked, oracle_fallback=fallback)
+
+
 def task_success(*, policy: Policy, split: str, setting: str, task: str, episodes: int, seed: int,
                  proposals: int = 100, progress: bool = False, files: list[str] | None = None,
                  oracle_points: bool = False, clearance: ClearanceConfig | None = None,
@@ -182,20 +215,15 @@ def task_success(*, policy: Policy, split: str, setting: str, task: str, episode
     def count(reason: str) -> None:
         outcomes[reason] = outcomes.get(reason, 0) + 1
 
-    for ep in task_episodes(specs=specs, setting=setting, task=task, episodes=episodes, seed=seed,
-                            progress=progress, physics=physics):
-        if not ep.observed.ok:
+    for d in decided_episodes(policy=policy, specs=specs, setting=setting, task=task, episodes=episodes, seed=seed,
+                              proposals=proposals, clearance=clearance, kind_prior=prior, oracle_points=oracle_points,
+                              physics=physics, progress=progress):
+        ep = d.episode
+        if d.ranked is None:
             count(f"observation_{ep.observed.status}")
             continue  # counted as a failure: the policy had nothing to act on
-        observation = ep.observed.observation
-        candidates = None
-        if oracle_points:
-            candidates = observation.part_kind == PART_KINDS.index(kind)
-            fallback += int(not candidates.any())
-            candidates = candidates if candidates.any() else None
-        best = policy.decide(observation=observation, primitive=primitive, proposals=proposals,
-                             seed=int(ep.rng.integers(1 << 31)), candidates=candidates, clearance=clearance,
-                             kind_prior=prior)[0]
+        fallback += int(d.oracle_fallback)
+        best = d.ranked[0]
         outcome = execute(scene=ep.scene, action=best.action, state=ep.state)
         reason = episode_outcome(best=best, outcome=outcome, kind=kind)
         successes += int(reason == "success")

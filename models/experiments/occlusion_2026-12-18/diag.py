@@ -18,7 +18,7 @@ import numpy as np
 from pydrake.math import RigidTransform, RotationMatrix
 
 from eqv_planner.clearance import ClearanceConfig, SeenSurface, hand_samples_G, hidden_share
-from eqv_planner.evaluate import TASKS, task_episodes, task_specs
+from eqv_planner.evaluate import TASKS, decided_episodes, task_specs
 from eqv_planner.learning.part_kind import KindPrior
 from eqv_planner.observation import CameraConfig
 from eqv_planner.policy import Policy
@@ -74,15 +74,13 @@ def main():
     waypoints = primitive_waypoints(primitive=primitive, config=PrimitiveConfig())
     samples_G = hand_samples_G(float(waypoints.q[0][6]))
     with open(out_path, "w") as fh:
-        for ep in task_episodes(specs=task_specs(task=task, split=split_name), setting=setting, task=task,
-                                episodes=episodes, seed=seed):
-            i, scene, state, rng = ep.index, ep.scene, ep.state, ep.rng
-            if not ep.observed.ok:
+        for d in decided_episodes(policy=policy, specs=task_specs(task=task, split=split_name), setting=setting,
+                                  task=task, episodes=episodes, seed=seed, clearance=clearance, kind_prior=prior):
+            if d.ranked is None:
                 continue
+            ep, obs, ranked = d.episode, d.episode.observed.observation, d.ranked
+            i, scene, state = ep.index, ep.scene, ep.state
             model = scene.object_model
-            obs = ep.observed.observation
-            ranked = policy.decide(observation=obs, primitive=primitive, proposals=100, seed=int(rng.integers(1 << 31)),
-                                   clearance=clearance, kind_prior=prior)
             best = ranked[0]
             R = best.action.R_WG
             view = obs.X_WC[:3, 3] - best.action.p_W

@@ -12,7 +12,7 @@ import sys
 import numpy as np
 
 from eqv_planner.clearance import ClearanceConfig, SeenSurface, hand_samples_G
-from eqv_planner.evaluate import TASKS, episode_outcome, task_episodes, task_specs
+from eqv_planner.evaluate import TASKS, decided_episodes, episode_outcome, task_specs
 from eqv_planner.learning.part_kind import KindPrior, handle_points
 from eqv_planner.observation import PART_KINDS
 from eqv_planner.policy import Policy
@@ -34,14 +34,12 @@ def main():
     s_G = hand_samples_G(float(wp.q[0][6]))
     z_steps = np.arange(wp.q[0][2], wp.q[1][2] + 1e-9, 0.01)
     with open(out_path, "w") as fh:
-        for ep in task_episodes(specs=task_specs(task=task, split="train"), setting="z", task=task,
-                                episodes=episodes, seed=seed):
-            if not ep.observed.ok:
+        for d in decided_episodes(policy=policy, specs=task_specs(task=task, split="train"), setting="z", task=task,
+                                  episodes=episodes, seed=seed, clearance=clearance, kind_prior=prior):
+            if d.ranked is None:
                 continue
-            i, rng = ep.index, ep.rng
-            obs = ep.observed.observation
-            best = policy.decide(observation=obs, primitive=primitive, proposals=100, seed=int(rng.integers(1 << 31)),
-                                 clearance=clearance, kind_prior=prior)[0]
+            ep, obs, best = d.episode, d.episode.observed.observation, d.ranked[0]
+            i = ep.index
             reason = episode_outcome(best=best, outcome=execute(scene=ep.scene, action=best.action, state=ep.state),
                                      kind=kind)
             seen = SeenSurface.from_observation(obs)

@@ -18,7 +18,7 @@ import numpy as np
 from pydrake.math import RigidTransform
 
 from eqv_planner.clearance import ClearanceConfig, grasp_blocked
-from eqv_planner.evaluate import TASKS, episode_outcome, task_episodes, task_specs
+from eqv_planner.evaluate import TASKS, decided_episodes, episode_outcome, task_specs
 from eqv_planner.learning.part_kind import KindPrior, handle_points
 from eqv_planner.observation import PART_KINDS
 from eqv_planner.policy import Policy
@@ -70,13 +70,11 @@ def main():
     prior = KindPrior(part_kind=kind, power=0.125, min_points=50, handle_power=1.0)
     start_q = primitive_waypoints(primitive=primitive, config=PrimitiveConfig()).start
     with open(out_path, "w") as fh:
-        for ep in task_episodes(specs=task_specs(task=task, split="train"), setting="z", task=task,
-                                episodes=episodes, seed=seed):
-            if not ep.observed.ok:
+        for d in decided_episodes(policy=policy, specs=task_specs(task=task, split="train"), setting="z", task=task,
+                                  episodes=episodes, seed=seed, clearance=ClearanceConfig(), kind_prior=prior):
+            if d.ranked is None:
                 continue
-            obs = ep.observed.observation
-            ranked = policy.decide(observation=obs, primitive=primitive, proposals=100,
-                                   seed=int(ep.rng.integers(1 << 31)), clearance=ClearanceConfig(), kind_prior=prior)
+            ep, obs, ranked = d.episode, d.episode.observed.observation, d.ranked
             k = ranked[0].point_index
             at_handle = bool(handle_points(obs.p_W, obs.n_W, obs.part_id)[k])
             part_id = int(obs.part_id[k])

@@ -8,7 +8,7 @@ import sys
 import numpy as np
 
 from eqv_planner.clearance import FINGER_BODIES, ClearanceConfig, SeenSurface, gripper_boxes_G, hand_samples_G
-from eqv_planner.evaluate import TASKS, task_episodes, task_specs
+from eqv_planner.evaluate import TASKS, decided_episodes, task_specs
 from eqv_planner.learning.part_kind import KindPrior
 from eqv_planner.policy import Policy
 from eqv_planner.primitives import PrimitiveConfig, check_primitive, primitive_waypoints
@@ -47,13 +47,11 @@ def main():
     prior = KindPrior(part_kind=kind, power=0.125, min_points=50, handle_power=1.0)
     grasp = primitive_waypoints(primitive=primitive, config=PrimitiveConfig()).q[1]
     with open(out_path, "w") as fh:
-        for ep in task_episodes(specs=task_specs(task=task, split="train"), setting="z", task=task,
-                                episodes=max(calib) + 1, seed=seed):
-            if not ep.observed.ok:
+        for d in decided_episodes(policy=policy, specs=task_specs(task=task, split="train"), setting="z", task=task,
+                                  episodes=max(calib) + 1, seed=seed, clearance=ClearanceConfig(), kind_prior=prior):
+            if d.ranked is None:
                 continue
-            obs = ep.observed.observation
-            ranked = policy.decide(observation=obs, primitive=primitive, proposals=100,
-                                   seed=int(ep.rng.integers(1 << 31)), clearance=ClearanceConfig(), kind_prior=prior)
+            ep, obs, ranked = d.episode, d.episode.observed.observation, d.ranked
             k = ranked[0].point_index
             best, others = top_point_trials(ranked, seed=seed, index=ep.index)
             trials = [*best, *others]

@@ -10,7 +10,7 @@ import json
 import sys
 
 from eqv_planner.clearance import ClearanceConfig
-from eqv_planner.evaluate import TASKS, episode_outcome, task_episodes, task_specs
+from eqv_planner.evaluate import TASKS, decided_episodes, episode_outcome, task_specs
 from eqv_planner.learning.part_kind import KindPrior
 from eqv_planner.observation import PART_KINDS
 from eqv_planner.policy import Policy
@@ -26,13 +26,11 @@ def main():
     primitive, kind = TASKS[task]
     prior = KindPrior(part_kind=kind, power=0.125, min_points=50)
     with open(out_path, "w") as fh:
-        for ep in task_episodes(specs=task_specs(task=task, split="train"), setting="z", task=task,
-                                episodes=episodes, seed=seed):
-            if not ep.observed.ok:
+        for d in decided_episodes(policy=policy, specs=task_specs(task=task, split="train"), setting="z", task=task,
+                                  episodes=episodes, seed=seed, clearance=ClearanceConfig(), kind_prior=prior):
+            if d.ranked is None:
                 continue
-            obs = ep.observed.observation
-            best = policy.decide(observation=obs, primitive=primitive, proposals=100,
-                                 seed=int(ep.rng.integers(1 << 31)), clearance=ClearanceConfig(), kind_prior=prior)[0]
+            ep, obs, best = d.episode, d.episode.observed.observation, d.ranked[0]
             o = execute(scene=ep.scene, action=best.action, state=ep.state)
             part = ep.scene.object_model.parts[o.target_part_id] if o.target_part_id is not None else None
             opening = None

@@ -11,7 +11,7 @@ import numpy as np
 from pydrake.math import RigidTransform
 
 from eqv_planner.clearance import ClearanceConfig
-from eqv_planner.evaluate import task_episodes, task_specs
+from eqv_planner.evaluate import decided_episodes, task_specs
 from eqv_planner.learning.part_kind import KindPrior
 from eqv_planner.policy import Policy
 from eqv_planner.primitives import PrimitiveConfig, primitive_waypoints
@@ -20,13 +20,11 @@ diag = {r["i"]: r for r in map(json.loads, open(sys.argv[1]))}
 policy = Policy.from_checkpoint("models/eqvafford_pushpull_z_part_kind/checkpoint.pt")
 prior = KindPrior(part_kind="door", power=0.125, min_points=50)
 start = primitive_waypoints(primitive="pushing", config=PrimitiveConfig()).start
-for ep in task_episodes(specs=task_specs(task="push door", split="train"), setting="z", task="push door",
-                        episodes=max(diag) + 1, seed=2):
-    if not ep.observed.ok:
+for d in decided_episodes(policy=policy, specs=task_specs(task="push door", split="train"), setting="z",
+                          task="push door", episodes=max(diag) + 1, seed=2, clearance=ClearanceConfig(), kind_prior=prior):
+    if d.ranked is None:
         continue
-    obs = ep.observed.observation
-    best = policy.decide(observation=obs, primitive="pushing", proposals=100, seed=int(ep.rng.integers(1 << 31)),
-                         clearance=ClearanceConfig(), kind_prior=prior)[0]
+    ep, obs, best = d.episode, d.episode.observed.observation, d.ranked[0]
     part_id = int(obs.part_id[best.point_index])
     part = ep.scene.object_model.parts[part_id]
     if part.kind != "door":

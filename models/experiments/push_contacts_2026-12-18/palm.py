@@ -9,7 +9,7 @@ import sys
 import numpy as np
 
 from eqv_planner.clearance import ClearanceConfig, gripper_boxes_G
-from eqv_planner.evaluate import TASKS, task_episodes, task_specs
+from eqv_planner.evaluate import TASKS, decided_episodes, task_specs
 from eqv_planner.learning.part_kind import KindPrior
 from eqv_planner.policy import Policy
 from eqv_planner.primitives import PrimitiveConfig, primitive_waypoints
@@ -32,13 +32,11 @@ def main():
     assert len(palm) == 1
     R_GB, p_GB, half = palm[0]
     with open(out_path, "w") as fh:
-        for ep in task_episodes(specs=task_specs(task=task, split="train"), setting="z", task=task,
-                                episodes=max(diag) + 1, seed=seed):
-            if not ep.observed.ok:
+        for d in decided_episodes(policy=policy, specs=task_specs(task=task, split="train"), setting="z", task=task,
+                                  episodes=max(diag) + 1, seed=seed, clearance=ClearanceConfig(), kind_prior=prior):
+            if d.ranked is None:
                 continue
-            obs = ep.observed.observation
-            best = policy.decide(observation=obs, primitive=primitive, proposals=100,
-                                 seed=int(ep.rng.integers(1 << 31)), clearance=ClearanceConfig(), kind_prior=prior)[0]
+            ep, obs, best = d.episode, d.episode.observed.observation, d.ranked[0]
             p_F = (obs.p_W - best.action.p_W) @ best.action.R_WG
             counts = {}
             for g in GROW:
