@@ -4,7 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-_REPO_MODELS = Path(__file__).resolve().parent.parent / "models"
+_REPO = Path(__file__).resolve().parent.parent
+_REPO_MODELS = _REPO / "models"
 
 
 def models_dir() -> Path:
@@ -18,3 +19,8 @@ def models_dir() -> Path:
 
 def gripper_sdf_path() -> Path:
     return models_dir() / "eqv_gripper" / "flying_gripper.sdf"
+
+
+def splits_dir() -> Path:
+    """The splits/ folder: the benchmark's shape splits."""
+    return _REPO / "splits"

@@ -1,7 +1,6 @@
 """Input checks shared by the stages: they raise ValueError naming the field and the value."""
 
 import numpy as np
-from pydrake.math import RigidTransform
 
 
 def is_real(value) -> bool:
@@ -26,7 +25,11 @@ def check_rotation(R: np.ndarray, *, field_name: str) -> np.ndarray:
     return R
 
 
-def check_pose(X: RigidTransform, *, field_name: str) -> RigidTransform:
+def check_pose(X, *, field_name: str):
+    """X: a pydrake RigidTransform with a finite translation and a proper rotation. Drake is imported
+    here, not at the top: the learning layer uses this module and imports no Drake."""
+    from pydrake.math import RigidTransform
+
     if not isinstance(X, RigidTransform):
         raise ValueError(f"{field_name} is a {type(X).__name__}; expected a pydrake RigidTransform")
     p = X.translation()

@@ -1,8 +1,8 @@
 import numpy as np
 import pytest
 
-from eqv_planner.objects import ObjectSpec, build_object
-from eqv_planner.scene import Scene
+from eqv_planner.sim.objects import ObjectSpec, build_object
+from eqv_planner.sim.scene import Scene
 
 # One drawer with a horizontal bar handle; one side-hinged door with a vertical bar handle.
 DRAWER_SPEC = ObjectSpec(family="drawer_chest", seed=0, params={"rows": 1, "cols": 1, "handle": "bar_h"})
@@ -27,7 +27,7 @@ def rng():
 def task_success_calls():
     """evaluate.task_success with 4 proposals (fast), each call's keyword arguments recorded: what
     the CLI's flags reached. Its own patch, so a test's monkeypatch.undo() leaves it in place."""
-    import eqv_planner.evaluate as evaluate_module
+    import eqv_planner.evaluation.evaluate as evaluate_module
 
     calls = []
     real = evaluate_module.task_success

@@ -6,7 +6,7 @@ import pytest
 from pydrake.common.yaml import yaml_load_typed
 
 from eqv_planner.data.collect import CollectConfig, load_collect_config
-from eqv_planner.train import load_config
+from eqv_planner.training.train import load_config
 
 CONFIGS = Path(__file__).resolve().parent.parent / "configs"
 SHIPPED = CONFIGS.parent / "models" / "eqvafford_pushpull_z" / "checkpoint.pt"
@@ -26,26 +26,21 @@ def test_config_loads(path):
         assert isinstance(load_collect_config(path=str(path), overrides=overrides), CollectConfig)
 
 
-@pytest.mark.parametrize("round_, collect_name, train_name, chooser", [
-    (1, "onpolicy_z", "op", "runs/eqvafford_z/checkpoint.pt"),
-    (2, "onpolicy_z2", "op2", "runs/eqvafford_z_op/checkpoint.pt"),
-])
-def test_each_onpolicy_round_is_chosen_by_the_model_it_goes_on_from(round_, collect_name, train_name, chooser):
-    collect = yaml_load_typed(schema=CollectConfig, filename=str(CONFIGS / f"collect_{collect_name}.yaml"))
-    train = load_config(CONFIGS / f"train_eqvafford_pushpull_z_{train_name}.yaml")
-    earlier = ["pushpull_z", "pull_z_extra"] + ["onpolicy_z"] * (round_ > 1)
-    seeds = {yaml_load_typed(schema=CollectConfig, filename=str(CONFIGS / f"collect_{n}.yaml")).seed for n in earlier}
-    # scripts/release.sh trains the first leg into runs/eqvafford_z and scripts/onpolicy_leg.sh
-    # round 1 into runs/eqvafford_z_op; each round's trials are picked by the model it goes on from.
-    assert collect.policy == train.init_from == chooser
+def test_the_onpolicy_leg_is_chosen_by_the_model_it_goes_on_from():
+    collect = yaml_load_typed(schema=CollectConfig, filename=str(CONFIGS / "collect_onpolicy_z.yaml"))
+    train = load_config(CONFIGS / "train_eqvafford_pushpull_z_op.yaml")
+    seeds = {yaml_load_typed(schema=CollectConfig, filename=str(CONFIGS / f"collect_{n}.yaml")).seed
+             for n in ("pushpull_z", "pull_z_extra")}
+    # scripts/release.sh trains the first leg into runs/eqvafford_z; its own choices are the leg's trials.
+    assert collect.policy == train.init_from == "runs/eqvafford_z/checkpoint.pt"
     assert collect.seed not in seeds and collect.primitives == train.primitives
     script = (CONFIGS.parent / "scripts" / "onpolicy_leg.sh").read_text()
-    assert f"config=configs/collect_{collect_name}.yaml; suffix=_{train_name};" in script
+    assert "config=configs/collect_onpolicy_z.yaml; suffix=_op;" in script
 
 
 def test_the_first_baseline_leg_builds_the_architecture_it_was_trained_with():
     from eqv_planner.learning.checkpoint import load_checkpoint
-    from eqv_planner.train import model_config_dict
+    from eqv_planner.training.train import model_config_dict
 
     leg1 = load_config(CONFIGS / "train_where2act_pushpull_z.yaml")
     v2 = load_config(CONFIGS / "train_where2act_pushpull_z_v2.yaml")

@@ -13,13 +13,13 @@ from eqv_planner.data.collect import CollectConfig
 from eqv_planner.data.dataset import Dataset
 from eqv_planner.data.loader import CloudLoader
 from eqv_planner.data.run import collect
-from eqv_planner.evaluate import TASKS
-from eqv_planner.learning.checkpoint import load_checkpoint, save_checkpoint
+from eqv_planner.decide.policy import Policy
+from eqv_planner.evaluation.evaluate import TASKS
+from eqv_planner.evaluation.report import report
+from eqv_planner.learning.checkpoint import load_checkpoint
 from eqv_planner.learning.part_kind import KindPrior
-from eqv_planner.observation import PART_KINDS
-from eqv_planner.policy import Policy
-from eqv_planner.report import report
-from eqv_planner.train import TrainConfig, train
+from eqv_planner.training.train import TrainConfig, train
+from eqv_planner.types import PART_KINDS
 
 ROOT = Path(__file__).resolve().parent.parent
 SHIPPED = ROOT / "models/eqvafford_pushpull_z/checkpoint.pt"
@@ -82,7 +82,7 @@ def test_the_part_kind_stage_trains_the_head_alone_and_logs_it(head_run):
 
 
 def test_a_killed_part_kind_stage_resumes_from_its_head(dataset, head_run, tmp_path, monkeypatch):
-    import eqv_planner.train as train_module
+    import eqv_planner.training.train as train_module
 
     cfg = TrainConfig(data=str(dataset), init_from=str(SHIPPED), steps=[0, 0, 0, 0], part_kind_steps=6,
                       checkpoint_every_s=0.0, lr_schedule="cosine", **TINY)
@@ -115,7 +115,7 @@ def test_a_killed_part_kind_stage_resumes_from_its_head(dataset, head_run, tmp_p
 
 def test_a_balanced_part_kind_stage_weighs_each_kind_by_its_share_of_the_training_points(dataset, tmp_path,
                                                                                          monkeypatch):
-    import eqv_planner.train as train_module
+    import eqv_planner.training.train as train_module
 
     real, seen = train_module.part_kind_loss, []
     monkeypatch.setattr(train_module, "part_kind_loss", lambda *a: seen.append(a[2]) or real(*a))
@@ -186,7 +186,7 @@ def test_the_kind_prior_weights_the_map_and_moves_the_top_point(dataset, head_ru
 
 
 def test_evaluate_kind_prior_through_the_cli(head_run, tmp_path, task_success_calls, capsys):
-    from eqv_planner.cli import main
+    from eqv_planner.apps.cli import main
 
     out, _ = head_run
     assert main(["evaluate", "--checkpoint", str(out / "checkpoint.pt"), "--episodes", "1", "--kind-prior", "0.25",
@@ -273,7 +273,7 @@ def test_the_shipped_head_is_the_release_plus_a_head_that_finds_parts():
 def test_the_shipped_head_finds_doors_and_drawers_on_held_out_shapes(tmp_path):
     """The first 8 clouds of configs/heldout.yaml's test shapes (its seed; the held-out set
     behind models/README.md's figures), in SO(3) poses."""
-    from eqv_planner.evaluate import part_kind_figures
+    from eqv_planner.evaluation.evaluate import part_kind_figures
 
     data = tmp_path / "heldout"
     collect(config=CollectConfig(split="test_shapes", observations=8, interactions=1, seed=7), out=data,
@@ -296,8 +296,8 @@ def test_the_shipped_head_finds_doors_and_drawers_on_held_out_shapes(tmp_path):
 
 
 def test_held_out_part_kind_figures_are_the_same_in_z_and_so3(dataset, head_run, tmp_path, capsys):
-    from eqv_planner.cli import main
-    from eqv_planner.evaluate import evaluate, part_kind_figures
+    from eqv_planner.apps.cli import main
+    from eqv_planner.evaluation.evaluate import evaluate, part_kind_figures
 
     out, _ = head_run
     figures = {}
@@ -329,7 +329,7 @@ def test_held_out_part_kind_figures_are_the_same_in_z_and_so3(dataset, head_run,
 
 
 def test_a_part_kind_run_through_the_cli_reports_the_heads_recall_and_no_critic_f1(dataset, tmp_path, capsys):
-    from eqv_planner.cli import main
+    from eqv_planner.apps.cli import main
 
     config = tmp_path / "head.yaml"
     config.write_text("\n".join([f"data: {dataset}", f"init_from: {SHIPPED}", "steps: [0, 0, 0, 0]",
@@ -361,7 +361,7 @@ def handle_run(dataset, head_run, tmp_path_factory):
 
 
 def test_cloud_batches_carry_the_handle_labels_of_their_whole_clouds(dataset):
-    from eqv_planner.learning.part_kind import handle_points
+    from eqv_planner.sim.part_geometry import handle_points
 
     ds = Dataset(dataset)
     clouds = [ds.load(e).observation for e in ds.entries]
@@ -376,7 +376,7 @@ def test_cloud_batches_carry_the_handle_labels_of_their_whole_clouds(dataset):
 
 
 def test_the_handle_stage_trains_the_handle_output_alone_and_logs_it(dataset, head_run, handle_run):
-    import eqv_planner.train as train_module
+    import eqv_planner.training.train as train_module
 
     out, cfg = handle_run
     rows = [json.loads(line) for line in (out / "metrics.jsonl").read_text().splitlines()]
@@ -395,8 +395,9 @@ def test_the_handle_stage_trains_the_handle_output_alone_and_logs_it(dataset, he
     # It learns the labels: over every point of the set, its loss is below that of the best
     # constant, P = 0.5 (the loss weights the halves alike), which is log 2 x 2 (1 - handle share).
     from eqv_planner.learning.common import observation_tensors
-    from eqv_planner.learning.part_kind import handle_loss, handle_points
-    from eqv_planner.train import handle_counts
+    from eqv_planner.learning.part_kind import handle_loss
+    from eqv_planner.sim.part_geometry import handle_points
+    from eqv_planner.training.train import handle_counts
 
     counts = handle_counts(Dataset(dataset).select(lambda e: not train_module._is_val(e)))
     weight = float(counts[0] / counts[1])
@@ -463,7 +464,7 @@ def test_the_handle_prior_weights_the_map_by_p_handle_as_well(dataset, head_run,
 
 def test_evaluate_handle_prior_through_the_cli_weights_the_pulls_only(head_run, handle_run, tmp_path, monkeypatch,
                                                                      capsys):
-    from eqv_planner.cli import main
+    from eqv_planner.apps.cli import main
 
     seen = []
     real = Policy.decide
@@ -511,10 +512,11 @@ def test_report_states_the_handle_power_and_keeps_one_per_table(tmp_path):
     assert "P(handle)" not in md and "--handle-prior" not in md  # a file from before the handle: none
 
 
-def test_held_out_figures_give_the_handle_outputs_precision_and_recall(dataset, head_run, handle_run, capsys):
-    from eqv_planner.cli import main
-    from eqv_planner.evaluate import held_out_units, part_kind_figures
-    from eqv_planner.learning.part_kind import handle_points
+def test_held_out_figures_give_the_handle_outputs_precision_and_recall(dataset, head_run, handle_run, capsys,
+                                                                    tmp_path):
+    from eqv_planner.apps.cli import main
+    from eqv_planner.evaluation.evaluate import held_out_units, part_kind_figures
+    from eqv_planner.sim.part_geometry import handle_points
 
     policy = Policy.from_checkpoint(handle_run[0] / "checkpoint.pt")
     h = part_kind_figures(policy=policy, data=str(dataset), setting="so3")["handle"]
@@ -527,9 +529,18 @@ def test_held_out_figures_give_the_handle_outputs_precision_and_recall(dataset, 
     assert h["points"] == truth.sum() > 0 and h["predicted"] == pred.sum()
     assert h["recall"] == pytest.approx((pred & truth).sum() / truth.sum())
     assert h["precision"] == pytest.approx((pred & truth).sum() / pred.sum())
+    # The CLI prints the figures it writes (the z setting's, its default): the printed precision is
+    # the stored one's rounding, not a second computation's.
+    out = tmp_path / "heldout.json"
     assert main(["evaluate", "--checkpoint", str(handle_run[0] / "checkpoint.pt"), "--episodes", "0", "--split",
-                 "train", "--data", str(dataset)]) == 0
-    assert f"handle output: precision {h['precision']:.3f}, recall " in capsys.readouterr().out
+                 "train", "--data", str(dataset), "--out", str(out)]) == 0
+    stored = _handle_figures(json.loads(out.read_text()))
+    assert f"handle output: precision {stored['precision']:.3f}, recall {stored['recall']:.3f}" in capsys.readouterr().out
     # A head without the output gives no such figure.
     assert "handle" not in part_kind_figures(policy=Policy.from_checkpoint(head_run[0] / "checkpoint.pt"),
                                              data=str(dataset))
+
+
+def _handle_figures(result: dict) -> dict:
+    """The handle output's figures in an evaluation JSON."""
+    return result["part_kind"]["handle"]

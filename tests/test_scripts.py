@@ -89,40 +89,39 @@ def _run_leg(root, *args):
     return subprocess.run(["scripts/onpolicy_leg.sh", *args], cwd=root, capture_output=True, text=True, timeout=60)
 
 
-def test_onpolicy_round_2_chains_on_round_1_and_the_retrained_baseline(tmp_path):
-    root = _leg_tree(tmp_path, markers=["eqvafford_op", "where2act_v2"],
-                     evals=["runs/eval_v2/where2act_z_train-cats.json", "runs/eval/where2act_z_old.json"])
-    r = _run_leg(root, "7", "2")
+def test_the_onpolicy_leg_chains_on_the_first_leg_and_its_baseline(tmp_path):
+    root = _leg_tree(tmp_path, markers=["eqvafford", "eqvafford_r3"],
+                     evals=["runs/eval/where2act_z_train-cats.json", "runs/eval_v2/where2act_z_other.json"])
+    r = _run_leg(root, "7")
     assert r.returncode == 0, r.stderr
     calls = (root / "calls.log").read_text().splitlines()
-    assert calls[0] == "collect --out data/onpolicy_z2 --config configs/collect_onpolicy_z2.yaml --workers 2"
-    assert calls[1] == "dataset merge data/onpolicy_z2 data/pushpull_z"
-    assert calls[2].startswith("train --config configs/train_eqvafford_pushpull_z_op2.yaml --data data/pushpull_z "
-                               "--out runs/eqvafford_z_op2 --threads 2")
+    assert calls[0] == "collect --out data/onpolicy_z --config configs/collect_onpolicy_z.yaml --workers 2"
+    assert calls[1] == "dataset merge data/onpolicy_z data/pushpull_z"
+    assert calls[2].startswith("train --config configs/train_eqvafford_pushpull_z_op.yaml --data data/pushpull_z "
+                               "--out runs/eqvafford_z_op --threads 2")
     evals = [c for c in calls if c.startswith("evaluate")]
-    assert len(evals) == 4 and all("--checkpoint runs/eqvafford_z_op2/checkpoint.pt" in c and "--episodes 7" in c
-                                   and "--out runs/eval_op2/eqvafford_" in c for c in evals)
+    assert len(evals) == 4 and all("--checkpoint runs/eqvafford_z_op/checkpoint.pt" in c and "--episodes 7" in c
+                                   and "--out runs/eval_op/eqvafford_" in c for c in evals)
     # Both settings score the same held-out set of each split (evaluate moves the clouds).
     data = {(c.split("--setting ")[1].split()[0], c.split("--split ")[1].split()[0]): c.split("--data ")[1].split()[0]
             for c in evals}
     assert data == {(s, "train-cats"): "data/heldout_test_shapes" for s in ("z", "so3")} | \
         {(s, "test-cats"): "data/heldout_test_cats" for s in ("z", "so3")}
-    assert calls[-1].startswith("report runs/eval_op2/") and calls[-1].endswith("--out runs/eval_op2/RESULTS")
-    # The retrained baseline's evaluations, not the first leg's, complete the table.
-    assert sorted(p.name for p in (root / "runs/eval_op2").glob("where2act_*")) == ["where2act_z_train-cats.json"]
+    assert calls[-1].startswith("report runs/eval_op/") and calls[-1].endswith("--out runs/eval_op/RESULTS")
+    # The first leg's evaluations of the baseline complete the table.
+    assert sorted(p.name for p in (root / "runs/eval_op").glob("where2act_*")) == ["where2act_z_train-cats.json"]
 
 
-def test_onpolicy_rounds_refuse_a_bad_round_and_missing_legs_before_collecting(tmp_path):
-    root = _leg_tree(tmp_path, markers=["eqvafford_op"])
-    r = _run_leg(root, "7", "3")
-    assert r.returncode == 2 and "ROUND must be 1 or 2, got '3'" in r.stderr
-    r = _run_leg(root, "7", "2")
-    assert r.returncode == 2 and "round 2 needs runs/where2act_z_v2" in r.stderr
-    (root / "runs/.trained_where2act_v2").touch()
-    r = _run_leg(root, "7", "2")
-    assert r.returncode == 2 and "round 2 needs runs/eval_v2/where2act_*.json" in r.stderr
+def test_the_onpolicy_leg_refuses_missing_legs_before_collecting(tmp_path):
+    root = _leg_tree(tmp_path)
     r = _run_leg(root, "7")
-    assert r.returncode == 2 and "round 1 needs runs/eqvafford_z" in r.stderr
+    assert r.returncode == 2 and "the on-policy leg needs runs/eqvafford_z" in r.stderr
+    (root / "runs/.trained_eqvafford").touch()
+    r = _run_leg(root, "7")
+    assert r.returncode == 2 and "the on-policy leg needs the more-pulls leg" in r.stderr
+    (root / "runs/.trained_eqvafford_r3").touch()
+    r = _run_leg(root, "7")
+    assert r.returncode == 2 and "the on-policy leg needs runs/eval/where2act_*.json" in r.stderr
     assert not (root / "calls.log").exists()  # nothing collected or trained
 
 

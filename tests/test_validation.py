@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from eqv_planner.clearance import ClearanceConfig
+from eqv_planner.decide.clearance import ClearanceConfig
 from eqv_planner.learning.part_kind import KindPrior
 from eqv_planner.validation import is_real
 

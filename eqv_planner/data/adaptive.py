@@ -11,11 +11,10 @@ from typing import Callable
 
 import numpy as np
 
-from eqv_planner.observation import Observation
-from eqv_planner.primitives import PRIMITIVES
-from eqv_planner.rollout import Action
-from eqv_planner.sampling import where2act_rotation
-from eqv_planner.scene import PhysicsConfig
+from eqv_planner.perception.observation import Observation
+from eqv_planner.sim.sampling import where2act_rotation
+from eqv_planner.sim.scene import PhysicsConfig
+from eqv_planner.types import PRIMITIVES, Action
 
 from .collect import CollectConfig, UnitRunner, part_kind_chars, run_config, unit_tasks
 from .loader import FLIP_G

@@ -15,13 +15,13 @@ from typing import List
 
 import numpy as np
 
-from eqv_planner.objects import ObjectSpec, build_object, sample_initial_q
-from eqv_planner.observation import CameraConfig, Observation, observe, sample_camera_pose
-from eqv_planner.primitives import PRIMITIVES
-from eqv_planner.rollout import Action, RolloutConfig, execute
-from eqv_planner.sampling import where2act_rotation
-from eqv_planner.scene import ObjectState, PhysicsConfig, Scene
-from eqv_planner.split import SETTINGS, SPLITS, PoseConfig, load_split, sample_object_pose
+from eqv_planner.data.split import SETTINGS, SPLITS, PoseConfig, load_split, sample_object_pose
+from eqv_planner.perception.observation import CameraConfig, Observation, observe, sample_camera_pose
+from eqv_planner.sim.objects import ObjectSpec, build_object, sample_initial_q
+from eqv_planner.sim.rollout import RolloutConfig, execute
+from eqv_planner.sim.sampling import where2act_rotation
+from eqv_planner.sim.scene import PhysicsConfig, Scene
+from eqv_planner.types import PRIMITIVES, Action, ObjectState
 
 from . import records as rec
 

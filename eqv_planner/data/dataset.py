@@ -7,8 +7,8 @@ from pathlib import Path
 
 import numpy as np
 
-from eqv_planner.observation import Observation
-from eqv_planner.primitives import PRIMITIVES
+from eqv_planner.perception.observation import Observation
+from eqv_planner.types import PRIMITIVES
 
 from .storage import UnitEntry, read_index, read_meta
 

@@ -10,8 +10,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from eqv_planner.learning.part_kind import handle_points
-from eqv_planner.primitives import PRIMITIVES
+from eqv_planner.sim.part_geometry import handle_points
+from eqv_planner.types import PRIMITIVES
 from eqv_planner.validation import is_real
 
 from .dataset import Dataset

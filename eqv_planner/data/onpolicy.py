@@ -12,10 +12,10 @@ Everything random comes from the unit's seeds, as for random collection.
 import numpy as np
 import torch
 
+from eqv_planner.decide.policy import Policy, orthonormal
 from eqv_planner.learning.checkpoint import load_checkpoint
-from eqv_planner.observation import Observation
-from eqv_planner.policy import Policy, orthonormal
-from eqv_planner.rollout import Action
+from eqv_planner.perception.observation import Observation
+from eqv_planner.types import Action
 
 
 def load_policy(*, config) -> Policy:

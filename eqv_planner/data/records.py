@@ -9,9 +9,9 @@ source (K,) int8 (SOURCES index: how the action was chosen).
 
 import numpy as np
 
-from eqv_planner.primitives import PRIMITIVES
-from eqv_planner.rollout import REASONS as ROLLOUT_REASONS
-from eqv_planner.rollout import Action, Outcome
+from eqv_planner.sim.rollout import REASONS as ROLLOUT_REASONS
+from eqv_planner.sim.rollout import Outcome
+from eqv_planner.types import PRIMITIVES, Action
 
 # Rollout reasons plus what the collector itself can record when a worker fails mid-trial.
 REASONS = ROLLOUT_REASONS + ("worker_crashed", "timeout")

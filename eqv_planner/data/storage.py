@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from eqv_planner.jsonio import write_bytes_atomic
-from eqv_planner.observation import Observation
+from eqv_planner.perception.observation import Observation
 
 from . import records as rec
 

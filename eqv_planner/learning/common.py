@@ -6,7 +6,7 @@ import numpy as np
 import torch
 from torch import nn
 
-from eqv_planner.primitives import PRIMITIVES
+from eqv_planner.types import PRIMITIVES
 
 NUM_PRIMITIVES = len(PRIMITIVES)
 

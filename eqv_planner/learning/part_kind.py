@@ -21,15 +21,11 @@ import numpy as np
 import torch
 from torch import nn
 
-from eqv_planner.observation import PART_KINDS
+from eqv_planner.types import PART_KINDS
 from eqv_planner.validation import is_real
 
 from .common import mlp
 from .encoder import EncoderConfig, VNDGCNNEncoder
-
-
-# A handle point stands this much proud of its part's front plane (handles stand 2.5-4 cm off it).
-HANDLE_PROUD = 0.015  # [m]
 
 
 class PartKindHead(nn.Module):
@@ -61,24 +57,6 @@ class PartKindHead(nn.Module):
         if self.handle_head is None:
             raise ValueError("this part-kind head has no handle output: train one with train.handle_steps > 0")
         return self.handle_head(features)[..., 0]
-
-
-def handle_points(p_W: np.ndarray, n_W: np.ndarray, part_id: np.ndarray) -> np.ndarray:
-    """(N,) bool: the points of a door or drawer (part_id > 0) that stand more than HANDLE_PROUD
-    proud of their own part's front plane (the median of the part's observed normals, through the
-    median offset of its points). The handle output's labels, read from the observation.
-    The per-axis median of the normals is not rotation-equivariant: where a part's normals scatter,
-    its front plane, and so its handle points, shift a little with the frame (on the held-out
-    clouds, 1.6 % more handle points in SO(3) poses than in z). The labels were made in z; the head
-    that learns them is invariant."""
-    out = np.zeros(len(part_id), dtype=bool)
-    for part in np.unique(part_id[part_id > 0]):
-        on_part = part_id == part
-        n_front = np.median(n_W[on_part], axis=0)
-        n_front = n_front / np.linalg.norm(n_front)
-        offset = p_W @ n_front
-        out |= on_part & (offset > np.median(offset[on_part]) + HANDLE_PROUD)
-    return out
 
 
 def handle_loss(logits: torch.Tensor, handle: torch.Tensor, pos_weight: float) -> torch.Tensor:

@@ -27,6 +27,23 @@ def add_scene_visualizer(*, builder, scene_graph, meshcat) -> MeshcatVisualizer:
     return MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat, params)
 
 
+@dataclass(frozen=True)
+class SceneView:
+    """What `scene_visualizer` added to a Scene: the Meshcat it draws in and Drake's visualizer."""
+
+    meshcat: object
+    visualizer: MeshcatVisualizer
+
+
+def scene_visualizer(meshcat):
+    """The hook a Scene takes as `visualizer=`: shows its illustration geometry in `meshcat`."""
+
+    def attach(*, builder, scene_graph) -> SceneView:
+        return SceneView(meshcat=meshcat, visualizer=add_scene_visualizer(builder=builder, scene_graph=scene_graph,
+                                                                          meshcat=meshcat))
+    return attach
+
+
 def body_paths(scene) -> dict[int, str]:
     """Body index -> the Meshcat path MeshcatVisualizer gives its frame (bodies with geometry)."""
     plant, inspector = scene.plant, scene.scene_graph.model_inspector()

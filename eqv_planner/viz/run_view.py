@@ -19,12 +19,22 @@ from pathlib import Path
 import numpy as np
 from pydrake.math import RigidTransform, RotationMatrix
 
-from eqv_planner.primitives import PrimitiveConfig, primitive_waypoints
+from eqv_planner.sim.primitives import PrimitiveConfig, primitive_waypoints
 
-from .draw import (AFFORDANCE_CMAP, CHOSEN, SCORE_CMAP, colormap, draw_cloud, draw_colorbar, draw_gripper_marker,
-                   draw_path, draw_triad, rgba)
+from .draw import (
+    AFFORDANCE_CMAP,
+    CHOSEN,
+    SCORE_CMAP,
+    colormap,
+    draw_cloud,
+    draw_colorbar,
+    draw_gripper_marker,
+    draw_path,
+    draw_triad,
+    rgba,
+)
 from .meshcat_io import write_html
-from .recording import Recorder
+from .recording import Recorder, scene_visualizer
 
 ROOT = "/eqv"
 OBSERVATION_HOLD = 0.5  # [s] of playback showing the observed state before a step's motion
@@ -58,10 +68,14 @@ class RunViz:
     _legend_drawn: set = field(default_factory=set)
     _view: tuple | None = None  # (camera p_W, target p_W) for the initial viewpoint
 
+    def scene_hook(self):
+        """The `visualizer=` a Scene takes to show its geometry in this view's Meshcat."""
+        return scene_visualizer(self.meshcat)
+
     def attach(self, *, scene) -> None:
-        """Call once the Scene (built with meshcat=self.meshcat) exists."""
-        if getattr(scene, "meshcat", None) is not self.meshcat:
-            raise ValueError("RunViz.attach: the scene must be built with Scene(..., meshcat=viz.meshcat)")
+        """Call once the Scene (built with visualizer=self.scene_hook()) exists."""
+        if getattr(scene.visualizer, "meshcat", None) is not self.meshcat:
+            raise ValueError("RunViz.attach: the scene must be built with Scene(..., visualizer=viz.scene_hook())")
         self.scene = scene
         self.recorder = Recorder(scene=scene)
         scene.diagram.ForcedPublish(scene.context)  # loads the geometry

@@ -67,7 +67,7 @@ def object_spec(*, meta: dict):
     same scene paths as in collection); otherwise the resolved values, given as overrides,
     rebuild the same geometry under another model name.
     """
-    from eqv_planner.objects import FILE_FAMILY, ObjectSpec, model_name
+    from eqv_planner.sim.objects import FILE_FAMILY, ObjectSpec, model_name
 
     obj = meta.get("object")
     if not isinstance(obj, dict) or not {"family", "seed", "params"} <= set(obj):
@@ -83,7 +83,7 @@ def show_dataset(*, meshcat, path: str | Path, index: int) -> ShowSummary:
     can be rebuilt from the observation's meta, its geometry in the observed state."""
     from eqv_planner.data.dataset import Dataset
     from eqv_planner.data.records import REASONS
-    from eqv_planner.primitives import PRIMITIVES
+    from eqv_planner.types import PRIMITIVES
 
     ds = Dataset(path)
     n = len(ds.entries)
@@ -135,13 +135,14 @@ def show_dataset(*, meshcat, path: str | Path, index: int) -> ShowSummary:
 def _draw_observed_object(*, meshcat, observation) -> str:
     """The object at X_WO with the observation's joint state, through the Scene that collection
     uses (same loading, same state checks). Returns its Meshcat folder."""
-    from eqv_planner.objects import build_object
-    from eqv_planner.scene import ObjectState, Scene
+    from eqv_planner.sim.objects import build_object
+    from eqv_planner.sim.scene import Scene
+    from eqv_planner.types import ObjectState
 
-    from .recording import SCENE_PREFIX
+    from .recording import SCENE_PREFIX, scene_visualizer
 
     model = build_object(spec=object_spec(meta=observation.meta))
-    scene = Scene(object_model=model, meshcat=meshcat)
+    scene = Scene(object_model=model, visualizer=scene_visualizer(meshcat))
     state = ObjectState(X_WO=RigidTransform(np.asarray(observation.X_WO, dtype=float)),
                         q=dict(observation.meta.get("q", {})))
     scene.reset(state=state, X_WF=RigidTransform(), q_gripper=np.zeros(8))
@@ -174,8 +175,8 @@ def grid_layout(*, sizes_O: np.ndarray, rows: int, cols: int) -> np.ndarray:
 def show_family(*, meshcat, family: str, rows: int, cols: int, seed: int) -> ShowSummary:
     """rows x cols shapes of `family` (seeds seed, seed+1, ... row-major), closed, side by side,
     each in its own folder /drake/family/<family>_<seed>."""
-    from eqv_planner.objects import FAMILIES, ObjectSpec, build_object
-    from eqv_planner.objects.loading import add_object_to_plant
+    from eqv_planner.sim.objects import FAMILIES, ObjectSpec, build_object
+    from eqv_planner.sim.objects.loading import add_object_to_plant
 
     if family not in FAMILIES:
         raise ValueError(f"family={family!r} is unknown; allowed {sorted(FAMILIES)}")

@@ -37,5 +37,5 @@ def assert_same_data(a: Dataset, b: Dataset, *, skip_trials: set = frozenset()) 
 
 
 def cli(*args, env=None, timeout=600):
-    return subprocess.run([sys.executable, "-m", "eqv_planner.cli", *map(str, args)], cwd=ROOT,
+    return subprocess.run([sys.executable, "-m", "eqv_planner.apps.cli", *map(str, args)], cwd=ROOT,
                           env={**os.environ, **(env or {})}, capture_output=True, text=True, timeout=timeout)

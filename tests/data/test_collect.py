@@ -5,7 +5,7 @@ import pytest
 
 from eqv_planner.data.collect import CollectConfig, load_collect_config, unit_tasks
 from eqv_planner.data.records import REASONS, SOURCES
-from eqv_planner.primitives import PRIMITIVES
+from eqv_planner.types import PRIMITIVES
 
 
 def test_units_hold_k_interactions_sampled_by_where2acts_rule(serial_dataset):
@@ -67,6 +67,7 @@ def test_config_errors_name_the_field(tmp_path):
 
 def test_collect_on_a_model_file(tmp_path):
     from conftest import ROOT
+
     from eqv_planner.data.dataset import Dataset
     from eqv_planner.data.run import collect
 

@@ -7,6 +7,7 @@ import sys
 import time
 
 from conftest import ROOT, SMALL, assert_same_data
+
 from eqv_planner.data.collect import CollectConfig
 from eqv_planner.data.dataset import Dataset
 from eqv_planner.data.records import REASONS
@@ -63,7 +64,7 @@ def test_killing_a_worker_process_of_the_real_cli(tmp_path):
     collect(config=CollectConfig(**config), out=tmp_path / "ref", executor="serial", progress=False)
     out = tmp_path / "killw"
     proc = subprocess.Popen(
-        [sys.executable, "-m", "eqv_planner.cli", "collect", "--out", str(out), "--workers", "2",
+        [sys.executable, "-m", "eqv_planner.apps.cli", "collect", "--out", str(out), "--workers", "2",
          "--observations", str(config["observations"]), "--interactions", str(config["interactions"]),
          "--seed", str(config["seed"])], cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + 120

@@ -4,14 +4,14 @@ import shutil
 
 import numpy as np
 import pytest
-
 from conftest import SMALL
+
 from eqv_planner.data.adaptive import collect_adaptive, propose_adaptive
 from eqv_planner.data.collect import CollectConfig
 from eqv_planner.data.dataset import Dataset
 from eqv_planner.data.loader import FLIP_G, BalancedLoader
 from eqv_planner.data.records import SOURCES
-from eqv_planner.primitives import PRIMITIVES
+from eqv_planner.types import PRIMITIVES
 
 
 def test_batches_are_balanced_and_consistent(serial_dataset):

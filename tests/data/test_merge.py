@@ -5,8 +5,8 @@ import shutil
 
 import numpy as np
 import pytest
-
 from conftest import SMALL, cli
+
 from eqv_planner.data.collect import CollectConfig
 from eqv_planner.data.dataset import Dataset
 from eqv_planner.data.merge import merge

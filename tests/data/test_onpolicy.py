@@ -7,14 +7,14 @@ import shutil
 import numpy as np
 import pytest
 import torch
-
 from conftest import ROOT, assert_same_data
+
 from eqv_planner.data.collect import CollectConfig, load_collect_config
 from eqv_planner.data.dataset import Dataset
 from eqv_planner.data.records import REASONS, SOURCES
 from eqv_planner.data.run import collect
-from eqv_planner.policy import Policy
-from eqv_planner.primitives import PRIMITIVES
+from eqv_planner.decide.policy import Policy
+from eqv_planner.types import PRIMITIVES
 
 CHECKPOINT = ROOT / "models" / "eqvafford_pushpull_z" / "checkpoint.pt"
 SMALL = dict(observations=3, interactions=8, seed=4, primitives=["pushing", "pulling"], policy=str(CHECKPOINT),

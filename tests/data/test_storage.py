@@ -7,15 +7,14 @@ import subprocess
 import sys
 import time
 
-import numpy as np
 import pytest
-
 from conftest import ROOT, SMALL, assert_same_data, cli
+
 from eqv_planner.data.collect import CollectConfig
 from eqv_planner.data.dataset import Dataset
 from eqv_planner.data.run import collect
 from eqv_planner.data.storage import read_index, read_meta
-from eqv_planner.scene import PhysicsConfig
+from eqv_planner.sim.scene import PhysicsConfig
 
 
 def test_format_and_checks(serial_dataset, tmp_path):
@@ -54,7 +53,7 @@ def test_torn_index_line_is_ignored_and_repaired(serial_dataset, tmp_path):
 
 def test_resume_after_killing_the_whole_run(serial_dataset, tmp_path):
     out = tmp_path / "killed"
-    args = [sys.executable, "-m", "eqv_planner.cli", "collect", "--out", str(out), "--workers", "2",
+    args = [sys.executable, "-m", "eqv_planner.apps.cli", "collect", "--out", str(out), "--workers", "2",
             "--observations", str(SMALL["observations"]), "--interactions", str(SMALL["interactions"]),
             "--seed", str(SMALL["seed"])]
     proc = subprocess.Popen(args, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,

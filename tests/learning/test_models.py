@@ -6,7 +6,6 @@ import torch
 from eqv_planner.learning.checkpoint import build_model
 from eqv_planner.learning.common import geodesic_angle, losses
 from eqv_planner.learning.encoder import EncoderConfig
-from eqv_planner.learning.eqvafford import EqvAfford, EqvAffordConfig
 from eqv_planner.learning.equivariance import (
     assert_equivariant,
     check_equivariance,
@@ -15,6 +14,7 @@ from eqv_planner.learning.equivariance import (
     random_normals,
     random_rotation,
 )
+from eqv_planner.learning.eqvafford import EqvAfford, EqvAffordConfig
 
 
 @pytest.fixture(params=[torch.float64, torch.float32], ids=["float64", "float32"])
@@ -218,7 +218,7 @@ def test_affordance_target_mixes_trial_outcomes():
 
 
 def test_feature_spread_tells_a_collapsed_encoder():
-    from eqv_planner.train import COLLAPSED, feature_spread
+    from eqv_planner.training.train import COLLAPSED, feature_spread
 
     model = _model("where2act", torch.float32).train()
     points = random_cloud(n=300, batch=2, dtype=torch.float32, seed=8)

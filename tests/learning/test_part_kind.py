@@ -8,9 +8,17 @@ import torch
 
 from eqv_planner.learning.checkpoint import build_model, load_checkpoint, save_checkpoint
 from eqv_planner.learning.equivariance import assert_equivariant, random_cloud, random_rotation
-from eqv_planner.learning.part_kind import (KindPrior, confusion, handle_loss, handle_points, handle_precision_recall,
-                                            kind_weights, part_kind_loss, recall)
-from eqv_planner.observation import PART_KINDS
+from eqv_planner.learning.part_kind import (
+    KindPrior,
+    confusion,
+    handle_loss,
+    handle_precision_recall,
+    kind_weights,
+    part_kind_loss,
+    recall,
+)
+from eqv_planner.sim.part_geometry import handle_points
+from eqv_planner.types import PART_KINDS
 
 
 def _model_with_head(dtype=torch.float64, *, handle=False):

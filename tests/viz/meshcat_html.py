@@ -4,8 +4,8 @@ screenshot of a page. (Not a conftest.py: tests/data imports its own conftest by
 import base64
 import os
 import re
-import signal
 import shutil
+import signal
 import socket
 import subprocess
 import sys

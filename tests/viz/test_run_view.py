@@ -9,16 +9,23 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from meshcat_html import (animation_tracks, commands_by_path, geometry_attributes, html_commands, material_rgb,  # noqa: F401
-                          screenshot, serve_dir)
+from meshcat_html import (  # noqa: F401
+    animation_tracks,
+    commands_by_path,
+    geometry_attributes,
+    html_commands,
+    material_rgb,
+    screenshot,
+    serve_dir,
+)
 
-from eqv_planner.cli import main
-from eqv_planner.pipeline import run
-from eqv_planner.scenario import load_scenario
+from eqv_planner.apps.cli import main
+from eqv_planner.apps.pipeline import run
+from eqv_planner.apps.scenario import load_scenario
+from eqv_planner.types import Action
 from eqv_planner.viz import RunViz, open_meshcat
 from eqv_planner.viz.draw import AFFORDANCE_CMAP, SCORE_CMAP, colormap
 from eqv_planner.viz.run_view import action_waypoints_W
-from eqv_planner.rollout import Action
 
 REPO = Path(__file__).resolve().parents[2]
 MAIN_JOB = REPO / "scenarios/learned/open_drawer_so3.yaml"  # the README's main job
@@ -183,4 +190,4 @@ def test_visualisation_off_adds_nothing(drawer_scene):
     """Without a Meshcat the scene's diagram has no visualiser (collection never makes one)."""
     names = {type(s).__name__ for s in drawer_scene.diagram.GetSystems()}
     assert not any("Meshcat" in n for n in names), names
-    assert drawer_scene.meshcat is None
+    assert drawer_scene.visualizer is None

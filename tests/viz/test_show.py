@@ -8,12 +8,13 @@ import pytest
 from meshcat_html import commands_by_path, geometry_attributes, html_commands, material_rgb
 from pydrake.math import RigidTransform, RotationMatrix
 
-from eqv_planner.cli import main
+from eqv_planner.apps.cli import main
 from eqv_planner.data.collect import CollectConfig
 from eqv_planner.data.dataset import Dataset
 from eqv_planner.data.run import collect
-from eqv_planner.objects import ObjectSpec, build_object
-from eqv_planner.scene import ObjectState, Scene
+from eqv_planner.sim.objects import ObjectSpec, build_object
+from eqv_planner.sim.scene import Scene
+from eqv_planner.types import ObjectState
 from eqv_planner.viz import open_meshcat
 from eqv_planner.viz.draw import FAILURE, INVALID, SUCCESS, gripper_segments
 from eqv_planner.viz.show import CARCASS_RGB, GRID_GAP, grid_layout, object_spec, part_colors, show_dataset, show_family

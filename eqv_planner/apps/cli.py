@@ -1,0 +1,416 @@
+"""`eqv-planner` command line. Defaults come from the library's dataclasses, so they cannot drift."""
+
+import argparse
+import math
+import sys
+
+from eqv_planner.jsonio import write_json_atomic
+
+
+def _cmd_run(args) -> int:
+    from eqv_planner.apps.pipeline import run
+    from eqv_planner.apps.scenario import load_scenario, scenario_names
+
+    names = [args.scenario] if args.scenario else scenario_names(filename=args.scenario_file)
+    loaded = [load_scenario(filename=args.scenario_file, name=n) for n in names]  # check all first
+    if args.meshcat and len(names) > 1:
+        raise ValueError(f"--meshcat shows one scenario: pass --scenario NAME (the file has {names})")
+    if args.hold is not None and not args.meshcat:
+        raise ValueError("--hold applies to --meshcat only")
+    views = _run_views(args=args, names=names)
+    results = []
+    for name, scenario in loaded:
+        viz = views.get(name)
+        result = run(scenario=scenario, name=name, viz=viz)
+        print(result.summary(), flush=True)
+        if viz is not None:
+            html = viz.finish()
+            if html:
+                print(f"wrote {html}")
+        results.append(result.to_dict())
+    if args.out:
+        if len(results) == 1:
+            data = results[0]
+        else:
+            ok = all(r["success"] for r in results)
+            data = {"success": ok, "status": "success" if ok else "failure", "runs": results}
+        write_json_atomic(args.out, data)
+        print(f"wrote {args.out}")
+    if args.meshcat:
+        from eqv_planner.viz.meshcat_io import hold
+
+        hold(meshcat=views[names[0]].meshcat, seconds=args.hold)
+    return 0
+
+
+def _run_views(*, args, names: list[str]) -> dict:
+    """scenario name -> RunViz for --meshcat / --html (one HTML file per scenario)."""
+    if not (args.meshcat or args.html):
+        return {}
+    from pathlib import Path
+
+    from eqv_planner.viz import RunViz, open_meshcat
+    from eqv_planner.viz.meshcat_io import check_html_path
+
+    if args.html:
+        check_html_path(args.html, field_name="--html")
+    views = {}
+    for name in names:
+        html = None
+        if args.html:
+            html = Path(args.html) if len(names) == 1 else Path(args.html).with_suffix(f".{name}.html")
+        # HTML only: Meshcat has no offline mode, so a localhost server runs unadvertised.
+        meshcat = open_meshcat(port=args.port if args.meshcat else None)
+        if args.meshcat:
+            print(f"Meshcat: {meshcat.web_url()} (localhost only)", flush=True)
+        views[name] = RunViz(meshcat=meshcat, html=html)
+    return views
+
+
+def _cmd_show(args) -> int:
+    from eqv_planner.viz.show import main
+
+    return main(args)
+
+
+def _cmd_dataset(args) -> int:
+    from eqv_planner.apps import datasets_cli
+
+    return datasets_cli.main(args)
+
+
+def _cmd_collect(args) -> int:
+    from eqv_planner.data.collect import load_collect_config
+    from eqv_planner.data.run import collect
+
+    overrides = {k: v for k, v in (("observations", args.observations), ("interactions", args.interactions),
+                                   ("seed", args.seed), ("split", args.split)) if v is not None}
+    config = load_collect_config(path=args.config, overrides=overrides)
+    summary = collect(config=config, out=args.out, workers=args.workers, executor=args.executor,
+                      resume=args.resume, ray_address=args.ray_address)
+    print(f"{summary.out}: run {summary.run}: {summary.units_written} units written, {summary.units_skipped} "
+          f"already there, {summary.units_failed} unobservable; {summary.interactions} interactions "
+          f"({summary.positives} positive, {summary.invalid} invalid) in {summary.wall_time:.1f} s "
+          f"({summary.interactions_per_hour:.0f}/h)")
+    return 0
+
+
+def _cmd_train(args) -> int:
+    import dataclasses
+
+    from eqv_planner.training.train import TrainConfig, load_config, train
+
+    config = TrainConfig()
+    if args.config:
+        try:
+            config = load_config(args.config)
+        except (RuntimeError, ValueError, TypeError) as err:
+            raise ValueError(f"{args.config}: {err}") from None
+    overrides = {k: v for k, v in (("data", args.data), ("model", args.model), ("seed", args.seed)) if v is not None}
+    if args.threads:
+        import torch
+
+        torch.set_num_threads(args.threads)
+    config = dataclasses.replace(config, **overrides)
+    summary = train(config=config, out=args.out, resume=args.resume)
+    kinds = "" if summary.part_kind_recall is None else ", part-kind recall " + " / ".join(
+        f"{k} {v:.3f}" for k, v in summary.part_kind_recall.items())
+    if summary.handle is not None:
+        kinds += f", handle precision {summary.handle['precision']:.3f} recall {summary.handle['recall']:.3f}"
+    # A part-kind stage alone leaves the critic as it was and measures no F1.
+    f1 = "" if math.isnan(summary.final_val_f1) else f", validation F1 {summary.final_val_f1:.3f}"
+    print(f"{summary.out}: {summary.steps} steps{f1}{kinds}, {summary.wall_time:.0f} s")
+    return 0
+
+
+def _f1_text(f: dict) -> str:
+    if f.get("f1") is None:
+        return ""
+    ci = f" (95 % CI {f['ci95'][0]:.3f}-{f['ci95'][1]:.3f})" if f.get("ci95") else ""
+    counts = f", {f['positives']} positive / {f['negatives']} negative" if "positives" in f else ""
+    ranking = f"  AUC {f['auc']:.3f}" if f.get("auc") is not None else ""
+    return f"  F1 {f['f1']:.3f}{ci}{ranking}{counts}"
+
+
+def _clearance(args):
+    """evaluate's ClearanceConfig from --clearance, --hidden-limit, --hidden-tolerance and
+    --grasp-margin (None: unchecked)."""
+    from eqv_planner.decide.clearance import ClearanceConfig
+
+    if not args.clearance:
+        for flag, value in (("--hidden-limit", args.hidden_limit), ("--hidden-tolerance", args.hidden_tolerance),
+                            ("--grasp-margin", args.grasp_margin)):
+            if value is not None:
+                raise ValueError(f"{flag} {value}: needs --clearance (the check is part of it)")
+        return None
+    extra = {}
+    if args.grasp_margin is not None:
+        extra["grasp_margin"] = _number_or_off("--grasp-margin", args.grasp_margin, "a length in [0, 0.05] m")
+    if args.hidden_limit is not None:
+        extra["hidden_limit"] = _number_or_off("--hidden-limit", args.hidden_limit, "a fraction in [0, 1)")
+    if args.hidden_tolerance is not None:
+        if extra.get("hidden_limit", ClearanceConfig.hidden_limit) is None:
+            raise ValueError(f"--hidden-tolerance {args.hidden_tolerance}: the hidden-space check is off "
+                             "(--hidden-limit off)")
+        extra["hidden_tolerance"] = args.hidden_tolerance
+    return ClearanceConfig(**extra)
+
+
+def _number_or_off(flag: str, text: str, expected: str) -> float | None:
+    """A flag's number, or None for 'off'; ClearanceConfig checks its range and names the field."""
+    if text == "off":
+        return None
+    try:
+        return float(text)
+    except ValueError:
+        raise ValueError(f"{flag} {text}: expected {expected} or 'off'") from None
+
+
+def _tasks(text: str | None) -> list | None:
+    """--tasks "pull door,pull drawer" -> a list (None: all four; evaluate checks the names)."""
+    return None if text is None else [t.strip() for t in text.split(",")]
+
+
+def _cmd_evaluate(args) -> int:
+    from eqv_planner.evaluation.evaluate import evaluate
+
+    r = evaluate(checkpoint=args.checkpoint, setting=args.setting, split=args.split, episodes=args.episodes,
+                 seed=args.seed, data=args.data, out=args.out, files=args.files, oracle_points=args.oracle_points,
+                 clearance=_clearance(args), kind_prior=args.kind_prior,
+                 kind_prior_min_points=args.kind_prior_min_points, handle_prior=args.handle_prior,
+                 tasks=_tasks(args.tasks), friction=args.friction)
+    if r.friction is not None:
+        print(f"friction diagnostic: every gripper and object surface at Coulomb friction {r.friction} "
+              "(not the benchmark's physics; not tabulated)")
+    if r.kind_prior is not None:
+        gate = (f", where the head finds >= {r.kind_prior_min_points} points of that kind"
+                if r.kind_prior_min_points else "")
+        handle = f"; on pulls also x P(handle)^{r.handle_prior}" if r.handle_prior else ""
+        print(f"part-kind prior: the map x P(the task's part kind)^{r.kind_prior}{gate}{handle} "
+              "(a stated change of the protocol)")
+    if r.oracle_points:
+        print("oracle-points diagnostic: top points among the ground-truth points of each task's part kind "
+              "(not the protocol; episodes with none in view used all points)")
+    for task, s in r.success.items():
+        if not s["episodes"]:
+            print(f"{task:<12} no object with such a part")
+            continue
+        print(f"{task:<12} success {100 * s['rate']:5.1f} % ({s['successes']}/{s['episodes']}, 95 % CI "
+              f"{100 * s['ci95'][0]:.1f}-{100 * s['ci95'][1]:.1f})" + _f1_text(r.f1.get(task, {}))
+              + (f"  ({s['oracle_fallback']} without such a point in view)" if "oracle_fallback" in s else ""))
+    for primitive, a in r.affordance.items():
+        if a["clouds"]:
+            print(f"{primitive:<12} affordance movable {a['mean_movable']:.3f} / fixed {a['mean_fixed']:.3f}; top point "
+                  f"movable in {100 * a['top_on_movable']:.0f} % of {a['clouds']} clouds "
+                  f"({100 * a['movable_share']:.0f} % of points are)")
+    if r.part_kind:
+        print("part-kind head: recall " + " / ".join(f"{k} {v:.3f}" for k, v in r.part_kind["recall"].items())
+              + f" over the points of {r.part_kind['clouds']} held-out clouds")
+        if "handle" in r.part_kind:
+            h = r.part_kind["handle"]
+            print(f"handle output: precision {h['precision']:.3f}, recall {h['recall']:.3f} of P(handle) >= 0.5 "
+                  f"({h['points']} handle points)")
+    return 0
+
+
+def _cmd_report(args) -> int:
+    from eqv_planner.evaluation.report import report
+
+    paths = report(results=args.results, out=args.out)
+    print("wrote " + ", ".join(map(str, paths)))
+    return 0
+
+
+def _cmd_bench(args) -> int:
+    from eqv_planner.apps import bench
+
+    return bench.main(args)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="eqv-planner", description=__doc__)
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    p = sub.add_parser("run", help="run the scenario(s) of a YAML file")
+    p.add_argument("scenario_file", help="scenario YAML file")
+    p.add_argument("--scenario", help="name of one scenario in the file (default: all of them)")
+    p.add_argument("--out", help="write the JSON result here")
+    p.add_argument("--meshcat", action="store_true",
+                   help="live Meshcat view on localhost (the URL is printed); one scenario")
+    p.add_argument("--port", type=int, help="with --meshcat: port (default: first free in 7000-7099)")
+    p.add_argument("--hold", type=float,
+                   help="with --meshcat: seconds to keep serving after the run (default: until Ctrl+C)")
+    p.add_argument("--html", help="write a standalone HTML recording (one file per scenario)")
+    p.set_defaults(func=_cmd_run)
+
+    p = sub.add_parser("show", help="Meshcat view of a dataset observation or of a family's shapes")
+    sh = p.add_subparsers(dest="show_command", required=True)
+    d = sh.add_parser("dataset", help="one observation with its interactions (success green, failure red)")
+    d.add_argument("path", help="dataset directory")
+    d.add_argument("--index", type=int, default=0, help="unit (observation) index in the dataset's index")
+    d = sh.add_parser("family", help="a grid of shapes of one procedural family")
+    d.add_argument("family", help="family name (eqv_planner.sim.objects.FAMILIES)")
+    d.add_argument("--rows", type=int, default=3)
+    d.add_argument("--cols", type=int, default=3)
+    d.add_argument("--seed", type=int, default=0, help="shape seeds are seed, seed+1, ...")
+    for d in sh.choices.values():
+        d.add_argument("--html", help="write a standalone HTML file (then no live view unless --meshcat)")
+        d.add_argument("--meshcat", action="store_true", help="serve the live view on localhost (default without --html)")
+        d.add_argument("--port", type=int, help="live view port (default: first free in 7000-7099)")
+        d.add_argument("--hold", type=float, help="seconds to keep serving (default: until Ctrl+C)")
+        d.set_defaults(func=_cmd_show)
+
+    p = sub.add_parser("dataset", help="the benchmark split: shapes per split, one shape in detail")
+    ds = p.add_subparsers(dest="dataset_command", required=True)
+    d = ds.add_parser("summary", help="shapes per family and split")
+    d.add_argument("--split-file", help="split JSON (default: the repo's current version)")
+    d.set_defaults(func=_cmd_dataset)
+    d = ds.add_parser("show", help="one shape of a split: its spec, parts and (optionally) an observation")
+    d.add_argument("--split", required=True, help="train | test_shapes | test_cats")
+    d.add_argument("--index", type=int, required=True)
+    d.add_argument("--split-file", help="split JSON (default: the repo's current version)")
+    d.add_argument("--observe", action="store_true", help="render one observation and summarise it")
+    d.add_argument("--setting", default="so3", help="z | so3 (with --observe)")
+    d.add_argument("--seed", type=int, default=0, help="pose, joint state and camera seed (with --observe)")
+    d.set_defaults(func=_cmd_dataset)
+
+    d = ds.add_parser("stats", help="positives / negatives / invalid per primitive, part kind, family, split")
+    d.add_argument("path", help="dataset directory")
+    d.add_argument("--check", action="store_true", help="also verify every shard's checksum and size")
+    d.add_argument("--json", action="store_true", help="print JSON instead of tables")
+    d.set_defaults(func=_cmd_dataset)
+    d = ds.add_parser("merge", help="append a dataset's runs to another (created if missing); safe to re-run")
+    d.add_argument("src", help="dataset directory to copy runs from")
+    d.add_argument("dst", help="dataset directory to append them to")
+    d.set_defaults(func=_cmd_dataset)
+
+    p = sub.add_parser("collect", help="collect labelled interactions (offline random) into a dataset")
+    p.add_argument("--config", help="collection config YAML (eqv_planner.data.collect.CollectConfig)")
+    p.add_argument("--out", required=True, help="dataset directory (created, or appended to as a new run)")
+    p.add_argument("--workers", type=int, default=1)
+    p.add_argument("--executor", default="pool", help="pool (spawned processes), ray, or serial")
+    p.add_argument("--resume", action="store_true", help="continue the last run of --out after a kill")
+    p.add_argument("--ray-address", help="with --executor ray: an existing cluster (default: start one)")
+    p.add_argument("--observations", type=int, help="override config.observations")
+    p.add_argument("--interactions", type=int, help="override config.interactions")
+    p.add_argument("--seed", type=int, help="override config.seed")
+    p.add_argument("--split", help="override config.split")
+    p.set_defaults(func=_cmd_collect)
+
+    p = sub.add_parser("train", help="staged training (critic, actor, affordance) on a dataset")
+    p.add_argument("--config", help="training config YAML (eqv_planner.training.train.TrainConfig)")
+    p.add_argument("--out", required=True, help="run directory: checkpoint, metrics.jsonl, curves.png")
+    p.add_argument("--data", help="override config.data (dataset directory)")
+    p.add_argument("--model", help="override config.model: eqvafford | where2act")
+    p.add_argument("--seed", type=int)
+    p.add_argument("--threads", type=int, default=0, help="torch CPU threads (default: torch's)")
+    p.add_argument("--resume", action="store_true", help="continue a killed run in --out")
+    p.set_defaults(func=_cmd_train)
+
+    p = sub.add_parser("evaluate", help="task success rate in Drake (and critic F1 with --data)")
+    p.add_argument("--checkpoint", required=True)
+    p.add_argument("--setting", default="z", help="z | so3")
+    p.add_argument("--split", default="train-cats", help="train-cats (test shapes) | test-cats")
+    p.add_argument("--episodes", type=int, default=200,
+                   help="episodes per task (0 with --data: the held-out figures alone)")
+    p.add_argument("--data", help="held-out dataset for the critic's F1 and the map statistics (collected in "
+                   "either setting: each cloud is moved to a pose drawn for --setting)")
+    p.add_argument("--files", nargs="+", help="evaluate on these URDF/SDFormat/MJCF files instead of the split")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--out", help="write the result JSON here")
+    p.add_argument("--oracle-points", action="store_true",
+                   help="diagnostic, not the protocol: take the top point among the ground-truth points of the "
+                        "task's part kind, to tell the affordance map's cost from the proposals' (not tabulated)")
+    p.add_argument("--friction", type=float, metavar="MU",
+                   help="diagnostic, not the protocol: every gripper and object surface gets Coulomb friction MU "
+                        "(the benchmark's is 1.0; Where2Act's SAPIEN scenes use 4); the episodes and decisions are "
+                        "the same, only their execution changes (not tabulated)")
+    p.add_argument("--clearance", action="store_true",
+                   help="check each proposal's start pose (and a push's approach) against the observed cloud and "
+                        "execute the best clear one: a stated change of the protocol, tabulated apart")
+    p.add_argument("--hidden-limit", metavar="FRACTION|off",
+                   help="with --clearance: a proposal is also blocked where more than FRACTION of its hand at the "
+                        "start pose lies behind the observed surfaces as the camera saw them (default 0.5; off: "
+                        "the cloud check alone, as before 2026-12-18)")
+    p.add_argument("--hidden-tolerance", type=float, metavar="METRES",
+                   help="with --clearance: how far behind a seen surface counts as hidden (default 0.01)")
+    p.add_argument("--grasp-margin", metavar="METRES|off",
+                   help="with --clearance: a pull is also blocked where observed points lie inside its open fingers, "
+                        "grown by METRES, where they close (default off)")
+    p.add_argument("--tasks", metavar="LIST",
+                   help="evaluate these tasks only, comma-separated (default: push door, pull door, push drawer, "
+                        "pull drawer)")
+    p.add_argument("--kind-prior", type=float, metavar="POWER",
+                   help="multiply the affordance map by the checkpoint's part-kind head's P(the task's part "
+                        "kind)^POWER before the top point is taken (a checkpoint trained with train.part_kind_steps; "
+                        "the shipped head's chosen prior: 0.125 with --kind-prior-min-points 50): a stated change of "
+                        "the protocol, tabulated apart")
+    p.add_argument("--kind-prior-min-points", type=int, default=0, metavar="N",
+                   help="apply --kind-prior only to clouds where the head finds at least N points of the task's "
+                        "kind (P >= 0.5); elsewhere the map alone (default 0: everywhere)")
+    p.add_argument("--handle-prior", type=float, default=0.0, metavar="POWER",
+                   help="on the pulls, also multiply the map by the head's P(handle)^POWER (a checkpoint trained "
+                        "with train.handle_steps; needs --kind-prior; default 0: off)")
+    p.set_defaults(func=_cmd_evaluate)
+
+    p = sub.add_parser("report", help="the paper's Tables 1-2 layout from evaluation JSONs (markdown, JSON, PNG)")
+    p.add_argument("results", nargs="+", help="evaluation JSON files")
+    p.add_argument("--out", required=True, help="output stem, e.g. models/RESULTS (writes .md, .json, .png)")
+    p.set_defaults(func=_cmd_report)
+
+    p = sub.add_parser("bench", help="benchmarks; one JSON object per line")
+    bench_sub = p.add_subparsers(dest="bench", required=True)
+    b = bench_sub.add_parser("rollout", help="labelled trials per second per core, default vs fine physics")
+    b.add_argument("--trials", type=int, default=60, help="trials per configuration")
+    b.add_argument("--seed", type=int, default=0)
+    b.add_argument("--configs", nargs="+", default=["default", "fine", "slow"],
+                   help="default (dt 5 ms), fine (dt 1 ms), slow (Where2Act-like pace)")
+    b.set_defaults(func=_cmd_bench)
+    b = bench_sub.add_parser("viz", help="rollout cost with the Meshcat view off (collection) and on (recording)")
+    b.add_argument("--trials", type=int, default=40)
+    b.add_argument("--seed", type=int, default=0)
+    b.set_defaults(func=_cmd_bench)
+    b = bench_sub.add_parser("collect", help="labelled interactions per hour with 1 and 2 workers")
+    b.add_argument("--observations", type=int, default=16, help="units (observations) per measurement")
+    b.add_argument("--interactions", type=int, default=32)
+    b.add_argument("--seed", type=int, default=0)
+    b.set_defaults(func=_cmd_bench)
+    b = bench_sub.add_parser("decide", help="decision latency: observe + infer + plan (no execution)")
+    b.add_argument("--repeats", type=int, default=10)
+    b.add_argument("--seed", type=int, default=0)
+    b.add_argument("--checkpoint", help="default: the shipped EqvAfford checkpoint")
+    b.set_defaults(func=_cmd_bench)
+    b = bench_sub.add_parser("model", help="forward and training-step cost: EqvAfford, baseline, published layout")
+    b.add_argument("--repeats", type=int, default=7)
+    b.add_argument("--seed", type=int, default=0)
+    b.set_defaults(func=_cmd_bench)
+    b = bench_sub.add_parser("observe", help="ms per observation (render + back-project + FPS)")
+    b.add_argument("--views", type=int, default=40, help="observations per resolution")
+    b.add_argument("--seed", type=int, default=0)
+    b.add_argument("--n-points", type=int, default=2048)
+    b.set_defaults(func=_cmd_bench)
+    return parser
+
+
+def _terminate(signum, frame):
+    raise KeyboardInterrupt  # SIGTERM ends long jobs like Ctrl-C: workers stopped, state logged
+
+
+def main(argv: list[str] | None = None) -> int:
+    import signal
+
+    args = build_parser().parse_args(argv)
+    signal.signal(signal.SIGTERM, _terminate)
+    try:
+        return args.func(args)
+    except KeyboardInterrupt:
+        print("eqv-planner: interrupted; long jobs continue with --resume", file=sys.stderr)
+        return 130
+    except (ValueError, KeyError, FileNotFoundError) as err:  # bad input: a message, not a traceback
+        msg = err.args[0] if isinstance(err, KeyError) and err.args else err
+        print(f"eqv-planner: error: {msg}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,279 @@
+"""A scenario run, as one function that reads as the data flow."""
+
+import time
+from contextlib import nullcontext
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+from pydrake.common import RandomGenerator
+
+from eqv_planner.apps.scenario import ActionConfig, Scenario, object_spec
+from eqv_planner.sim.objects import build_object, sample_initial_q
+from eqv_planner.sim.part_geometry import body_pose, part_target
+from eqv_planner.sim.rollout import Outcome, execute
+from eqv_planner.sim.scene import Scene
+from eqv_planner.types import Action, ObjectState
+
+
+@dataclass
+class RunResult:
+    """What `eqv-planner run` writes as JSON (one per scenario)."""
+
+    scenario: str
+    success: bool
+    status: str  # "success", "failure" (valid, nothing moved as asked) or the invalid reason
+    object: dict  # family, seed, params, model_name
+    X_WO: list  # 4x4
+    initial_q: dict
+    action: dict  # p_W, R_WG, primitive
+    outcome: dict  # Outcome.to_dict() (of the last executed step for learned tasks)
+    timings: dict = field(default_factory=dict)  # [s] per stage
+    steps: list = field(default_factory=list)  # learned tasks: every observe/decide/plan/execute step
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+    def summary(self) -> str:
+        o = self.outcome
+        if self.steps:
+            lines = []
+            for st in self.steps:
+                oc = st.get("outcome")
+                t = st.get("timings", {})
+                tm = " ".join(f"{k}={1e3 * v:.0f}ms" for k, v in t.items())
+                if oc:
+                    lines.append(f"{self.scenario} step {st['step']}: {oc['primitive']} on {oc['target_link']} "
+                                 f"dq={oc['dq']:+.4f} {'moved' if oc['success'] else 'no success'} "
+                                 f"(score {st['plan']['score']:.2f}, {len(st['plan']['rejected'])} rejected) {tm}")
+                else:
+                    lines.append(f"{self.scenario} step {st['step']}: {st['status']} {tm}")
+            lines.append(f"{self.scenario}: {self.status.upper()} after {len(self.steps)} step(s) "
+                         f"({self.timings.get('total', 0.0) * 1e3:.0f} ms)")
+            return "\n".join(lines)
+        joint = o["target_joint"] or o["target_link"] or "-"
+        return (
+            f"{self.scenario}: {self.status.upper()} {self.action['primitive']} on {joint} "
+            f"dq={o['dq']:+.4f} cos={'-' if o['motion_cos'] is None else format(o['motion_cos'], '.2f')} "
+            f"({self.timings.get('total', 0.0) * 1e3:.0f} ms)"
+        )
+
+
+def _recording(viz, *, step: int):
+    """viz.recording(step) or, without a view, a context that yields no recorder."""
+    return nullcontext() if viz is None else viz.recording(step=step)
+
+
+def _unit(v) -> np.ndarray:
+    v = np.asarray(v, dtype=float)
+    return v / np.linalg.norm(v)
+
+
+def rotation_from_approach(*, approach: np.ndarray, closing: np.ndarray) -> np.ndarray:
+    """R_WG with z_G = approach and y_G = closing made orthogonal to it (Gram–Schmidt)."""
+    z = _unit(approach)
+    y = np.asarray(closing, dtype=float) - (np.asarray(closing) @ z) * z
+    y = _unit(y)
+    return np.column_stack([np.cross(y, z), y, z])
+
+
+def resolve_action(*, scene: Scene, config: ActionConfig, state: ObjectState) -> Action:
+    """Scenario action (object/world frame, or a named part) -> world-frame Action."""
+    if config.part:
+        links = [p.link_name for p in scene.object_model.parts]
+        if config.part not in links:
+            raise ValueError(
+                f"action.part={config.part!r} is not a part of {scene.object_model.model_name}; valid names are {links}"
+            )
+        target = part_target(scene=scene, link_name=config.part, at=config.at)
+        X_WB = body_pose(scene=scene, state=state, link_name=config.part)
+        # With a part, directions are in the part's closed frame: they swing with an open door.
+        R_WO_part = X_WB.rotation().matrix() @ target.X_OB_closed.rotation().matrix().T
+        p_W = X_WB @ target.p_B
+        closing = np.asarray(config.closing) if config.closing else target.closing_O
+        return Action(
+            p_W=p_W,
+            R_WG=R_WO_part @ rotation_from_approach(approach=np.asarray(config.approach), closing=closing),
+            primitive=config.primitive,
+        )
+    closing = np.asarray(config.closing) if config.closing else np.array([0.0, 0.0, 1.0])
+    R_FG = rotation_from_approach(approach=np.asarray(config.approach), closing=closing)
+    p_F = np.asarray(config.point, dtype=float)
+    if config.frame == "object":
+        return Action(p_W=state.X_WO @ p_F, R_WG=state.X_WO.rotation().matrix() @ R_FG, primitive=config.primitive)
+    return Action(p_W=p_F, R_WG=R_FG, primitive=config.primitive)
+
+
+def run(*, scenario: Scenario, name: str = "scenario", viz=None) -> RunResult:
+    """Build the object and scene, place them, resolve the action, execute it, label it.
+
+    viz: an `eqv_planner.viz.RunViz` to show the run in Meshcat (None: no visualisation)."""
+    timings, t_start = {}, time.perf_counter()
+
+    def lap(stage: str, t0: float) -> float:
+        now = time.perf_counter()
+        timings[stage] = now - t0
+        return now
+
+    t = t_start
+    # Object: procedural spec -> SDFormat -> labels.
+    spec = object_spec(scenario.object)
+    model = build_object(spec=spec)
+    t = lap("build_object", t)
+    # Scene: plant + gripper + trajectory source (+ a renderer for learned tasks), built once.
+    learned = scenario.task.mode != "action"
+    scene = Scene(object_model=model, physics=scenario.physics, render=learned,
+                  visualizer=None if viz is None else viz.scene_hook())
+    if viz is not None:
+        viz.attach(scene=scene)
+    t = lap("build_scene", t)
+    # State: pose (sampled if random) and initial joints.
+    X_WO = scenario.pose.Sample(RandomGenerator(scenario.seed))
+    q0 = {}
+    if scenario.initial_state.mode == "where2act":
+        q0 = sample_initial_q(model=model, rng=np.random.default_rng(scenario.seed))
+    q0.update(scenario.initial_state.q)
+    state = ObjectState(X_WO=X_WO, q=q0)
+    if learned:  # observe -> decide -> plan -> execute (closed loop for goals)
+        loop = run_learned(scenario=scenario, name=name, model=model, scene=scene, state=state, timings=timings,
+                           viz=viz)
+        timings["total"] = time.perf_counter() - t_start
+        last = next((s for s in reversed(loop["steps"]) if "outcome" in s), None)
+        status = ("success" if loop["goal_reached"] else "failure") if last else loop["steps"][-1]["status"]
+        return RunResult(
+            scenario=name, success=loop["goal_reached"], status=status,
+            object={"family": spec.family, "seed": spec.seed, "params": model.params, "model_name": model.model_name},
+            X_WO=X_WO.GetAsMatrix4().tolist(), initial_q=q0,
+            action=last["plan"]["action"] if last else {"primitive": loop["primitive"]},
+            outcome=last["outcome"] if last else {}, timings=timings, steps=loop["steps"])
+    # Action: explicit (task.mode action).
+    action = resolve_action(scene=scene, config=scenario.action, state=state)
+    t = lap("resolve_action", t)
+    # Execute in Drake and label with the success rule.
+    if viz is not None:
+        viz.begin_step(step=0)
+        viz.show_action(step=0, action=action)
+    with _recording(viz, step=0) as recorder:
+        outcome: Outcome = execute(scene=scene, action=action, state=state, config=scenario.rollout,
+                                   recorder=recorder)
+    t = lap("execute", t)
+    timings["total"] = t - t_start
+    status = outcome.reason if not outcome.valid else ("success" if outcome.success else "failure")
+    return RunResult(
+        scenario=name,
+        success=outcome.success,
+        status=status,
+        object={"family": spec.family, "seed": spec.seed, "params": model.params, "model_name": model.model_name},
+        X_WO=X_WO.GetAsMatrix4().tolist(),
+        initial_q=q0,
+        action={"p_W": action.p_W.tolist(), "R_WG": action.R_WG.tolist(), "primitive": action.primitive},
+        outcome=outcome.to_dict(),
+        timings=timings,
+    )
+
+
+# ----- learned tasks -----------------------------------------------------------------------
+
+DEFAULT_CHECKPOINT = "eqvafford_pushpull_z/checkpoint.pt"  # under models/
+# The same policy's weights plus a part-kind head: the default where task.kind_prior is set.
+PART_KIND_CHECKPOINT = "eqvafford_pushpull_z_part_kind/checkpoint.pt"
+
+
+def goal_reached(*, goal: str, amount: float, model, q: dict, q0: dict, outcome) -> bool:
+    """Whether the scenario's goal holds for joint values q (q0: at the start of the run)."""
+    from eqv_planner.apps.scenario import GOALS
+
+    kind, _, default = GOALS[goal]
+    if goal == "any":
+        return bool(outcome is not None and outcome.success)
+    amount = amount or default
+    parts = [p for p in model.movable_parts if p.kind == kind]
+    if goal.startswith("open"):
+        return any(q[p.joint_name] - p.lower >= amount for p in parts)
+    # close: every part of the kind that was open at the start is back within `amount`
+    opened = [p for p in parts if q0[p.joint_name] - p.lower > amount] or parts
+    return all(q[p.joint_name] - p.lower <= amount for p in opened)
+
+
+def run_learned(*, scenario: Scenario, name: str, model, scene: Scene, state: ObjectState, timings: dict,
+                viz=None) -> dict:
+    """observe -> decide -> plan -> execute, once (task.mode primitive) or until the goal holds."""
+    from eqv_planner.apps.scenario import GOALS
+    from eqv_planner.assets import models_dir
+    from eqv_planner.decide.planner import plan
+    from eqv_planner.decide.policy import Policy
+    from eqv_planner.learning.part_kind import KindPrior
+    from eqv_planner.perception.observation import observe, sample_camera_pose
+
+    task = scenario.task
+    t0 = time.perf_counter()
+    prior = KindPrior(part_kind=GOALS[task.goal][0], power=task.kind_prior,
+                      min_points=task.kind_prior_min_points, handle_power=task.handle_prior) if task.kind_prior else None
+    checkpoint = scenario.checkpoint or models_dir() / (PART_KIND_CHECKPOINT if prior else DEFAULT_CHECKPOINT)
+    policy = Policy.from_checkpoint(checkpoint)
+    if prior and not policy.model.has_part_kind():
+        raise ValueError(f"task.kind_prior={task.kind_prior}: checkpoint {checkpoint} has no part-kind head "
+                         "(train one with train.part_kind_steps > 0)")
+    if prior and prior.handle_power and not policy.model.has_handle():
+        raise ValueError(f"task.handle_prior={task.handle_prior}: checkpoint {checkpoint}'s part-kind head has no "
+                         "handle output (train one with train.handle_steps > 0)")
+    timings["load_policy"] = time.perf_counter() - t0
+    primitive = (GOALS[task.goal][1] or task.primitive) if task.mode == "goal" else task.primitive
+    rng = np.random.default_rng([scenario.seed, 1])
+    steps, done = [], False
+    q0 = {**{p.joint_name: p.lower for p in model.movable_parts}, **state.q}
+    for k in range(task.max_steps if task.mode == "goal" else 1):
+        stage = {}
+        t = time.perf_counter()
+        obs = None
+        for _ in range(4):
+            X_OC = sample_camera_pose(scene=scene, config=scenario.camera, rng=rng)
+            res = observe(scene=scene, state=state, X_OC=X_OC, config=scenario.camera, rng=rng)
+            if res.ok:
+                obs = res.observation
+                break
+        stage["observe"] = time.perf_counter() - t
+        if viz is not None:
+            viz.begin_step(step=k)
+        step = {"step": k, "observation": None if obs is None else {"n_points": len(obs.p_W),
+                                                                     "X_WC": obs.X_WC.tolist()}}
+        if obs is None:
+            step.update(status=res.status, timings=stage)
+            steps.append(step)
+            break
+        t = time.perf_counter()
+        decision = policy.decide_with_affordance(observation=obs, primitive=primitive, top_points=task.top_points,
+                                                 proposals=task.proposals, seed=int(rng.integers(1 << 31)),
+                                                 kind_prior=prior)
+        ranked = decision.ranked
+        stage["infer"] = time.perf_counter() - t
+        t = time.perf_counter()
+        result = plan(scene=scene, state=state, ranked=ranked, config=scenario.planner)
+        stage["plan"] = time.perf_counter() - t
+        if viz is not None:
+            viz.show_observation(step=k, observation=obs, affordance=decision.affordance)
+            viz.show_decision(step=k, ranked=ranked, plan=result)
+        step["top_actions"] = [{"score": r.score, "affordance": r.affordance, "p_W": r.action.p_W.tolist()}
+                               for r in ranked[:5]]
+        step["plan"] = result.summary()
+        if decision.kind_prior_applied is not None:
+            step["kind_prior_applied"] = decision.kind_prior_applied
+        if result.status != "ok":
+            step.update(status=result.status, timings=stage)
+            steps.append(step)
+            break
+        t = time.perf_counter()
+        with _recording(viz, step=k) as recorder:
+            outcome = execute(scene=scene, action=result.action, state=state, config=scenario.rollout,
+                              recorder=recorder)
+        stage["execute"] = time.perf_counter() - t
+        q = {j: state.q.get(j, q0[j]) + outcome.dq_all.get(j, 0.0) for j in q0}
+        state = ObjectState(X_WO=state.X_WO, q=q)
+        step.update(status="executed", outcome=outcome.to_dict(), q_after=q, timings=stage)
+        steps.append(step)
+        if task.mode == "primitive":
+            done = outcome.success
+            break
+        if goal_reached(goal=task.goal, amount=task.amount, model=model, q=q, q0=q0, outcome=outcome):
+            done = True
+            break
+    return {"steps": steps, "goal_reached": done, "primitive": primitive}

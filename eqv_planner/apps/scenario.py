@@ -1,0 +1,302 @@
+"""Scenario files: a typed schema loaded with Drake's yaml_load_typed (unknown keys are errors).
+
+A file maps scenario names to scenarios; keys starting with "_" hold YAML anchors only (shared
+parts, as in Drake's hardware_sim) and are not scenarios. Loading checks every value and raises
+`ScenarioError` naming the file, the scenario, the field, the value and what is allowed.
+"""
+
+
+import dataclasses
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Dict, List, Union
+
+import numpy as np
+import yaml
+from pydrake.common.schema import Transform
+from pydrake.common.yaml import yaml_load_typed
+
+from eqv_planner.decide.planner import PlannerConfig
+from eqv_planner.perception.observation import CameraConfig
+from eqv_planner.sim.objects.types import ObjectSpec
+from eqv_planner.sim.rollout import RolloutConfig
+from eqv_planner.sim.scene import PhysicsConfig
+from eqv_planner.sim.timing import MotionLimits
+from eqv_planner.types import PRIMITIVES
+
+
+class ScenarioError(ValueError):
+    """Bad scenario input; the message names file, scenario, field, value and what is allowed."""
+
+
+@dataclass
+class ObjectConfig:
+    # Procedural family name (eqv_planner.sim.objects.FAMILIES); or leave empty and name a `file`.
+    family: str = ""
+    # An articulated object model file (URDF, SDFormat or MJCF) instead of a family; a relative
+    # path is relative to the scenario file.
+    file: str = ""
+    # Seed of the family's generator: (family, seed, params) is the object's identity.
+    seed: int = 0
+    # Overrides of sampled parameters, by the family's parameter names.
+    params: Dict[str, Union[float, str]] = field(default_factory=dict)
+
+
+@dataclass
+class InitialStateConfig:
+    # where2act: Where2Act's rule (50 % all closed, else each joint closed or uniform in its
+    # range; seeded by the scenario seed); closed: every joint at its lower limit. The q values below are
+    # applied on top of either.
+    mode: str = "where2act"
+    # Joint name -> value [m] or [rad].
+    q: Dict[str, float] = field(default_factory=dict)
+
+
+@dataclass
+class ActionConfig:
+    # One of the six primitives.
+    primitive: str = "pulling"
+    # Frame of point / approach / closing: "object" (O) or "world" (W).
+    frame: str = "object"
+    # Interaction point [m] in `frame`. Leave empty to name a part instead.
+    point: List[float] = field(default_factory=list)
+    # Instead of a point: a part's link name (see the object's parts) and where on it.
+    part: str = ""
+    # With part: "handle" (the handle's grasp point; the panel centre if it has none) or "center"
+    # (centre of the part's front face).
+    at: str = "handle"
+    # Approach direction z_G in `frame` (into the surface); default: into the front of the object.
+    approach: List[float] = field(default_factory=lambda: [-1.0, 0.0, 0.0])
+    # Finger-closing axis y_G hint in `frame` (orthogonalised against approach). Empty: across
+    # the handle bar if there is one, else vertical.
+    closing: List[float] = field(default_factory=list)
+
+
+GOALS = {  # goal -> (part kind, primitive, default amount in the part's joint units)
+    "open_drawer": ("drawer", "pulling", 0.15),  # [m]
+    "open_door": ("door", "pulling", 0.5236),  # [rad] (30°)
+    "close_drawer": ("drawer", "pushing", 0.02),  # within this of closed
+    "close_door": ("door", "pushing", 0.0873),  # [rad] (5°)
+    "any": ("any", "", 0.0),  # any part moves by the success rule
+}
+TASK_MODES = ("action", "primitive", "goal")
+
+
+@dataclass
+class TaskConfig:
+    # action: run `action` as given; primitive: the learned policy chooses one `primitive`
+    # action; goal: observe -> decide -> plan -> execute until `goal` holds or max_steps.
+    mode: str = "action"
+    primitive: str = "pulling"
+    # One of GOALS (mode goal). `any` uses `primitive`.
+    goal: str = ""
+    # Goal threshold in the part's joint units ([m] or [rad]); 0: the goal's default.
+    amount: float = 0.0
+    max_steps: int = 4
+    top_points: int = 10  # m highest-affordance points ...
+    proposals: int = 100  # ... K proposals each, scored in one pass
+    # The part-kind prior (mode goal, a goal with a part kind): the points are ranked by the map x
+    # P(the goal's part kind)^kind_prior, from the checkpoint's part-kind head (0.125 with
+    # kind_prior_min_points 50 is the chosen prior; evaluate --kind-prior measures it). 0: off.
+    # With it, an empty `checkpoint` is the shipped EqvAfford with its part-kind head
+    # (models/eqvafford_pushpull_z_part_kind/).
+    kind_prior: float = 0.0
+    # ... applied only where the head finds at least this many points of the kind (P >= 0.5);
+    # elsewhere the map alone (learning/part_kind.KindPrior.min_points).
+    kind_prior_min_points: int = 0
+    # ... and for a pulling goal (open_door, open_drawer) the map also x P(handle)^handle_prior,
+    # from the head's handle output (KindPrior.handle_power: pulls succeed at handles). 0: off.
+    handle_prior: float = 0.0
+
+
+@dataclass
+class Scenario:
+    # What to interact with.
+    object: ObjectConfig = field(default_factory=ObjectConfig)
+    # Object pose X_WO. A !Uniform rotation or ranges are sampled with `seed`.
+    pose: Transform = field(default_factory=Transform)
+    # Initial joint state of the object.
+    initial_state: InitialStateConfig = field(default_factory=InitialStateConfig)
+    # Simulation settings.
+    physics: PhysicsConfig = field(default_factory=PhysicsConfig)
+    # Primitive distances and motion limits (rollout.primitive), success-rule thresholds and
+    # validity checks.
+    rollout: RolloutConfig = field(default_factory=RolloutConfig)
+    # The explicit action (task.mode action).
+    action: ActionConfig = field(default_factory=ActionConfig)
+    # What to achieve, and how (explicit action, one learned action, or a closed-loop goal).
+    task: TaskConfig = field(default_factory=TaskConfig)
+    # Model checkpoint for learned tasks; empty: the released EqvAfford checkpoint. A relative
+    # path is relative to the scenario file.
+    checkpoint: str = ""
+    # The observing camera (learned tasks).
+    camera: CameraConfig = field(default_factory=CameraConfig)
+    # Candidate checks and limits of the planner (learned tasks; its primitive config is
+    # rollout.primitive).
+    planner: PlannerConfig = field(default_factory=PlannerConfig)
+    # Seed for everything random in the scenario (pose sampling, initial state).
+    seed: int = 0
+
+
+class _TagTolerantLoader(yaml.SafeLoader):
+    """Reads the top-level keys only; Drake's tags (!Rpy, !Uniform, ...) are for yaml_load_typed."""
+
+
+def _untagged(loader, tag_suffix, node):
+    if isinstance(node, yaml.MappingNode):
+        return loader.construct_mapping(node)
+    if isinstance(node, yaml.SequenceNode):
+        return loader.construct_sequence(node)
+    return loader.construct_scalar(node)
+
+
+_TagTolerantLoader.add_multi_constructor("!", _untagged)
+
+
+def scenario_names(*, filename: str | Path) -> list[str]:
+    path = Path(filename)
+    if not path.is_file():
+        raise ScenarioError(f"scenario file {str(path)!r} does not exist")
+    try:
+        data = yaml.load(path.read_text(), Loader=_TagTolerantLoader)
+    except yaml.YAMLError as err:
+        raise ScenarioError(f"{path}: not valid YAML: {err}") from None
+    if not isinstance(data, dict) or not data:
+        raise ScenarioError(f"{path}: expected a map of scenario names to scenarios, got {type(data).__name__}")
+    return [k for k in data if not str(k).startswith("_")]
+
+
+def load_scenario(*, filename: str | Path, name: str | None = None) -> tuple[str, Scenario]:
+    """Load and check one scenario; `name` may be omitted when the file holds exactly one."""
+    names = scenario_names(filename=filename)
+    if name is None:
+        if len(names) != 1:
+            raise ScenarioError(f"{filename}: holds scenarios {names}; choose one with --scenario NAME")
+        name = names[0]
+    if name not in names:
+        raise ScenarioError(f"{filename}: no scenario {name!r}; valid names are {names}")
+    try:
+        scenario = yaml_load_typed(schema=Scenario, filename=str(filename), child_name=name)
+    except (RuntimeError, ValueError, TypeError) as err:
+        raise ScenarioError(f"{filename}: scenario {name!r}: {err}") from None
+    if scenario.checkpoint and not Path(scenario.checkpoint).is_absolute():
+        scenario.checkpoint = str((Path(filename).resolve().parent / scenario.checkpoint).resolve())
+    if scenario.object.file and not Path(scenario.object.file).is_absolute():
+        scenario.object.file = str((Path(filename).resolve().parent / scenario.object.file).resolve())
+    try:
+        return name, check_scenario(scenario)
+    except ValueError as err:
+        raise ScenarioError(f"{filename}: scenario {name!r}: {err}") from None
+
+
+def _vector3(value, *, field_name: str, allow_empty: bool = False) -> np.ndarray | None:
+    if allow_empty and len(value) == 0:
+        return None
+    v = np.asarray(value, dtype=float)
+    if v.shape != (3,) or not np.all(np.isfinite(v)):
+        raise ValueError(f"{field_name}={list(value)}: expected 3 finite numbers")
+    return v
+
+
+def check_scenario(scenario: Scenario) -> Scenario:
+    """Re-run every config's own checks (YAML loading sets fields without them) and check the rest."""
+    scenario.physics = dataclasses.replace(scenario.physics)
+    primitive = scenario.rollout.primitive
+    primitive = dataclasses.replace(primitive, limits=dataclasses.replace(primitive.limits))
+    scenario.rollout = dataclasses.replace(scenario.rollout, primitive=primitive)
+    scenario.camera = dataclasses.replace(scenario.camera)
+    scenario.planner = dataclasses.replace(scenario.planner, primitive=scenario.rollout.primitive)
+    t = scenario.task
+    if t.mode not in TASK_MODES:
+        raise ValueError(f"task.mode={t.mode!r}: allowed {list(TASK_MODES)}")
+    if t.mode != "action":
+        if t.primitive not in PRIMITIVES:
+            raise ValueError(f"task.primitive={t.primitive!r}: allowed {list(PRIMITIVES)}")
+        if t.mode == "goal" and t.goal not in GOALS:
+            raise ValueError(f"task.goal={t.goal!r}: allowed {list(GOALS)}")
+        for name, lo in (("max_steps", 1), ("top_points", 1), ("proposals", 1)):
+            if getattr(t, name) < lo:
+                raise ValueError(f"task.{name}={getattr(t, name)!r}: must be >= {lo}")
+        if not (np.isfinite(t.amount) and t.amount >= 0):
+            raise ValueError(f"task.amount={t.amount!r}: must be >= 0")
+        if not (np.isfinite(t.kind_prior) and t.kind_prior >= 0):
+            raise ValueError(f"task.kind_prior={t.kind_prior!r}: must be a finite number >= 0 (0: off)")
+        if not (type(t.kind_prior_min_points) is int and t.kind_prior_min_points >= 0):
+            raise ValueError(f"task.kind_prior_min_points={t.kind_prior_min_points!r}: must be an integer >= 0")
+        if t.kind_prior_min_points and not t.kind_prior:
+            raise ValueError(f"task.kind_prior_min_points={t.kind_prior_min_points}: gates the part-kind prior, "
+                             "which is off (set task.kind_prior > 0)")
+        if not (np.isfinite(t.handle_prior) and t.handle_prior >= 0):
+            raise ValueError(f"task.handle_prior={t.handle_prior!r}: must be a finite number >= 0 (0: off)")
+        if t.handle_prior and not t.kind_prior:
+            raise ValueError(f"task.handle_prior={t.handle_prior}: weights the part-kind prior's map, which is off "
+                             "(set task.kind_prior > 0)")
+        if t.handle_prior and GOALS.get(t.goal, ("", ""))[1] != "pulling":
+            raise ValueError(f"task.handle_prior={t.handle_prior}: for a pulling goal only "
+                             f"({[g for g, v in GOALS.items() if v[1] == 'pulling']}); got task.goal={t.goal!r}")
+        if t.kind_prior and (t.mode != "goal" or GOALS[t.goal][0] == "any"):
+            raise ValueError(f"task.kind_prior={t.kind_prior!r}: needs a goal's part kind (task.mode goal with "
+                             f"task.goal one of {[g for g, v in GOALS.items() if v[0] != 'any']}); got task.mode="
+                             f"{t.mode!r}, task.goal={t.goal!r}")
+        if scenario.checkpoint and not Path(scenario.checkpoint).is_file():
+            raise ValueError(f"checkpoint={scenario.checkpoint!r}: no such file")
+        _check_object(scenario)
+        return scenario
+    a = scenario.action
+    if a.primitive not in PRIMITIVES:
+        raise ValueError(f"action.primitive={a.primitive!r}: allowed {list(PRIMITIVES)}")
+    if a.frame not in ("object", "world"):
+        raise ValueError(f"action.frame={a.frame!r}: allowed ['object', 'world']")
+    if bool(a.point) == bool(a.part):
+        raise ValueError(
+            f"action: give exactly one of point (got {list(a.point)}) or part (got {a.part!r})"
+        )
+    if a.point:
+        _vector3(a.point, field_name="action.point")
+    if a.part and a.at not in ("handle", "center"):
+        raise ValueError(f"action.at={a.at!r}: allowed ['handle', 'center']")
+    approach = _vector3(a.approach, field_name="action.approach")
+    if np.linalg.norm(approach) < 1e-9:
+        raise ValueError(f"action.approach={list(a.approach)}: must be non-zero")
+    closing = _vector3(a.closing, field_name="action.closing", allow_empty=True)
+    if closing is not None and np.linalg.norm(np.cross(approach, closing)) < 1e-6 * np.linalg.norm(closing):
+        raise ValueError(f"action.closing={list(a.closing)} is parallel to action.approach={list(a.approach)}")
+    _check_object(scenario)
+    return scenario
+
+
+def _check_object(scenario: Scenario) -> None:
+    if scenario.initial_state.mode not in ("closed", "where2act"):
+        raise ValueError(f"initial_state.mode={scenario.initial_state.mode!r}: allowed ['closed', 'where2act']")
+    if bool(scenario.object.family) == bool(scenario.object.file):
+        raise ValueError(
+            f"object: give exactly one of family (got {scenario.object.family!r}) or file (got {scenario.object.file!r})"
+        )
+    if scenario.physics.friction is not None and "surface_mu" in scenario.object.params:
+        raise ValueError(f"physics.friction={scenario.physics.friction} and object.params.surface_mu="
+                         f"{scenario.object.params['surface_mu']}: give one (physics.friction sets every surface, "
+                         "the gripper's too)")
+    if not isinstance(scenario.pose, Transform) or scenario.pose.base_frame not in (None, "", "world"):
+        raise ValueError(f"pose.base_frame={scenario.pose.base_frame!r}: only the world frame is supported")
+
+
+def object_spec(config: ObjectConfig) -> ObjectSpec:
+    """The object's identity. YAML reads every number as float; integral values become ints."""
+    params = {k: (int(v) if isinstance(v, float) and float(v).is_integer() else v) for k, v in config.params.items()}
+    if config.file:
+        return ObjectSpec(family="file", seed=config.seed, params={**params, "path": config.file})
+    return ObjectSpec(family=config.family, seed=config.seed, params=params)
+
+
+__all__ = [
+    "ActionConfig",
+    "InitialStateConfig",
+    "MotionLimits",
+    "ObjectConfig",
+    "Scenario",
+    "ScenarioError",
+    "check_scenario",
+    "load_scenario",
+    "object_spec",
+    "scenario_names",
+]

@@ -1,0 +1,242 @@
+"""`eqv-planner report`: evaluation JSONs -> the layout of the paper's Tables 1 and 2.
+
+Rows: push door, pull door, push drawer, pull drawer (success, then F1, then AUC). Columns: Where2Act z /
+SO(3), EqvAfford z / SO(3). Cells: train-cat test shapes / test cats, with episode counts; the
+JSON keeps the 95 % intervals; a bar chart shows the success rates with them. Evaluations that
+changed the protocol (the clearance check, the part-kind prior, both) get success tables of their own.
+"""
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+from eqv_planner.evaluation.evaluate import TASKS
+from eqv_planner.jsonio import write_bytes_atomic, write_json_atomic
+from eqv_planner.plots import results_bars
+
+COLUMNS = [("where2act", "z"), ("where2act", "so3"), ("eqvafford", "z"), ("eqvafford", "so3")]
+NAMES = {"where2act": "Where2Act", "eqvafford": "EqvAfford", "z": "z", "so3": "SO(3)"}
+
+
+def _outcome_lines(cells: dict, title: str = "Episode outcomes (counts)") -> list[str]:
+    """Why episodes end as they do (evaluations that recorded it): one row per cell and task."""
+    rows = [(key, task, r["success"][task]["outcomes"]) for key, r in sorted(cells.items())
+            for task in TASKS if "outcomes" in r["success"].get(task, {})]
+    if not rows:
+        return []
+    reasons = sorted({k for *_, o in rows for k in o}, key=lambda k: (k != "success", k))
+    lines = ["", f"## {title}", "",
+             "`no_motion`: valid, the part did not move as the rule asks; other columns: why a trial was invalid.",
+             "", "| model | setting | split | task | " + " | ".join(reasons) + " |",
+             "|" + "---|" * (len(reasons) + 4)]
+    for (model, setting, split), task, o in rows:
+        lines.append(f"| {NAMES[model]} | {NAMES[setting]} | {split} | {task} | "
+                     + " | ".join(str(o.get(k, 0)) for k in reasons) + " |")
+    return lines
+
+
+def _f1_count_lines(cells: dict) -> list[str]:
+    """The held-out positives / negatives behind each task's F1, per split; every cell should
+    have scored the same set (a mismatch is said, not hidden)."""
+    lines = []
+    for split, name in (("train_cats", "train-category test shapes"), ("test_cats", "test categories")):
+        counts = {task: {(f["positives"], f["negatives"]) for (_, _, sp), r in cells.items() if sp == split
+                         for t, f in r.get("f1", {}).items() if t == task and "positives" in f} for task in TASKS}
+        if not any(counts.values()):
+            continue
+        text = "; ".join(f"{task} {' or '.join(f'{p} / {n}' for p, n in sorted(c))}" for task, c in counts.items() if c)
+        mixed = any(len(c) > 1 for c in counts.values())
+        lines.append(f"- Held-out positives / negatives, {name}: {text}" +
+                     (" (**the cells scored different held-out sets**)" if mixed else ""))
+    return [""] + lines if lines else []
+
+
+def _affordance_lines(cells: dict) -> list[str]:
+    """Where the affordance map points (evaluations with --data that recorded it)."""
+    rows = [(key, p, a) for key, r in sorted(cells.items()) for p, a in r.get("affordance", {}).items()
+            if a.get("clouds")]
+    if not rows:
+        return []
+    lines = ["", "## Affordance map on the held-out clouds", "",
+             "Mean affordance on movable / fixed points; how often the top point (where the policy acts) is on a "
+             "movable part, against the share of movable points (a map blind to parts).", "",
+             "| model | setting | split | primitive | movable | fixed | top point movable | movable points | clouds |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    for (model, setting, split), p, a in rows:
+        lines.append(f"| {NAMES[model]} | {NAMES[setting]} | {split} | {p} | {a['mean_movable']:.3f} | "
+                     f"{a['mean_fixed']:.3f} | {100 * a['top_on_movable']:.0f} % | {100 * a['movable_share']:.0f} % | "
+                     f"{a['clouds']} |")
+    return lines
+
+
+@dataclass(frozen=True)
+class Variant:
+    """A table besides the protocol's, for a stated change of it: `key` the evaluations' variant
+    (_variant), `name` in headings, `note` in the runs list, `bar` in the bar chart's labels."""
+
+    key: str
+    name: str
+    note: str
+    bar: str
+    title: str
+    text: str
+
+
+VARIANTS = [
+    Variant("clearance", "the clearance check", ", clearance check", " checked",
+            "proposals checked against the observed cloud (`evaluate --clearance`)",
+            "A stated change of the protocol: each proposal's start pose (and a push's approach) is checked against "
+            "the observed points, (with a hidden_limit) its hand against the space hidden behind them as the "
+            "camera saw them, and (with a grasp_margin) a pull's open fingers where they close against the observed "
+            "points (`eqv_planner.decide.clearance`, settings `{clearance}`), the best clear one is executed, "
+            "and where the top point has none the next points by affordance are tried."),
+    Variant("kind_prior", "the part-kind prior", ", kind prior", " prior",
+            "the part-kind prior (`evaluate --kind-prior`)",
+            "A stated change of the protocol: the affordance map is multiplied by the checkpoint's part-kind head's "
+            "P(the task's part kind)^{kind_prior}{kind_prior_gate}{kind_prior_handle} before the top point is taken "
+            "(`eqv_planner.learning.part_kind`; "
+            "the head learned the training clouds' per-point labels and reads none at evaluation)."),
+    Variant("kind_prior+clearance", "the part-kind prior and the clearance check", ", kind prior + clearance check",
+            " prior+checked", "the part-kind prior and the clearance check",
+            "Both changes above at once (`evaluate --kind-prior {kind_prior}{kind_prior_flag} --clearance`)."),
+]
+
+
+def _setting(r: dict, name: str):
+    """A change's settings in an evaluation: clearance's fields, or the kind prior's power, gate and
+    handle power on pulls (files from before the gate or the handle had none: 0); None where the
+    change was not made. Files from before the hidden-space check had none: its tolerance is
+    then no setting of theirs; nor had they the grasp check (off)."""
+    if name == "kind_prior":
+        return {"power": r["kind_prior"], "min_points": r.get("kind_prior_min_points", 0),
+                "handle_power": r.get("handle_prior", 0.0)} if r.get(name) else None
+    value = r.get(name)
+    if name == "clearance" and value:
+        value = {"hidden_limit": None, "grasp_margin": None, **value}
+        if value["hidden_limit"] is None:
+            value.pop("hidden_tolerance", None)
+    return value
+
+
+def _variant(r: dict) -> str:
+    """Which table an evaluation belongs in: "" (the protocol) or one of VARIANTS' keys."""
+    parts = [k for k in ("kind_prior", "clearance") if r.get(k)]
+    return "+".join(parts)
+
+
+def report(*, results: list[str], out: str) -> list[Path]:
+    """The protocol's cells, and apart from them the cells of each stated change of it (VARIANTS:
+    `evaluate --clearance`, `--kind-prior`, both); one setting of each change in all files."""
+    tables: dict = {"": {}, **{v.key: {} for v in VARIANTS}}
+    settings: dict = {"clearance": {}, "kind_prior": {}}  # a change's settings -> the first file that used them
+    for path in results:
+        r = json.loads(Path(path).read_text())
+        if r.get("oracle_points"):
+            raise ValueError(f"report: {path} is an oracle-points diagnostic (evaluate --oracle-points, ground-truth "
+                             "points); the table holds the protocol's results only")
+        if r.get("friction") is not None:
+            raise ValueError(f"report: {path} is a friction diagnostic (evaluate --friction {r['friction']}, not the "
+                             "benchmark's physics); the table holds the protocol's results only")
+        if not r["success"]:
+            raise ValueError(f"report: {path} holds no episodes (evaluate --episodes 0: held-out figures alone); "
+                             "the table holds task success")
+        split = "test_cats" if r["split"] in ("test-cats", "test_cats") else "train_cats"
+        for name, seen in settings.items():
+            value = _setting(r, name)
+            if value:
+                seen.setdefault(json.dumps(value, sort_keys=True), path)
+                if len(seen) > 1:
+                    what = "checked proposals with different clearance settings" if name == "clearance" else \
+                        "used different kind-prior powers, gates or handle powers"
+                    raise ValueError(f"report: {path} and {next(iter(seen.values()))} {what} "
+                                     f"({' vs '.join(seen)}); one table holds one setting")
+        tables[_variant(r)][(r["model"], r["setting"], split)] = r
+    cells = tables[""]
+    if not any(tables.values()):
+        raise ValueError("report: no evaluation results given")
+
+    def success_rows(table: dict) -> list[str]:
+        return [f"| {task} | " + " | ".join(cell(m, s, task, "success", table) for m, s in COLUMNS) + " |"
+                for task in TASKS]
+
+    def cell(model, setting, task, what, table=cells):
+        parts = []
+        for split in ("train_cats", "test_cats"):
+            r = table.get((model, setting, split))
+            if r is None or (what == "success" and task not in r["success"]):
+                parts.append("–")  # not evaluated (evaluate --tasks)
+            elif what == "success":
+                s = r["success"][task]
+                parts.append(f"{100 * s['rate']:.1f}")
+            elif what == "auc":
+                a = r.get("f1", {}).get(task, {}).get("auc")
+                parts.append("–" if a is None else f"{100 * a:.1f}")
+            else:
+                f = r.get("f1", {}).get(task, {})
+                old = f.get("f1") is not None and "positives" not in f
+                parts.append("–" if f.get("f1") is None else f"{100 * f['f1']:.1f}" + ("*" if old else ""))
+        return " / ".join(parts)
+
+    header = "| task | " + " | ".join(f"{NAMES[m]} {NAMES[s]}" for m, s in COLUMNS) + " |"
+    lines = ["# Results", "", "Cells: train-category test shapes / test categories (%). "
+             "Episodes per cell and 95 % intervals in the JSON.", "", "## Task success rate", "", header,
+             "|" + "---|" * (len(COLUMNS) + 1)] + success_rows(cells)
+    fill = {name: next(iter(seen), "") for name, seen in settings.items()}
+    prior = json.loads(fill["kind_prior"] or '{"power": "", "min_points": 0, "handle_power": 0}')
+    gate, handle = prior["min_points"], prior["handle_power"]
+    fill.update(kind_prior=prior["power"],
+                kind_prior_flag=(f" --kind-prior-min-points {gate}" if gate else "") +
+                (f" --handle-prior {handle}" if handle else ""),
+                kind_prior_gate=f" where the head finds at least {gate} points of that kind (P >= 0.5), the map "
+                "alone elsewhere," if gate else "",
+                kind_prior_handle=f" and, for the pulls, by its P(handle)^{handle} on every cloud" if handle else "")
+    for v in VARIANTS:
+        if tables[v.key]:
+            lines += ["", f"## Task success rate, {v.title}", "", v.text.format(**fill) + " The critic, and so its "
+                      "F1 and AUC, are unchanged.", "", header, "|" + "---|" * (len(COLUMNS) + 1)] + \
+                success_rows(tables[v.key])
+    lines += ["", "## Critic F1 (threshold 0.5, held-out trials, negatives weighted to a 1:1 balance)", "",
+              "Both settings score the same trials (each cloud moved to the setting's pose); 95 % intervals "
+              "(resampling clouds) in the JSON.", "", header, "|" + "---|" * (len(COLUMNS) + 1)]
+    for task in TASKS:
+        lines.append(f"| {task} | " + " | ".join(cell(m, s, task, "f1") for m, s in COLUMNS) + " |")
+    if any("*" in line for line in lines[-len(TASKS):]):
+        lines += ["", "\\* measured before 2026-12-16's held-out protocol (a separate 60-cloud set per setting, "
+                      "negatives subsampled): not comparable across settings; evaluate again with `--data`."]
+    lines += ["", "## Critic AUC (the same held-out trials, no threshold)", "",
+              "The chance that the critic scores a successful trial above a failed one (50: it ranks "
+              "nothing). Best-of-K selection needs this ranking, not the calibration at 0.5 that F1 reads: "
+              "a critic that calls every trial a success has an F1 of 66.7 and an AUC of 50.", "", header,
+              "|" + "---|" * (len(COLUMNS) + 1)]
+    for task in TASKS:
+        lines.append(f"| {task} | " + " | ".join(cell(m, s, task, "auc") for m, s in COLUMNS) + " |")
+    lines += _f1_count_lines(cells)
+    lines += _outcome_lines(cells)
+    for v in VARIANTS:
+        lines += _outcome_lines(tables[v.key], f"Episode outcomes with {v.name} (counts)")
+    lines += _affordance_lines(cells)
+    lines += ["", "## Runs", ""]
+    notes = {"": "", **{v.key: v.note for v in VARIANTS}}
+    for key, table in tables.items():
+        for (model, setting, split), r in sorted(table.items()):
+            n = sum(s["episodes"] for s in r["success"].values())
+            lines.append(f"- {NAMES[model]} {NAMES[setting]} {split}{notes[key]}: {r['checkpoint']}, "
+                         f"{r['episodes']} episodes per task ({n} in all), seed {r['seed']}, {r['wall_time']:.0f} s")
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    md, js, png = out.with_suffix(".md"), out.with_suffix(".json"), out.with_suffix(".png")
+    write_bytes_atomic(md, ("\n".join(lines) + "\n").encode())
+    write_json_atomic(js, {f"{m}/{s}/{sp}" + (f"/{key}" if key else ""): r
+                           for key, table in tables.items() for (m, s, sp), r in table.items()})
+    table = {}
+    for task in TASKS:
+        table[task] = {}
+        for key, cells_ in tables.items():
+            note = {"": "", **{v.key: v.bar for v in VARIANTS}}[key]
+            for (model, setting, split), r in cells_.items():
+                if task not in r["success"]:
+                    continue
+                s = r["success"][task]
+                table[task][f"{NAMES[model]} {NAMES[setting]} {split}{note}"] = (s["rate"], *s["ci95"])
+    results_bars(table=table, path=png, title="task success rate (95 % Wilson intervals)")
+    return [md, js, png]

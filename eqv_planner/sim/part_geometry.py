@@ -1,0 +1,149 @@
+"""Where things are on a part: handle grasp points and front-face points, from the part's own
+collision geometry (oriented bounding boxes from SceneGraph, so any shape works).
+
+Computed in the part's body frame B from the closed object (q = 0) in O, where "front" is +x_O;
+the points then move with the part to wherever the trial's state puts it.
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.geometry import Role
+from pydrake.math import RigidTransform
+
+from eqv_planner.sim.scene import Scene
+from eqv_planner.types import ObjectState
+
+
+@dataclass(frozen=True)
+class BoxInO:
+    """A collision geometry's oriented bounding box, in O with the object closed."""
+
+    X_OBox: RigidTransform
+    half_extents: np.ndarray  # (3,) [m]
+
+    def corners_O(self) -> np.ndarray:
+        signs = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])
+        return (self.X_OBox @ (signs * self.half_extents).T).T  # (8, 3)
+
+
+def part_boxes_closed(*, scene: Scene, link_name: str) -> tuple[list[BoxInO], RigidTransform]:
+    """The part's boxes in O at q = 0 (links welded to it included), and X_OB (body pose in O at q = 0)."""
+    plant, inspector = scene.plant, scene.scene_graph.model_inspector()
+    context = plant.CreateDefaultContext()  # closed and X_WO = identity: W reads as O
+    X_OB = plant.EvalBodyPoseInWorld(context, plant.GetBodyByName(link_name, scene.object_instance))
+    boxes = []
+    for name in (link_name, *scene.object_model.part(link_name=link_name).welded_links):
+        body = plant.GetBodyByName(name, scene.object_instance)
+        X_OBody = plant.EvalBodyPoseInWorld(context, body)
+        for gid in inspector.GetGeometries(plant.GetBodyFrameIdOrThrow(body.index()), Role.kProximity):
+            obb = inspector.GetObbInGeometryFrame(gid)
+            X_BodyGeo = inspector.GetPoseInFrame(gid)
+            boxes.append(BoxInO(X_OBox=X_OBody @ X_BodyGeo @ obb.pose(), half_extents=np.asarray(obb.half_width())))
+    if not boxes:
+        raise ValueError(f"part {link_name!r} has no collision geometry")
+    return boxes, X_OB
+
+
+def _front_panel(boxes: list[BoxInO]) -> BoxInO:
+    """The geometry with the largest area facing +x_O (a drawer's front, not its tray bottom)."""
+
+    def front_area(b: BoxInO) -> float:
+        extent = np.ptp(b.corners_O(), axis=0)
+        return float(extent[1] * extent[2])
+
+    return max(boxes, key=front_area)
+
+
+@dataclass(frozen=True)
+class PartTarget:
+    """A point on a part (in its body frame B) with a suggested finger-closing axis."""
+
+    link_name: str
+    p_B: np.ndarray  # (3,)
+    closing_O: np.ndarray  # (3,) unit, in O at q = 0
+    X_OB_closed: RigidTransform
+
+
+def part_target(*, scene: Scene, link_name: str, at: str) -> PartTarget:
+    """at="handle": front face of the most protruding geometry (the handle bar or knob, or the
+    panel if there is no handle); at="center": front face of the panel (largest front area)."""
+    boxes, X_OB = part_boxes_closed(scene=scene, link_name=link_name)
+    if at == "handle":
+        box = max(boxes, key=lambda b: b.corners_O()[:, 0].max())
+    elif at == "center":
+        box = _front_panel(boxes)
+    else:
+        raise ValueError(f"at={at!r}: allowed ['handle', 'center']")
+    corners = box.corners_O()
+    centre = corners.mean(axis=0)
+    p_O = np.array([corners[:, 0].max(), centre[1], centre[2]])
+    extent = corners.max(axis=0) - corners.min(axis=0)
+    # Fingers close across a bar: a horizontal bar (long in y) is pinched vertically.
+    closing_O = np.array([0.0, 1.0, 0.0]) if extent[2] > 1.5 * extent[1] else np.array([0.0, 0.0, 1.0])
+    return PartTarget(link_name=link_name, p_B=X_OB.inverse() @ p_O, closing_O=closing_O, X_OB_closed=X_OB)
+
+
+def sample_front_points(
+    *, scene: Scene, link_name: str, n: int, rng: np.random.Generator
+) -> tuple[np.ndarray, np.ndarray]:
+    """n points uniform on the front face of the part's panel, in B, and the face normal in B.
+
+    Returns p_B (n, 3) and n_B (3,) (outward, +x_O at q = 0).
+    """
+    boxes, X_OB = part_boxes_closed(scene=scene, link_name=link_name)
+    box = _front_panel(boxes)
+    corners = box.corners_O()
+    lo, hi = corners.min(axis=0), corners.max(axis=0)
+    p_O = np.column_stack([np.full(n, hi[0]), rng.uniform(lo[1], hi[1], n), rng.uniform(lo[2], hi[2], n)])
+    X_BO = X_OB.inverse()
+    return (X_BO @ p_O.T).T, X_BO.rotation().multiply(np.array([1.0, 0.0, 0.0]))
+
+
+def world_point(*, scene: Scene, state: ObjectState, link_name: str, p_B: np.ndarray) -> np.ndarray:
+    """p_B on link `link_name` expressed in W for the object in `state` (evaluated, not simulated)."""
+    X_WB = body_pose(scene=scene, state=state, link_name=link_name)
+    return X_WB @ np.asarray(p_B)
+
+
+def body_pose(*, scene: Scene, state: ObjectState, link_name: str) -> RigidTransform:
+    plant = scene.plant
+    context = plant.CreateDefaultContext()
+    scene.frame_O.SetPoseInParentFrame(context, state.X_WO)
+    q = plant.GetPositions(context)
+    for name, value in state.q.items():
+        q[scene.joints[name].position_start()] = value
+    plant.SetPositions(context, q)
+    return plant.EvalBodyPoseInWorld(context, plant.GetBodyByName(link_name, scene.object_instance))
+
+
+def object_aabb_closed(*, scene: Scene) -> tuple[np.ndarray, np.ndarray]:
+    """(lo, hi) (3,) corners of the axis-aligned box in O around the closed object's geometry."""
+    if "aabb_closed" not in scene.cache:
+        corners = np.concatenate(
+            [b.corners_O() for p in scene.object_model.parts for b in part_boxes_closed(scene=scene, link_name=p.link_name)[0]]
+        )
+        scene.cache["aabb_closed"] = (corners.min(axis=0), corners.max(axis=0))
+    return scene.cache["aabb_closed"]
+
+
+# A handle point stands this much proud of its part's front plane (handles stand 2.5-4 cm off it).
+HANDLE_PROUD = 0.015  # [m]
+
+
+def handle_points(p_W: np.ndarray, n_W: np.ndarray, part_id: np.ndarray) -> np.ndarray:
+    """(N,) bool: the points of a door or drawer (part_id > 0) that stand more than HANDLE_PROUD
+    proud of their own part's front plane (the median of the part's observed normals, through the
+    median offset of its points). The handle output's labels, read from the observation.
+    The per-axis median of the normals is not rotation-equivariant: where a part's normals scatter,
+    its front plane, and so its handle points, shift a little with the frame (on the held-out
+    clouds, 1.6 % more handle points in SO(3) poses than in z). The labels were made in z; the head
+    that learns them is invariant."""
+    out = np.zeros(len(part_id), dtype=bool)
+    for part in np.unique(part_id[part_id > 0]):
+        on_part = part_id == part
+        n_front = np.median(n_W[on_part], axis=0)
+        n_front = n_front / np.linalg.norm(n_front)
+        offset = p_W @ n_front
+        out |= on_part & (offset > np.median(offset[on_part]) + HANDLE_PROUD)
+    return out

@@ -1,0 +1,185 @@
+"""Learned scenario runs with the shipped checkpoint: observe -> decide -> plan -> execute."""
+
+import textwrap
+
+import numpy as np
+import pytest
+
+from eqv_planner.apps.pipeline import run
+from eqv_planner.apps.scenario import ScenarioError, load_scenario
+
+BASE = """
+s:
+  object: {family: drawer_chest, seed: 0, params: {rows: 1, cols: 1, handle: bar_h}}
+  pose: {translation: %s, rotation: !Rpy {deg: %s}}
+  initial_state: {mode: closed}
+  task: {mode: %s, goal: open_drawer, primitive: pulling, max_steps: 2, top_points: 4, proposals: 25}
+  seed: 5
+"""
+
+
+def _untimed(x):
+    """x without wall-clock fields (timings differ run to run; everything else must not)."""
+    if isinstance(x, dict):
+        return {k: _untimed(v) for k, v in x.items() if "time" not in k and k != "timings"}
+    if isinstance(x, list):
+        return [_untimed(v) for v in x]
+    return x
+
+
+def _scenario(tmp_path, *, translation="[0.3, 0.1, 0.0]", rpy="[0, 0, 30]", mode="goal"):
+    path = tmp_path / "s.yaml"
+    path.write_text(textwrap.dedent(BASE % (translation, rpy, mode)))
+    return load_scenario(filename=path)[1]
+
+
+def test_learned_run_reports_every_step_and_is_deterministic(tmp_path):
+    a = run(scenario=_scenario(tmp_path))
+    b = run(scenario=_scenario(tmp_path))
+    assert a.steps and 1 <= len(a.steps) <= 2
+    for step in a.steps:
+        assert {"observe", "infer", "plan"} <= set(step["timings"])
+        assert step["observation"]["n_points"] == 2048
+        assert len(step["top_actions"]) == 5 and step["plan"]["status"] in ("ok", "no_feasible_proposal")
+    assert _untimed(a.steps) == _untimed(b.steps)  # same seed, same run (timings aside)
+    assert a.status in ("success", "failure", "no_feasible_proposal")
+
+
+def test_a_rotated_scenario_gives_the_rotated_plan(tmp_path):
+    """Same scene in two poses related by g (SO(3)): the camera is drawn in the object frame, so
+    the learned decision moves with the object."""
+
+    A = run(scenario=_scenario(tmp_path, mode="primitive"))
+    B = run(scenario=_scenario(tmp_path, translation="[-0.5, 0.8, 1.1]", rpy="[70, -40, 155]", mode="primitive"))
+    X_A, X_B = np.array(A.X_WO), np.array(B.X_WO)
+    g = X_B @ np.linalg.inv(X_A)
+    pa, pb = A.steps[0]["top_actions"], B.steps[0]["top_actions"]
+    for x, y in zip(pa, pb):
+        np.testing.assert_allclose(g[:3, :3] @ np.array(x["p_W"]) + g[:3, 3], y["p_W"], atol=1e-5)
+        assert abs(x["score"] - y["score"]) < 1e-3
+    assert A.steps[0]["plan"]["status"] == B.steps[0]["plan"]["status"]
+    if A.steps[0]["plan"]["action"]:
+        Ra, Rb = np.array(A.steps[0]["plan"]["action"]["R_WG"]), np.array(B.steps[0]["plan"]["action"]["R_WG"])
+        # float32 scores of nearby proposals can tie to 1e-6 and swap ranks, so the chosen one may
+        # be a neighbour: same score to 1e-3, rotation within 3°.
+        angle = np.arccos(np.clip((np.trace((g[:3, :3] @ Ra).T @ Rb) - 1) / 2, -1, 1))
+        assert np.rad2deg(angle) < 3.0, np.rad2deg(angle)
+        assert abs(A.steps[0]["plan"]["score"] - B.steps[0]["plan"]["score"]) < 1e-3
+        assert A.success == B.success
+
+
+def test_bad_learned_scenarios(tmp_path):
+    path = tmp_path / "bad.yaml"
+    for body, message in [
+        ("task: {mode: dream}", "task.mode='dream'"),
+        ("task: {mode: goal, goal: fly}", "task.goal='fly'"),
+        ("task: {mode: primitive}\n  checkpoint: nope.pt", "checkpoint="),
+        ("task: {mode: primitive, proposals: 0}", "task.proposals=0"),
+        ("task: {mode: goal, goal: open_door, kind_prior: -1}", "task.kind_prior=-1.0: must be a finite number >= 0"),
+        ("task: {mode: primitive, kind_prior: 0.25}", "task.kind_prior=0.25: needs a goal's part kind"),
+        ("task: {mode: goal, goal: any, kind_prior: 0.25}", "task.goal='any'"),
+        ("task: {mode: goal, goal: open_door, kind_prior: 0.25, kind_prior_min_points: -3}",
+         "task.kind_prior_min_points=-3: must be an integer >= 0"),
+        ("task: {mode: goal, goal: open_door, kind_prior_min_points: 25}",
+         "task.kind_prior_min_points=25: gates the part-kind prior, which is off"),
+        ("task: {mode: goal, goal: open_door, kind_prior: 0.125, handle_prior: -1}",
+         "task.handle_prior=-1.0: must be a finite number >= 0"),
+        ("task: {mode: goal, goal: open_door, handle_prior: 0.5}",
+         "task.handle_prior=0.5: weights the part-kind prior's map, which is off"),
+        ("task: {mode: goal, goal: close_door, kind_prior: 0.125, handle_prior: 0.5}",
+         "task.handle_prior=0.5: for a pulling goal only .*got task.goal='close_door'"),
+    ]:
+        path.write_text(f"s:\n  object: {{family: safe}}\n  {body}\n")
+        with pytest.raises(ScenarioError, match=message.replace("(", r"\(")):
+            load_scenario(filename=path)
+
+
+@pytest.mark.parametrize("path", sorted((__import__("pathlib").Path(__file__).resolve().parents[2]
+                                         / "scenarios/learned").glob("*.yaml")), ids=lambda p: p.stem)
+def test_learned_example_scenarios_run_through_the_cli(path, tmp_path):
+    import subprocess
+    import sys
+
+    out = tmp_path / "r.json"
+    proc = subprocess.run([sys.executable, "-m", "eqv_planner.apps.cli", "run", str(path), "--out", str(out)],
+                          capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stderr
+    data = __import__("json").loads(out.read_text())
+    runs = data.get("runs", [data])
+    assert isinstance(data["success"], bool) and data["success"] == all(r["success"] for r in runs)
+    for r in runs:
+        assert r["steps"] and r["status"] in ("success", "failure", "no_feasible_proposal", "object_not_in_view")
+        assert f"{r['scenario']} step 0:" in proc.stdout
+
+
+def test_the_readme_main_job_reaches_its_goal(tmp_path):
+    """scenarios/learned/open_drawer_so3.yaml (the README's main command), with the shipped
+    checkpoint, opens the drawer by 15 cm (measured with the on-policy release of 2026-12-16: 4
+    steps of the 8 allowed; 7 with the release before, once 8; 5 with the first checkpoint)."""
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[2] / "scenarios/learned/open_drawer_so3.yaml"
+    result = run(scenario=load_scenario(filename=path)[1], name="so3")
+    assert result.success and result.status == "success"
+    assert max(result.steps[-1]["q_after"].values()) >= 0.15
+
+
+PRIOR_HEAD = __import__("pathlib").Path(__file__).resolve().parents[2] / \
+    "models/eqvafford_pushpull_z_part_kind/checkpoint.pt"
+
+
+def _prior_run(tmp_path, translation, rpy, task_fields):
+    """BASE's open_drawer goal, one step, posed as given, with `task_fields` (YAML) added."""
+    path = tmp_path / "p.yaml"
+    path.write_text(textwrap.dedent(BASE % (translation, rpy, "goal")).replace(
+        "max_steps: 2", f"max_steps: 1, {task_fields}"))
+    return run(scenario=load_scenario(filename=path)[1])
+
+
+def _assert_top_actions_move_with_the_object(A, B):
+    g = np.array(B.X_WO) @ np.linalg.inv(np.array(A.X_WO))
+    for x, y in zip(A.steps[0]["top_actions"], B.steps[0]["top_actions"]):
+        np.testing.assert_allclose(g[:3, :3] @ np.array(x["p_W"]) + g[:3, 3], y["p_W"], atol=1e-5)
+        assert abs(x["affordance"] - y["affordance"]) < 1e-3
+
+
+@pytest.mark.skipif(not PRIOR_HEAD.is_file(), reason="no shipped part-kind head")
+def test_a_kind_prior_run_ranks_by_the_weighted_map_and_moves_with_the_object(tmp_path):
+    """task.kind_prior: the shipped head's checkpoint by default; its top actions are ranked by the
+    map x P(drawer)^power and move with the object (the head is invariant)."""
+    def prior_run(translation, rpy, power, min_points=0):
+        return _prior_run(tmp_path, translation, rpy, f"kind_prior: {power}, kind_prior_min_points: {min_points}")
+
+    A = prior_run("[0.3, 0.1, 0.0]", "[0, 0, 30]", 0.25)
+    B = prior_run("[-0.5, 0.8, 1.1]", "[70, -40, 155]", 0.25)
+    _assert_top_actions_move_with_the_object(A, B)
+    # The recorded affordance is the weighted one: a stronger prior changes it.
+    C = prior_run("[0.3, 0.1, 0.0]", "[0, 0, 30]", 4.0)
+    assert A.steps[0]["top_actions"][0]["affordance"] != C.steps[0]["top_actions"][0]["affordance"]
+    assert A.steps[0]["kind_prior_applied"] is True
+    # Gated off (no cloud of 2048 points has 10**6 of a kind), the same power leaves the map alone.
+    D = prior_run("[0.3, 0.1, 0.0]", "[0, 0, 30]", 4.0, min_points=10 ** 6)
+    assert D.steps[0]["kind_prior_applied"] is False
+    assert D.steps[0]["top_actions"][0]["affordance"] != C.steps[0]["top_actions"][0]["affordance"]
+    path = tmp_path / "nohead.yaml"
+    path.write_text(textwrap.dedent(BASE % ("[0, 0, 0]", "[0, 0, 0]", "goal")).replace(
+        "max_steps: 2", "max_steps: 1, kind_prior: 0.25") + "  checkpoint: %s\n" % (
+        PRIOR_HEAD.parent.parent / "eqvafford_pushpull_z/checkpoint.pt"))
+    with pytest.raises(ValueError, match="task.kind_prior=0.25: checkpoint .* has no part-kind head"):
+        run(scenario=load_scenario(filename=path)[1])
+
+
+@pytest.mark.skipif(not PRIOR_HEAD.is_file(), reason="no shipped part-kind head")
+def test_a_handle_prior_run_ranks_by_p_handle_too_and_moves_with_the_object(tmp_path):
+    """task.handle_prior on a pulling goal: the shipped head's P(handle) weights the map as well,
+    and the top actions still move with the object."""
+    def prior_run(translation, rpy, handle):
+        return _prior_run(tmp_path, translation, rpy,
+                          f"kind_prior: 0.125, kind_prior_min_points: 50, handle_prior: {handle}")
+
+    A = prior_run("[0.3, 0.1, 0.0]", "[0, 0, 30]", 1.0)
+    B = prior_run("[-0.5, 0.8, 1.1]", "[70, -40, 155]", 1.0)
+    _assert_top_actions_move_with_the_object(A, B)
+    # Without the handle's factor (0: off) the recorded map is another one.
+    C = prior_run("[0.3, 0.1, 0.0]", "[0, 0, 30]", 0.0)
+    assert A.steps[0]["top_actions"][0]["affordance"] != C.steps[0]["top_actions"][0]["affordance"]

@@ -1,0 +1,149 @@
+"""The critic's F1 on held-out trials: one set for both settings, paired, balanced by weight."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from eqv_planner.data.collect import CollectConfig
+from eqv_planner.data.dataset import Dataset
+from eqv_planner.data.run import collect
+from eqv_planner.decide.policy import Policy
+from eqv_planner.evaluation.evaluate import KIND_CHAR, TASKS, auc, balanced_f1, critic_f1_per_task, held_out_units
+from eqv_planner.training.train import f1_score
+from eqv_planner.types import PRIMITIVES
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+@pytest.fixture(scope="module")
+def held_out(tmp_path_factory):
+    out = tmp_path_factory.mktemp("heldout") / "ds"
+    collect(config=CollectConfig(split="test_shapes", observations=8, interactions=24, seed=7,
+                                 primitives=["pushing", "pulling"]),
+            out=out, executor="serial", progress=False)
+    return out
+
+
+def _in_object_frame(X_WO, p_W):
+    X_OW = np.linalg.inv(X_WO)
+    return p_W @ X_OW[:3, :3].T + X_OW[:3, 3]
+
+
+def test_balanced_f1_is_the_f1_of_a_one_to_one_subsample():
+    # 10 positives, 8 caught; 100 negatives, 20 false alarms: a 1:1 subsample holds 2 of those.
+    y = np.array([True] * 10 + [False] * 10)
+    predicted = np.array([True] * 8 + [False] * 2 + [True] * 2 + [False] * 8)
+    assert balanced_f1(8, 10, 20, 100) == pytest.approx(f1_score(predicted, y))
+    np.testing.assert_allclose(balanced_f1(np.array([8, 10]), 10, np.array([20, 0]), 100), [f1_score(predicted, y), 1.0])
+
+
+def test_auc_is_the_share_of_positive_negative_pairs_ranked_right():
+    rng = np.random.default_rng(0)
+    scores = np.round(rng.random(60), 1)  # many ties
+    y = rng.random(60) < 0.4
+    pos, neg = scores[y], scores[~y]
+    pairs = (pos[:, None] > neg[None]).mean() + 0.5 * (pos[:, None] == neg[None]).mean()
+    assert auc(scores, y) == pytest.approx(pairs)
+    assert auc(y.astype(float), y) == 1.0 and auc(-y.astype(float), y) == 0.0
+    assert auc(np.ones(60), y) == 0.5  # a constant critic ranks nothing
+    assert auc(scores, np.ones(60, dtype=bool)) is None
+
+
+def test_held_out_units_show_the_same_trials_in_both_settings(held_out):
+    z, so3 = (list(held_out_units(data=held_out, setting=s)) for s in ("z", "so3"))
+    assert len(z) == len(so3) == len(Dataset(held_out))
+    tilted = 0
+    for (e1, o1, i1), (e2, o2, i2) in zip(z, so3):
+        assert e1 == e2
+        np.testing.assert_allclose(_in_object_frame(o1.X_WO, o1.p_W), _in_object_frame(o2.X_WO, o2.p_W), atol=1e-9)
+        np.testing.assert_allclose(_in_object_frame(o1.X_WO, i1["p_W"]), _in_object_frame(o2.X_WO, i2["p_W"]),
+                                   atol=1e-9)
+        R_OG1 = np.linalg.inv(o1.X_WO)[:3, :3] @ i1["R_WG"]
+        R_OG2 = np.linalg.inv(o2.X_WO)[:3, :3] @ i2["R_WG"]
+        np.testing.assert_allclose(R_OG1, R_OG2, atol=1e-9)
+        for name in ("point_index", "valid", "success", "primitive"):
+            np.testing.assert_array_equal(i1[name], i2[name])
+        np.testing.assert_allclose(o1.X_WO[:3, 2], [0, 0, 1], atol=1e-12)  # z: upright
+        tilted += o2.X_WO[2, 2] < np.cos(np.deg2rad(10))
+    assert tilted >= len(so3) // 2
+    again = list(held_out_units(data=held_out, setting="so3"))
+    np.testing.assert_array_equal(again[0][1].p_W, so3[0][1].p_W)  # seeded
+    with pytest.raises(ValueError, match="setting='xy'"):
+        next(held_out_units(data=held_out, setting="xy"))
+
+
+def _critic(rule):
+    """A stand-in policy whose critic says yes where rule(point index tensor) holds."""
+    model = type("Model", (), {"score": staticmethod(lambda enc, cloud, point, R_WG, primitive: rule(point).float())})
+    return type("Policy", (), {"model": model, "encode": lambda self, observation: None})()
+
+
+ALWAYS_YES = _critic(lambda point: torch.ones_like(point, dtype=torch.bool))
+EVEN_POINTS = _critic(lambda point: point % 2 == 0)
+
+
+def test_critic_f1_counts_every_valid_trial_of_each_task(held_out):
+    expected = {t: [0, 0] for t in TASKS}
+    ds = Dataset(held_out)
+    for entry in ds.entries:
+        inter = ds.load(entry).interactions
+        for task, (primitive, kind) in TASKS.items():
+            sel = inter["valid"] & (inter["primitive"] == PRIMITIVES.index(primitive)) & \
+                np.array([c == KIND_CHAR[kind] for c in entry.kinds])
+            expected[task][0] += int(inter["success"][sel].sum())
+            expected[task][1] += int((~inter["success"][sel]).sum())
+    r = critic_f1_per_task(policy=ALWAYS_YES, data=held_out)
+    assert {t: [v["positives"], v["negatives"]] for t, v in r.items()} == expected
+    assert sum(n for n, _ in expected.values()) > 0
+    for task, v in r.items():
+        if v["positives"] and v["negatives"]:  # all caught, as many false alarms: precision 1/2, recall 1
+            assert v["f1"] == pytest.approx(2 / 3) and v["ci95"] == pytest.approx([2 / 3, 2 / 3])
+            assert v["auc"] == 0.5 and v["auc_ci95"] == [0.5, 0.5]  # the all-positive F1 of 2/3 ranks nothing
+        else:
+            assert v["f1"] is None and v["ci95"] is None and v["auc"] is None
+
+
+def test_critic_f1_interval_resamples_clouds(held_out):
+    r = critic_f1_per_task(policy=EVEN_POINTS, data=held_out)
+    again = critic_f1_per_task(policy=EVEN_POINTS, data=held_out)
+    assert r == again  # seeded
+    wide = [v for v in r.values() if v["f1"] is not None and v["units"] >= 4]
+    assert wide
+    for v in wide:
+        lo, hi = v["ci95"]
+        assert lo <= v["f1"] <= hi and lo < hi
+        lo, hi = v["auc_ci95"]
+        assert lo <= v["auc"] <= hi and lo < hi
+    with pytest.raises(ValueError, match="resamples=0"):
+        critic_f1_per_task(policy=EVEN_POINTS, data=held_out, resamples=0)
+
+
+def test_eqvafford_critic_f1_is_the_same_in_z_and_so3(held_out):
+    policy = Policy.from_checkpoint(ROOT / "models/eqvafford_pushpull_z/checkpoint.pt")
+    z = critic_f1_per_task(policy=policy, data=held_out, setting="z")
+    so3 = critic_f1_per_task(policy=policy, data=held_out, setting="so3")
+    assert any(v["f1"] is not None for v in z.values())
+    assert {t: {k: x for k, x in v.items() if not k.startswith("auc")} for t, v in z.items()} == \
+        {t: {k: x for k, x in v.items() if not k.startswith("auc")} for t, v in so3.items()}
+    for task, v in z.items():  # the ranking too, up to float32 round-off of near-tied scores
+        if v["auc"] is not None:
+            assert so3[task]["auc"] == pytest.approx(v["auc"], abs=1e-3)
+
+
+def test_physics_changes_no_episode_draw():
+    """task_episodes under another physics draws the same episodes: same shape, joint state, pose
+    and cloud; only the scene's physics differs (so a friction diagnostic executes the protocol's
+    own decisions)."""
+    from eqv_planner.evaluation.evaluate import task_episodes, task_specs
+    from eqv_planner.sim.scene import PhysicsConfig
+
+    specs = task_specs(task="pull door", split="test_shapes")
+    kw = dict(specs=specs, setting="so3", task="pull door", episodes=2, seed=3)
+    for own, high in zip(task_episodes(**kw), task_episodes(**kw, physics=PhysicsConfig(friction=4))):
+        assert own.scene.physics.friction is None and high.scene.physics.friction == 4
+        assert own.scene.object_model.sdf == high.scene.object_model.sdf and own.state.q == high.state.q
+        np.testing.assert_array_equal(own.state.X_WO.GetAsMatrix4(), high.state.X_WO.GetAsMatrix4())
+        np.testing.assert_array_equal(own.observed.observation.p_W, high.observed.observation.p_W)
+        assert own.rng.integers(1 << 31) == high.rng.integers(1 << 31)  # the decision's seed

@@ -1,0 +1,805 @@
+"""Staged training, resume after a kill, evaluation and the report, on a tiny real dataset."""
+
+import dataclasses
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from eqv_planner.data.collect import CollectConfig
+from eqv_planner.data.run import collect
+from eqv_planner.evaluation.evaluate import TASKS, evaluate, wilson
+from eqv_planner.evaluation.report import report
+from eqv_planner.learning.checkpoint import load_checkpoint
+from eqv_planner.training.train import TrainConfig, train
+
+ROOT = Path(__file__).resolve().parents[2]
+TINY = dict(steps=[4, 2, 2, 1], batch_size=16, clouds_per_batch=2, n_points=256, val_every=2, val_batches=1,
+            proposals=4, primitives=["pushing", "pulling", "pushing-left", "pushing-up", "pulling-up", "pulling-left"])
+
+
+@pytest.fixture(scope="module")
+def dataset(tmp_path_factory):
+    out = tmp_path_factory.mktemp("train") / "ds"
+    collect(config=CollectConfig(observations=6, interactions=16, seed=3), out=out, executor="serial", progress=False)
+    return out
+
+
+@pytest.mark.parametrize("model", ["eqvafford", "where2act"])
+def test_staged_training_writes_metrics_curves_and_a_checkpoint(dataset, tmp_path, model):
+    cfg = TrainConfig(model=model, data=str(dataset), **TINY)
+    summary = train(config=cfg, out=tmp_path / "run", progress=False)
+    assert summary.steps == 9
+    rows = [json.loads(l) for l in (tmp_path / "run/metrics.jsonl").read_text().splitlines()]
+    assert [r["step"] for r in rows] == list(range(1, 10))
+    assert [r["stage"] for r in rows] == ["critic"] * 4 + ["actor"] * 2 + ["affordance"] * 2 + ["joint"]
+    assert all("val_f1" in r and r["feature_spread"] > 0 for r in rows if r["step"] % 2 == 0)
+    assert (tmp_path / "run/curves.png").stat().st_size > 1000
+    loaded, meta = load_checkpoint(path=tmp_path / "run/checkpoint.pt")
+    assert loaded.kind == model and meta["step"] == 9 and meta["train_config"]["data"] == str(dataset)
+    with pytest.raises(ValueError, match="already holds a run"):
+        train(config=cfg, out=tmp_path / "run", progress=False)
+
+
+def test_affordance_points_cover_the_whole_cloud():
+    from eqv_planner.training.train import _affordance_points
+
+    config = TrainConfig(primitives=["pushing", "pulling"], affordance_points=5)
+    b = {"points": torch.zeros(3, 40, 3), "cloud": torch.tensor([0, 2]), "point": torch.tensor([7, 9]),
+         "primitive": torch.tensor([0, 3])}
+    torch.manual_seed(0)
+    cloud, point, primitive = _affordance_points(b, config)
+    # The batch's trial points first, then 5 random points of every cloud, each with a configured primitive.
+    assert cloud.tolist()[:2] == [0, 2] and point.tolist()[:2] == [7, 9] and primitive.tolist()[:2] == [0, 3]
+    assert cloud.tolist()[2:] == [0] * 5 + [1] * 5 + [2] * 5
+    assert ((point >= 0) & (point < 40)).all() and len(set(point[2:].tolist())) > 5
+    assert set(primitive[2:].tolist()) == {0, 3}  # PRIMITIVES indices of pushing, pulling
+    assert _affordance_points(b, TrainConfig()) is None
+    with pytest.raises(ValueError, match=r"train\.affordance_points=-1"):
+        TrainConfig(affordance_points=-1)
+
+
+def test_affordance_top_points_are_each_clouds_maxima_of_the_current_map_per_primitive():
+    from eqv_planner.training.train import _affordance_points
+
+    class Map:  # a map that peaks at point 3 + primitive id + cloud (so each cloud and primitive differ)
+        def affordance(self, enc, primitive):
+            a = torch.zeros(primitive.shape[0], 40)
+            for u, p in enumerate(primitive.tolist()):
+                a[u, 3 + p + u], a[u, 30] = 1.0, 0.5
+            return a
+
+    config = TrainConfig(primitives=["pushing", "pulling"], affordance_points=2, affordance_top_points=2)
+    b = {"points": torch.zeros(2, 40, 3), "cloud": torch.tensor([0, 1]), "point": torch.tensor([7, 9]),
+         "primitive": torch.tensor([0, 3])}
+    cloud, point, primitive = _affordance_points(b, config, model=Map(), enc=object())
+    assert cloud.shape == point.shape == primitive.shape == (2 + 2 * 2 + 2 * 2 * 2,)
+    # After the trial points and the random ones: per primitive (pushing 0, pulling 3), each cloud's two highest.
+    assert cloud[6:].tolist() == [0, 0, 1, 1, 0, 0, 1, 1] and primitive[6:].tolist() == [0] * 4 + [3] * 4
+    assert point[6:].tolist() == [3, 30, 4, 30, 6, 30, 7, 30]
+    with pytest.raises(ValueError, match=r"train\.affordance_top_points=2: the top points need the model"):
+        _affordance_points(b, config)
+    with pytest.raises(ValueError, match=r"train\.affordance_top_points=-1: must be an integer >= 0"):
+        TrainConfig(affordance_top_points=-1)
+
+
+def test_trial_outcomes_leave_out_flipped_and_extra_points():
+    from eqv_planner.training.train import _trial_outcomes
+
+    b = {"points": torch.zeros(2, 40, 3), "label": torch.tensor([1.0, 0.0, 0.0, 1.0]),
+         "flipped": torch.tensor([False, True, False, False])}
+    assert _trial_outcomes(b, TrainConfig()) is None  # weight 0: Where2Act's affordance
+    at = (torch.zeros(4 + 2 * 3, dtype=torch.long),) * 3  # the 4 trial points, then 3 extra points per cloud
+    y = _trial_outcomes(b, TrainConfig(affordance_outcome_weight=0.5, affordance_points=3), at)
+    assert y.shape == (4 + 2 * 3,)
+    assert y[[0, 2, 3]].tolist() == [1.0, 0.0, 1.0] and torch.isnan(y[1]) and torch.isnan(y[4:]).all()
+    for bad in (-0.1, 1.5, True, "half"):
+        with pytest.raises(ValueError, match=r"train\.affordance_outcome_weight"):
+            TrainConfig(affordance_outcome_weight=bad)
+
+
+def test_flip_fraction_is_checked_by_name():
+    for bad in (0.0, 1.5, True, "half"):
+        with pytest.raises(ValueError, match=rf"train\.flip_fraction={bad!r}: must be a number in \(0, 1\]"):
+            TrainConfig(flip_fraction=bad)
+    with pytest.raises(ValueError, match=r"train\.flip_fraction=0.2: applies to cloud batches"):
+        TrainConfig(flip_fraction=0.2, clouds_per_batch=0)
+    assert TrainConfig(flip_fraction=1).flip_fraction == 1
+
+
+def test_resume_after_kill(dataset, tmp_path):
+    out = tmp_path / "run"
+    config = tmp_path / "cfg.yaml"
+    config.write_text(f"data: {dataset}\nsteps: [30, 2, 2, 0]\nbatch_size: 16\nclouds_per_batch: 2\n"
+                      "n_points: 256\nval_every: 5\nval_batches: 1\nproposals: 4\ncheckpoint_every_s: 0.0\n"
+                      "primitives: [pushing, pulling, pushing-left, pushing-up, pulling-up, pulling-left]\n")
+    args = [sys.executable, "-m", "eqv_planner.apps.cli", "train", "--config", str(config), "--out", str(out),
+            "--threads", "1"]
+    proc = subprocess.Popen(args, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.monotonic() + 180
+    while time.monotonic() < deadline:
+        if (out / "metrics.jsonl").exists() and len((out / "metrics.jsonl").read_text().splitlines()) >= 5:
+            break
+        time.sleep(0.1)
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    killed_at = len((out / "metrics.jsonl").read_text().splitlines())
+    assert 5 <= killed_at < 34
+    r = subprocess.run(args + ["--resume"], cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    rows = [json.loads(l) for l in (out / "metrics.jsonl").read_text().splitlines()]
+    assert [row["step"] for row in rows] == list(range(1, 35))  # no step lost, none twice
+    r = subprocess.run(args[:-2] + ["--out", str(out), "--resume", "--seed", "7"], cwd=ROOT, capture_output=True,
+                       text=True)
+    assert r.returncode == 2 and "another configuration" in r.stderr and "'seed': (0, 7)" in r.stderr
+    # A run started before a config field existed resumes (the field had its default then).
+    saved = json.loads((out / "train_config.json").read_text())
+    del saved["init_from"], saved["adaptive_seed"]
+    (out / "train_config.json").write_text(json.dumps(saved))
+    r = subprocess.run(args + ["--resume"], cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+
+
+def test_evaluate_and_report(dataset, tmp_path):
+    train(config=TrainConfig(data=str(dataset), **TINY), out=tmp_path / "run", progress=False)
+    held_out = tmp_path / "heldout"
+    collect(config=CollectConfig(split="test_shapes", observations=6, interactions=16, seed=4), out=held_out,
+            executor="serial", progress=False)
+    with pytest.raises(ValueError, match=r"--data=.*split \['test_shapes'\], not of --split=test-cats"):
+        evaluate(checkpoint=str(tmp_path / "run/checkpoint.pt"), setting="z", split="test-cats", episodes=1,
+                 data=str(held_out), progress=False)
+    results = []
+    for setting in ("z", "so3"):
+        r = evaluate(checkpoint=str(tmp_path / "run/checkpoint.pt"), setting=setting, split="train-cats",
+                     episodes=2, data=str(held_out), out=str(tmp_path / f"eval_{setting}.json"), progress=False)
+        assert r.data == str(held_out)
+        assert set(r.success) == {"push door", "pull door", "push drawer", "pull drawer"}
+        for s in r.success.values():
+            assert s["episodes"] == 2 and 0 <= s["successes"] <= 2 and s["ci95"][0] <= s["rate"] <= s["ci95"][1]
+            assert sum(s["outcomes"].values()) == 2 and s["outcomes"].get("success", 0) == s["successes"]
+        results.append(str(tmp_path / f"eval_{setting}.json"))
+    paths = report(results=results, out=str(tmp_path / "RESULTS"))
+    md = paths[0].read_text()
+    assert "| push door |" in md and "EqvAfford SO(3)" in md and "Where2Act z" in md
+    assert "## Episode outcomes" in md and "## Affordance map" in md and "## Critic AUC" in md
+    for task, f in r.f1.items():
+        assert f["auc"] is None or (0.0 <= f["auc"] <= 1.0 and f["auc_ci95"][0] <= f["auc"] <= f["auc_ci95"][1])
+    assert md.count("| EqvAfford | ") == 8 + 4  # outcomes: 2 settings x 4 tasks; affordance: 2 x 2 primitives
+    assert {p: a["clouds"] for p, a in r.affordance.items()} == {"pushing": 6, "pulling": 6}
+    assert "- Held-out positives / negatives, train-category test shapes: push door " in md
+    assert "different held-out sets" not in md  # both settings scored the same trials
+    assert paths[2].stat().st_size > 1000
+    with pytest.raises(ValueError, match="--setting"):
+        evaluate(checkpoint=str(tmp_path / "run/checkpoint.pt"), setting="xy", split="train-cats", episodes=1)
+
+
+def test_report_says_when_cells_scored_different_held_out_sets(tmp_path):
+    def cell(setting, positives):
+        task = {"successes": 1, "episodes": 2, "rate": 0.5, "ci95": [0.1, 0.9]}
+        f1 = {"f1": 0.5, "ci95": [0.4, 0.6], "positives": positives, "negatives": 30, "units": 9, "auc": 0.61,
+              "auc_ci95": [0.5, 0.7]}
+        return {"checkpoint": "c.pt", "model": "eqvafford", "setting": setting, "split": "train-cats", "episodes": 2,
+                "seed": 0, "wall_time": 1.0, "success": {t: task for t in TASKS}, "f1": {t: f1 for t in TASKS}}
+    paths = []
+    for setting, positives in (("z", 12), ("so3", 14)):
+        paths.append(tmp_path / f"{setting}.json")
+        paths[-1].write_text(json.dumps(cell(setting, positives)))
+    md = report(results=[str(p) for p in paths], out=str(tmp_path / "R"))[0].read_text()
+    assert "push door 12 / 30 or 14 / 30" in md and "(**the cells scored different held-out sets**)" in md
+    assert "measured before" not in md
+    # A result from before the paired held-out sets is marked, not passed off as one of them.
+    old = cell("z", 12) | {"model": "where2act", "f1": {t: {"f1": 0.25, "interactions": 8} for t in TASKS}}
+    paths.append(tmp_path / "old.json")
+    paths[-1].write_text(json.dumps(old))
+    md = report(results=[str(p) for p in paths], out=str(tmp_path / "R"))[0].read_text()
+    assert "| push door | 25.0* / – | – / – | 50.0 / – | 50.0 / – |" in md and "measured before" in md
+    auc_table = md.split("## Critic AUC")[1].split("\n- ")[0]
+    assert "| push door | – / – | – / – | 61.0 / – | 61.0 / – |" in auc_table  # old results hold no AUC
+
+
+def test_affordance_map_stats_tell_a_part_aware_map_from_a_blind_one(dataset):
+    from eqv_planner.data.dataset import Dataset
+    from eqv_planner.evaluation.evaluate import affordance_map_stats
+
+    class Stub:  # pushing: the movable mask itself; pulling: its complement
+        def encode(self, obs):
+            return obs
+
+        def affordance(self, obs, primitive):
+            m = np.asarray(obs.movable, dtype=float)
+            return m if primitive == "pushing" else 1.0 - m
+
+    stats = affordance_map_stats(policy=Stub(), data=dataset)
+    ds = Dataset(dataset)
+    share = np.mean([np.mean(ds.load(e).observation.movable) for e in ds.entries])
+    assert stats["pushing"] == pytest.approx({"mean_movable": 1.0, "mean_fixed": 0.0, "top_on_movable": 1.0,
+                                              "movable_share": share, "clouds": 6})
+    assert stats["pulling"]["top_on_movable"] == 0.0 and stats["pulling"]["mean_fixed"] == 1.0
+
+
+def test_wilson_interval():
+    low, high = wilson(50, 100)
+    assert low == pytest.approx(0.404, abs=1e-3) and high == pytest.approx(0.596, abs=1e-3)
+    assert wilson(0, 10)[0] == 0.0 and wilson(10, 10)[1] == 1.0
+
+
+def test_adaptive_rounds_append_model_chosen_interactions(dataset, tmp_path):
+    import shutil
+
+    from eqv_planner.data.dataset import Dataset
+
+    data = tmp_path / "ds"
+    shutil.copytree(dataset, data)
+    cfg = TrainConfig(data=str(data), **{**TINY, "primitives": ["pushing", "pulling"], "steps": [4, 0, 0, 0]},
+                      adaptive_rounds=1, adaptive_observations=1)
+    train(config=cfg, out=tmp_path / "run", progress=False)
+    ds = Dataset(data)
+    kinds = [r["kind"] for r in ds.meta["runs"]]
+    assert kinds == ["random", "adaptive", "adaptive"]  # one round, one run per primitive
+    assert len(ds) == 6 + 2
+    # A resumed training knows the round is done, and a repeated round collects nothing twice.
+    assert torch.load(tmp_path / "run/train_state.pt", weights_only=True)["adaptive_done"] == 1
+    from eqv_planner.data.adaptive import collect_adaptive
+    from eqv_planner.data.collect import CollectConfig
+
+    again = collect_adaptive(out=data, config=CollectConfig(observations=1, seed=10_000), primitive="pushing",
+                             score_fn=lambda obs, idx, R, primitive: np.ones(len(idx)))
+    assert again.units_written == 0 and again.units_skipped == 1 and again.run == 1
+    assert len(Dataset(data)) == 8 and len(Dataset(data).meta["runs"]) == 3
+    # A training that goes on from this one (warm start) with its own adaptive seed adds new rounds.
+    cont = TrainConfig(**{**dataclasses.asdict(cfg), "init_from": str(tmp_path / "run/checkpoint.pt"),
+                          "adaptive_seed": 20_000})
+    train(config=cont, out=tmp_path / "run2", progress=False)
+    ds = Dataset(data)
+    assert [r["kind"] for r in ds.meta["runs"]] == ["random"] + ["adaptive"] * 4 and len(ds) == 10
+    assert [r["config"]["seed"] for r in ds.meta["runs"][3:]] == [20_000, 20_001]
+
+
+def test_an_adaptive_round_collects_under_its_datas_physics(dataset, tmp_path, monkeypatch):
+    """The trials an adaptive round appends are labelled under the physics the data's runs were
+    collected with (here friction 4), not the defaults."""
+    import shutil
+    from types import SimpleNamespace
+
+    import eqv_planner.data.adaptive as adaptive
+    from eqv_planner.sim.scene import PhysicsConfig
+    from eqv_planner.training.train import _adaptive_round
+
+    data = tmp_path / "ds"
+    shutil.copytree(dataset, data)
+    meta = json.loads((data / "dataset.json").read_text())
+    for run in meta["runs"]:
+        run["config"]["physics"]["friction"] = 4.0
+    (data / "dataset.json").write_text(json.dumps(meta))
+    configs = []
+    monkeypatch.setattr(adaptive, "collect_adaptive",
+                        lambda **kw: configs.append(kw["config"]) or SimpleNamespace(units_skipped=0))
+    cfg = TrainConfig(data=str(data), **{**TINY, "primitives": ["pushing", "pulling"]}, adaptive_observations=1)
+    _adaptive_round(model=None, config=cfg, round_index=0, device="cpu")
+    assert [c.physics for c in configs] == [PhysicsConfig(friction=4.0)] * 2
+
+
+def test_warm_start_from_a_checkpoint(dataset, tmp_path):
+    base = TrainConfig(data=str(dataset), **{**TINY, "steps": [2, 0, 0, 0]})
+    train(config=base, out=tmp_path / "a", progress=False)
+    a, _ = load_checkpoint(path=tmp_path / "a/checkpoint.pt")
+    none = {**TINY, "steps": [0, 0, 0, 0]}
+    train(config=TrainConfig(data=str(dataset), init_from=str(tmp_path / "a/checkpoint.pt"), **none),
+          out=tmp_path / "b", progress=False)
+    train(config=TrainConfig(data=str(dataset), **none), out=tmp_path / "c", progress=False)
+    b, meta_b = load_checkpoint(path=tmp_path / "b/checkpoint.pt")
+    c, meta_c = load_checkpoint(path=tmp_path / "c/checkpoint.pt")
+    import hashlib
+
+    assert meta_b["init_from_sha256"] == hashlib.sha256((tmp_path / "a/checkpoint.pt").read_bytes()).hexdigest()
+    assert meta_c["init_from_sha256"] == ""
+    sa, sb, sc = a.state_dict(), b.state_dict(), c.state_dict()
+    assert all(torch.equal(sa[k], sb[k]) for k in sa)  # b starts (and, with no steps, ends) as a
+    assert not all(torch.equal(sa[k], sc[k]) for k in sa)  # fresh weights differ
+    with pytest.raises(ValueError, match="init_from=.*a 'eqvafford' checkpoint; train.model is 'where2act'"):
+        train(config=TrainConfig(model="where2act", data=str(dataset), init_from=str(tmp_path / "a/checkpoint.pt"),
+                                 **none), out=tmp_path / "d", progress=False)
+    with pytest.raises(ValueError, match="train.init_from=.*nope.pt.*no such file"):
+        train(config=TrainConfig(data=str(dataset), init_from=str(tmp_path / "nope.pt"), **none),
+              out=tmp_path / "e", progress=False)
+
+
+
+def test_a_resumed_warm_start_keeps_the_hash_of_its_start(dataset, tmp_path):
+    import hashlib
+
+    start = tmp_path / "start.pt"
+    train(config=TrainConfig(data=str(dataset), **{**TINY, "steps": [1, 0, 0, 0]}), out=tmp_path / "a", progress=False)
+    (tmp_path / "a/checkpoint.pt").rename(start)
+    want = hashlib.sha256(start.read_bytes()).hexdigest()
+    cfg = TrainConfig(data=str(dataset), init_from=str(start), checkpoint_every_s=0.0, **{**TINY, "steps": [3, 0, 0, 0]})
+    train(config=cfg, out=tmp_path / "b", progress=False)
+    # As if killed after step 1 (its checkpoint kept), and the start file moved away meanwhile.
+    torch.save({"step": 1, "stage": 0, "adaptive_done": 0, "optimizer": {}}, tmp_path / "b/train_state.pt")
+    start.rename(tmp_path / "moved.pt")
+    summary = train(config=cfg, out=tmp_path / "b", resume=True, progress=False)
+    _, meta = load_checkpoint(path=tmp_path / "b/checkpoint.pt")
+    assert summary.steps == 3 and meta["step"] == 3 and meta["init_from_sha256"] == want
+
+
+def test_evaluate_on_a_model_file():
+    r = evaluate(checkpoint=str(ROOT / "models/eqvafford_pushpull_z/checkpoint.pt"), setting="so3",
+                 split="train-cats", episodes=2, files=[str(ROOT / "models/examples/drawer_cabinet.urdf")],
+                 progress=False)
+    assert r.success["pull drawer"]["episodes"] == 2 and r.success["push door"]["episodes"] == 0
+
+
+def test_invalid_trials_are_critic_negatives_only_when_asked(dataset, tmp_path, monkeypatch):
+    """Training batches take invalid trials as negatives with invalid_as_negative; validation
+    never does (its F1 stays comparable between runs)."""
+    import eqv_planner.training.train as train_module
+    from eqv_planner.data.loader import BalancedLoader
+
+    made = []
+
+    class Recording(BalancedLoader):
+        def __init__(self, *args, **kwargs):
+            super().__init__(*args, **kwargs)
+            made.append((kwargs["invalid_as_negative"], len(self.negatives)))
+
+    monkeypatch.setattr(train_module, "BalancedLoader", Recording)
+    for flag in (False, True):
+        made.clear()
+        train(config=TrainConfig(data=str(dataset), **{**TINY, "steps": [2, 0, 0, 0]}, invalid_as_negative=flag),
+              out=tmp_path / f"run_{flag}", progress=False)
+        (val_flag, _), (train_flag, n_neg) = made[0], made[1]
+        assert val_flag is False and train_flag is flag
+        if flag:
+            assert n_neg > without  # the invalid trials joined the negatives
+        else:
+            without = n_neg
+
+
+def test_settings_are_paired_episode_by_episode():
+    """Episode i of z and of SO(3): the same draws but for the object pose, so the same cloud in
+    the object's frame (up to rendering round-off) and the same proposal seed."""
+    from eqv_planner.decide.policy import Policy
+    from eqv_planner.evaluation.evaluate import task_success
+
+    policy = Policy.from_checkpoint(ROOT / "models/eqvafford_pushpull_z/checkpoint.pt")
+
+    class Recorder:
+        def __init__(self):
+            self.seen = []
+
+        def decide(self, *, observation, seed, **kw):
+            self.seen.append((seed, observation.p_W.copy()))
+            return policy.decide(observation=observation, seed=seed, **kw)
+
+    rec = {s: Recorder() for s in ("z", "so3")}
+    for setting, r in rec.items():
+        task_success(policy=r, split="test_shapes", setting=setting, task="pull drawer", episodes=3, seed=0)
+
+    def radii(p):  # distances to the centroid: unchanged by a rigid motion
+        return np.sort(np.linalg.norm(p - p.mean(0), axis=1))
+
+    assert len(rec["z"].seen) == len(rec["so3"].seen) == 3
+    for (seed_z, p_z), (seed_r, p_r) in zip(rec["z"].seen, rec["so3"].seen):
+        assert seed_z == seed_r
+        n = min(len(p_z), len(p_r))
+        assert np.median(np.abs(radii(p_z)[:n] - radii(p_r)[:n])) < 1e-3
+        assert np.abs(p_z.mean(0) - p_r.mean(0)).max() > 1e-2  # ... and the object did move
+    # Different episodes are different clouds (the check above can fail).
+    a, b = rec["z"].seen[0][1], rec["z"].seen[1][1]
+    n = min(len(a), len(b))
+    assert np.median(np.abs(radii(a)[:n] - radii(b)[:n])) > 1e-2
+
+
+def test_model_config_sets_the_architecture_and_names_bad_fields(dataset, tmp_path):
+    none = {**TINY, "steps": [1, 0, 0, 0]}
+    cfg = TrainConfig(model="where2act", data=str(dataset), model_config={"backbone.point_input": "none", "hidden": 64},
+                      **none)
+    train(config=cfg, out=tmp_path / "a", progress=False)
+    model, _ = load_checkpoint(path=tmp_path / "a/checkpoint.pt")
+    assert model.config.backbone.point_input == "none" and model.config.hidden == 64
+    assert model.config.backbone.out_dim == 128  # the rest keeps its defaults
+    train(config=dataclasses.replace(cfg, model_config={}), out=tmp_path / "b", progress=False)
+    assert load_checkpoint(path=tmp_path / "b/checkpoint.pt")[0].config.backbone.point_input == "xyz"
+    bad = [({"backbone.nope": 1}, r"\['backbone.nope'\]: no field 'nope'; allowed \['mlps'"),
+           ({"hidden": "wide"}, r"\['hidden'\]='wide': must be of type int, like its default 128"),
+           ({"hidden": True}, r"\['hidden'\]=True: must be of type int"),
+           ({"backbone": 3}, r"'backbone' is a group of fields; settable: \['backbone.npoints', 'backbone.nsamples', "
+                              r"'backbone.out_dim', 'backbone.point_input', 'backbone.radii'\]"),
+           ({"backbone.mlps": [[3]]}, r"'mlps' is a list of lists, which model_config cannot set; settable: "
+                                      r"\['backbone.npoints', 'backbone.nsamples', 'backbone.out_dim'"),
+           ({"backbone.npoints": 3}, r"\['backbone.npoints'\]=3: must be a non-empty list, like its default \[512"),
+           ({"backbone.npoints": []}, r"must be a non-empty list"),
+           ({"backbone.npoints": [64, "x"]}, r"\['backbone.npoints'\]='x': must be of type int"),
+           ({7: 1}, r"key 7 is not a dotted field name"),
+           ({"hidden": -5}, r"does not build a 'where2act' model: RuntimeError"),
+           ({"backbone.point_input": "rgb"}, r"does not build a 'where2act' model: ValueError: pointnet2.point_input='rgb'")]
+    for model_config, message in bad:
+        with pytest.raises(ValueError, match=message):
+            dataclasses.replace(cfg, model_config=model_config)
+    with pytest.raises(ValueError, match="a warm start .* keeps its checkpoint's architecture"):
+        dataclasses.replace(cfg, init_from=str(tmp_path / "a/checkpoint.pt"))
+
+
+def test_model_config_sets_a_flat_list_whole(dataset, tmp_path):
+    # The receptive field grows with the encoder's edge blocks: widths is a list.
+    cfg = TrainConfig(model="eqvafford", data=str(dataset), model_config={"encoder.widths": [8, 8, 8, 8]},
+                      **{**TINY, "steps": [1, 0, 0, 0]})
+    train(config=cfg, out=tmp_path / "a", progress=False)
+    model, _ = load_checkpoint(path=tmp_path / "a/checkpoint.pt")
+    assert model.config.encoder.widths == [8, 8, 8, 8] and len(model.encoder.edges) == 4
+    with pytest.raises(ValueError, match=r"does not build a 'eqvafford' model: ValueError: encoder.widths=\[8, 0\]"):
+        dataclasses.replace(cfg, model_config={"encoder.widths": [8, 0]})
+
+
+def test_model_config_leaves_the_seeded_weights_as_without_it(dataset, tmp_path):
+    from eqv_planner.learning.checkpoint import build_model
+
+    # A recipe that sets the defaults' own values must start from the very weights the default
+    # recipe does: checking model_config must not draw from torch's random stream.
+    none = {**TINY, "steps": [0, 0, 0, 0]}
+    plain = TrainConfig(model="where2act", data=str(dataset), **none)
+    pinned = TrainConfig(model="where2act", data=str(dataset), model_config={"backbone.point_input": "xyz"}, **none)
+    train(config=plain, out=tmp_path / "plain", progress=False)
+    train(config=pinned, out=tmp_path / "pinned", progress=False)
+    torch.manual_seed(plain.seed)
+    fresh = build_model(kind="where2act").state_dict()
+    for run in ("plain", "pinned"):
+        sd = load_checkpoint(path=tmp_path / run / "checkpoint.pt")[0].state_dict()
+        assert all(torch.equal(sd[k], fresh[k]) for k in fresh), run
+
+
+def test_a_run_from_before_model_config_resumes_by_its_architecture(dataset, tmp_path):
+    none = {**TINY, "steps": [1, 0, 0, 0]}
+    cfg = TrainConfig(model="where2act", data=str(dataset), model_config={"backbone.point_input": "none"}, **none)
+    train(config=cfg, out=tmp_path / "run", progress=False)
+    saved = json.loads((tmp_path / "run/train_config.json").read_text())
+    del saved["model_config"]  # as written before the field existed
+    (tmp_path / "run/train_config.json").write_text(json.dumps(saved))
+    assert train(config=cfg, out=tmp_path / "run", resume=True, progress=False).steps == 1
+    with pytest.raises(ValueError, match="--resume: .* built as .*model_config=.*'hidden': 64"):
+        train(config=dataclasses.replace(cfg, model_config={"backbone.point_input": "none", "hidden": 64}),
+              out=tmp_path / "run", resume=True, progress=False)
+
+
+SHIPPED = ROOT / "models" / "eqvafford_pushpull_z" / "checkpoint.pt"
+
+
+def test_candidates_restrict_the_top_points_and_bad_masks_name_the_field(dataset):
+    from eqv_planner.data.dataset import Dataset
+    from eqv_planner.decide.policy import Policy
+
+    policy = Policy.from_checkpoint(SHIPPED)
+    ds = Dataset(dataset)
+    obs = next(o for o in (ds.load(e).observation for e in ds.entries) if 0 < o.movable.sum() < len(o.movable))
+    aff = policy.decide_with_affordance(observation=obs, primitive="pulling", proposals=2).affordance
+    for mask in (obs.movable, ~obs.movable):
+        ranked = policy.decide(observation=obs, primitive="pulling", top_points=3, proposals=2, candidates=mask)
+        chosen = {r.point_index for r in ranked}
+        best3 = set(np.flatnonzero(mask)[np.argsort(-aff[mask], kind="stable")[:3]])
+        assert chosen == best3 and all(mask[k] for k in chosen)
+    for bad in (obs.movable[:-1], obs.movable.astype(int), np.zeros(len(obs.movable), bool)):
+        with pytest.raises(ValueError, match="candidates: .*expected an \\(%d,\\) bool mask" % len(obs.movable)):
+            policy.decide(observation=obs, primitive="pulling", candidates=bad)
+
+
+def test_oracle_points_act_on_the_tasks_part_kind_and_stay_out_of_the_table(tmp_path, task_success_calls, capsys):
+    from eqv_planner.decide.policy import Policy
+    from eqv_planner.evaluation.evaluate import task_success
+    from eqv_planner.types import PART_KINDS
+
+    class Recording(Policy):
+        calls = []
+
+        def decide(self, *, observation, candidates=None, **kw):
+            ranked = super().decide(observation=observation, candidates=candidates, **kw)
+            self.calls.append((observation.part_kind, candidates, ranked[0].point_index))
+            return ranked
+
+    policy = Recording.from_checkpoint(SHIPPED)
+    result = task_success(policy=policy, split="test_shapes", setting="so3", task="pull drawer", episodes=3, seed=0,
+                          proposals=4, oracle_points=True)
+    assert len(policy.calls) == 3
+    assert result["oracle_fallback"] == sum(c is None for _, c, _ in policy.calls)
+    for part_kind, candidates, k in policy.calls:
+        drawer = part_kind == PART_KINDS.index("drawer")
+        if drawer.any():
+            assert np.array_equal(candidates, drawer) and drawer[k]
+        else:  # no drawer in view: all points, as the protocol
+            assert candidates is None
+    assert any(c is not None for _, c, _ in policy.calls)
+    # Through the CLI: the flag reaches every task's episodes and is recorded.
+    from eqv_planner.apps.cli import main
+
+    task_success_calls.clear()  # the direct call above went through the recorder as well
+    assert main(["evaluate", "--checkpoint", str(SHIPPED), "--setting", "z", "--episodes", "1", "--oracle-points",
+                 "--out", str(tmp_path / "oracle.json")]) == 0
+    assert [kw["oracle_points"] for kw in task_success_calls] == [True] * 4
+    assert "oracle-points diagnostic" in capsys.readouterr().out
+    saved = json.loads((tmp_path / "oracle.json").read_text())
+    assert saved["oracle_points"] is True and all("oracle_fallback" in s for s in saved["success"].values())
+    with pytest.raises(ValueError, match="oracle.json is an oracle-points diagnostic"):
+        report(results=[str(tmp_path / "oracle.json")], out=str(tmp_path / "RESULTS"))
+
+
+def test_the_training_loader_takes_the_configs_flip_fraction(dataset, tmp_path, monkeypatch):
+    import eqv_planner.training.train as train_module
+
+    seen = []
+
+    class Recording(train_module.BalancedLoader):
+        def __init__(self, *args, **kwargs):
+            seen.append(kwargs.get("flip_fraction"))
+            super().__init__(*args, **kwargs)
+
+    monkeypatch.setattr(train_module, "BalancedLoader", Recording)
+    train(config=TrainConfig(data=str(dataset), flip_fraction=0.2, **{**TINY, "steps": [1, 0, 0, 0]}),
+          out=tmp_path / "a", progress=False)
+    assert seen and set(seen) == {0.2}
+
+
+def test_a_yaml_config_sets_a_list_in_model_config(tmp_path):
+    # Drake's typed loader reads an untagged sequence in a Union as its first type (bool), so
+    # `eqv-planner train --config` needs load_config for encoder.widths.
+    from eqv_planner.training.train import load_config
+
+    path = tmp_path / "c.yaml"
+    path.write_text("model: eqvafford\nbatch_size: 32\nmodel_config: {encoder.widths: [8, 8, 8, 8], encoder.k: 8}\n")
+    config = load_config(path)
+    assert config.batch_size == 32 and config.model_config == {"encoder.widths": [8, 8, 8, 8], "encoder.k": 8}
+    assert load_config(tmp_path / "c.yaml").steps == TrainConfig().steps  # the rest keeps its defaults
+    path.write_text("model_config: {encoder.widths: [8, x]}\n")
+    with pytest.raises(ValueError, match=r"\['encoder.widths'\]='x': must be of type int"):
+        load_config(path)
+    path.write_text("batch_sise: 32\n")
+    with pytest.raises(RuntimeError, match="batch_sise"):
+        load_config(path)
+    path.write_text("")
+    assert load_config(path) == TrainConfig()
+
+
+def test_report_tabulates_clearance_checked_cells_apart(tmp_path):
+    def cell(setting, rate, clearance=None):
+        task = {"successes": int(rate * 200), "episodes": 200, "rate": rate, "ci95": [rate - 0.05, rate + 0.05],
+                "outcomes": {"success": int(rate * 200), "no_motion": 200 - int(rate * 200)}}
+        return {"checkpoint": "c.pt", "model": "eqvafford", "setting": setting, "split": "train-cats",
+                "episodes": 200, "seed": 0, "wall_time": 1.0, "success": {t: task for t in TASKS}, "f1": {},
+                "clearance": clearance}
+    checked = {"margin": 0.005, "fallback_points": 10}
+    files = {"z": cell("z", 0.25), "so3": cell("so3", 0.26), "z_c": cell("z", 0.40, checked),
+             "so3_c": cell("so3", 0.41, checked)}
+    for name, r in files.items():
+        (tmp_path / f"{name}.json").write_text(json.dumps(r))
+    md = report(results=[str(tmp_path / f"{n}.json") for n in files], out=str(tmp_path / "R"))[0].read_text()
+    protocol, rest = md.split("## Task success rate, proposals checked against the observed cloud")
+    assert "| push door | – / – | – / – | 25.0 / – | 26.0 / – |" in protocol and "40.0" not in protocol
+    assert "| push door | – / – | – / – | 40.0 / – | 41.0 / – |" in rest.split("## Critic F1")[0]
+    assert "## Episode outcomes with the clearance check" in md and "train_cats, clearance check: c.pt" in md
+    saved = json.loads((tmp_path / "R.json").read_text())
+    assert saved["eqvafford/z/train_cats"]["success"]["push door"]["rate"] == 0.25
+    assert saved["eqvafford/z/train_cats/clearance"]["success"]["push door"]["rate"] == 0.40
+    # One table, one clearance setting.
+    (tmp_path / "other.json").write_text(json.dumps(cell("so3", 0.3, {**checked, "margin": 0.0})))
+    with pytest.raises(ValueError, match="other.json and .*z_c.json checked proposals with different clearance"):
+        report(results=[str(tmp_path / f"{n}.json") for n in ("z_c", "other")], out=str(tmp_path / "R"))
+    # Files from before the hidden-space check tabulate with new ones that do not use it, not with
+    # those that do.
+    (tmp_path / "new.json").write_text(json.dumps(cell("so3", 0.3, {**checked, "hidden_limit": None,
+                                                                    "hidden_tolerance": 0.01})))
+    report(results=[str(tmp_path / f"{n}.json") for n in ("z_c", "new")], out=str(tmp_path / "R"))
+    (tmp_path / "hidden.json").write_text(json.dumps(cell("so3", 0.3, {**checked, "hidden_limit": 0.5,
+                                                                       "hidden_tolerance": 0.01})))
+    with pytest.raises(ValueError, match="hidden.json and .*z_c.json checked proposals with different clearance"):
+        report(results=[str(tmp_path / f"{n}.json") for n in ("z_c", "hidden")], out=str(tmp_path / "R"))
+
+
+def test_clearance_ranks_clear_proposals_first_and_falls_back_to_the_next_points(dataset, tmp_path, monkeypatch,
+                                                                                task_success_calls):
+    import eqv_planner.decide.policy as policy_module
+    from eqv_planner.data.dataset import Dataset
+    from eqv_planner.decide.clearance import ClearanceConfig
+    from eqv_planner.decide.policy import Policy
+
+    policy = Policy.from_checkpoint(SHIPPED)
+    ds = Dataset(dataset)
+    obs = ds.load(ds.entries[0]).observation
+    plain = policy.decide(observation=obs, primitive="pushing", top_points=2, proposals=8, seed=3)
+    checked = policy.decide(observation=obs, primitive="pushing", top_points=2, proposals=8, seed=3,
+                            clearance=ClearanceConfig())
+    assert all(r.clear is None for r in plain) and all(r.clear is not None for r in checked)
+    flags = [r.clear for r in checked]
+    assert flags == sorted(flags, reverse=True)  # every clear proposal before every blocked one
+    for group in (True, False):  # by score within each group, and the same proposals as unchecked
+        scores = [r.score for r in checked if r.clear is group]
+        assert scores == sorted(scores, reverse=True)
+    if len(checked) == len(plain):  # a clear proposal at the top points: no fallback, the same proposals
+        assert sorted(r.score for r in checked) == sorted(r.score for r in plain)
+    # Where nothing at the top point is clear, the next points are tried, one at a time.
+    order = np.argsort(-policy.decide_with_affordance(observation=obs, primitive="pushing", proposals=1).affordance,
+                       kind="stable")
+    verdicts = {int(order[0]): False, int(order[1]): False, int(order[2]): True}
+    monkeypatch.setattr(policy_module, "blocked", lambda *, point_W, R_WG, **kw: np.full(
+        len(R_WG), not verdicts.get(int(np.flatnonzero((obs.p_W == point_W).all(1))[0]), True)))
+    ranked = policy.decide(observation=obs, primitive="pushing", proposals=4, clearance=ClearanceConfig())
+    assert [r.point_index for r in ranked[:4]] == [int(order[2])] * 4 and ranked[0].clear
+    assert {r.point_index for r in ranked} == {int(order[i]) for i in range(3)}  # tried, in that order, then stopped
+    ranked = policy.decide(observation=obs, primitive="pushing", proposals=4,
+                           clearance=ClearanceConfig(fallback_points=2))
+    assert {r.point_index for r in ranked} == {int(order[0]), int(order[1])} and ranked[0].clear is False
+    monkeypatch.undo()
+    # Through the CLI: the flag reaches the episodes and is recorded in the result.
+    from eqv_planner.apps.cli import main
+
+    assert main(["evaluate", "--checkpoint", str(SHIPPED), "--episodes", "1", "--clearance",
+                 "--out", str(tmp_path / "checked.json")]) == 0
+    assert [kw["clearance"] for kw in task_success_calls] == [ClearanceConfig()] * 4
+    saved = json.loads((tmp_path / "checked.json").read_text())
+    assert saved["clearance"] == dataclasses.asdict(ClearanceConfig())
+    assert sum(sum(s["outcomes"].values()) for s in saved["success"].values()) == 4
+
+
+def test_the_hidden_space_check_blocks_hidden_hands_in_decide_and_through_the_cli(dataset, tmp_path, task_success_calls,
+                                                                                   capsys):
+    from eqv_planner.data.dataset import Dataset
+    from eqv_planner.decide.clearance import ClearanceConfig, SeenSurface, hidden_share
+    from eqv_planner.decide.policy import Policy
+
+    policy = Policy.from_checkpoint(SHIPPED)
+    ds = Dataset(dataset)
+    mixed = 0  # decisions with both hidden and open hands among their proposals
+    for entry in ds.entries:
+        obs = ds.load(entry).observation
+        seen = SeenSurface.from_observation(obs)
+        for primitive in ("pushing", "pulling"):
+            plain = policy.decide(observation=obs, primitive=primitive, proposals=32, seed=5,
+                                  clearance=ClearanceConfig(hidden_limit=None, fallback_points=1))
+            checked = policy.decide(observation=obs, primitive=primitive, proposals=32, seed=5,
+                                    clearance=ClearanceConfig(hidden_limit=0.25, fallback_points=1))
+            assert len(plain) == len(checked) == 32
+            share = [float(hidden_share(seen=seen, point_W=r.action.p_W, R_WG=r.action.R_WG[None],
+                                        primitive=primitive)[0]) for r in plain]
+            clear = {r.action.R_WG.tobytes(): r.clear and h <= 0.25 for r, h in zip(plain, share)}
+            # The same proposals; the hidden ones now blocked, ranked after the clear ones.
+            assert {r.action.R_WG.tobytes(): r.clear for r in checked} == clear
+            assert [r.clear for r in checked] == sorted(clear.values(), reverse=True)
+            mixed += int(0 < sum(h > 0.25 for h in share) < 32)
+    assert mixed >= 2  # so the comparison above can fail
+    # Through the CLI: recorded in the result; the flags need --clearance.
+    from eqv_planner.apps.cli import main
+
+    assert main(["evaluate", "--checkpoint", str(SHIPPED), "--episodes", "1", "--clearance", "--hidden-limit", "0.5",
+                 "--hidden-tolerance", "0.02", "--out", str(tmp_path / "hidden.json")]) == 0
+    assert [kw["clearance"] for kw in task_success_calls] == \
+        [ClearanceConfig(hidden_limit=0.5, hidden_tolerance=0.02)] * 4
+    saved = json.loads((tmp_path / "hidden.json").read_text())
+    assert saved["clearance"]["hidden_limit"] == 0.5 and saved["clearance"]["hidden_tolerance"] == 0.02
+    task_success_calls.clear()
+    assert main(["evaluate", "--checkpoint", str(SHIPPED), "--episodes", "1", "--clearance", "--hidden-limit", "off",
+                 "--out", str(tmp_path / "cloud.json")]) == 0
+    assert [kw["clearance"] for kw in task_success_calls] == [ClearanceConfig(hidden_limit=None)] * 4
+    for args, message in ((["--hidden-limit", "0.5"], "--hidden-limit 0.5: needs --clearance"),
+                          (["--clearance", "--hidden-limit", "off", "--hidden-tolerance", "0.02"],
+                           "--hidden-tolerance 0.02: the hidden-space check is off"),
+                          (["--clearance", "--hidden-limit", "x"], "--hidden-limit x: expected a fraction"),
+                          (["--clearance", "--hidden-limit", "1.5"], "clearance.hidden_limit=1.5: must be a fraction")):
+        assert main(["evaluate", "--checkpoint", str(SHIPPED), "--episodes", "1", *args]) == 2
+        assert message in capsys.readouterr().err
+
+
+def test_the_grasp_check_and_a_task_subset_through_the_cli(tmp_path, task_success_calls, capsys):
+    """--grasp-margin reaches task_success's ClearanceConfig (pulls only, by blocked); --tasks
+    evaluates those tasks alone, and report leaves the others' cells empty."""
+    from eqv_planner.apps.cli import main
+    from eqv_planner.decide.clearance import ClearanceConfig
+
+    out = tmp_path / "pulls.json"
+    assert main(["evaluate", "--checkpoint", str(SHIPPED), "--episodes", "1", "--clearance", "--grasp-margin",
+                 "0.0025", "--tasks", "pull door, pull drawer", "--out", str(out)]) == 0
+    assert [(kw["task"], kw["clearance"]) for kw in task_success_calls] == \
+        [(t, ClearanceConfig(grasp_margin=0.0025)) for t in ("pull door", "pull drawer")]
+    saved = json.loads(out.read_text())
+    assert list(saved["success"]) == ["pull door", "pull drawer"] and saved["clearance"]["grasp_margin"] == 0.0025
+    assert main(["report", str(out), "--out", str(tmp_path / "R")]) == 0
+    checked = (tmp_path / "R.md").read_text().split("## Task success rate, proposals checked")[1].split("##")[0]
+    assert "a pull's open fingers" in checked
+    eqv_z = {row.split(" | ")[0][2:]: row.split(" | ")[3] for row in checked.splitlines() if row.startswith("| pu")}
+    assert eqv_z["push door"] == eqv_z["push drawer"] == "– / –"  # not evaluated
+    assert all(eqv_z[t] in ("0.0 / –", "100.0 / –") for t in ("pull door", "pull drawer"))
+    for args, message in ((["--grasp-margin", "0.01"], "--grasp-margin 0.01: needs --clearance"),
+                          (["--clearance", "--grasp-margin", "x"], "--grasp-margin x: expected a length"),
+                          (["--clearance", "--grasp-margin", "0.1"], "clearance.grasp_margin=0.1: must be a number"),
+                          (["--tasks", "pull doors"], "--tasks=['pull doors']: expected distinct names"),
+                          (["--tasks", "pull door,pull door"], "expected distinct names"),
+                          (["--tasks", "pull door,"], "--tasks=['pull door', '']: expected distinct names")):
+        assert main(["evaluate", "--checkpoint", str(SHIPPED), "--episodes", "1", *args]) == 2
+        assert message in capsys.readouterr().err
+
+
+def test_the_friction_diagnostic_through_the_cli(tmp_path, task_success_calls, capsys):
+    """--friction reaches every episode's scene as PhysicsConfig(friction=MU); the result says so,
+    report refuses it (it is not the benchmark's physics), and a bad MU is refused naming the flag."""
+    from eqv_planner.apps.cli import main
+    from eqv_planner.sim.scene import PhysicsConfig
+
+    out = tmp_path / "mu4.json"
+    assert main(["evaluate", "--checkpoint", str(SHIPPED), "--episodes", "1", "--tasks", "pull drawer",
+                 "--friction", "4", "--out", str(out)]) == 0
+    assert "friction diagnostic" in capsys.readouterr().out
+    assert [(kw["task"], kw["physics"]) for kw in task_success_calls] == [("pull drawer", PhysicsConfig(friction=4.0))]
+    assert json.loads(out.read_text())["friction"] == 4.0
+    assert main(["report", str(out), "--out", str(tmp_path / "R")]) == 2
+    assert "is a friction diagnostic (evaluate --friction 4.0" in capsys.readouterr().err
+    assert not (tmp_path / "R.md").exists()
+    for value in ("0", "11", "nan"):
+        assert main(["evaluate", "--checkpoint", str(SHIPPED), "--episodes", "1", "--friction", value]) == 2
+        assert f"--friction={float(value)}: must be a number in [0.05, 10.0]" in capsys.readouterr().err
+    assert main(["evaluate", "--checkpoint", str(SHIPPED), "--episodes", "0", "--data", str(tmp_path),
+                 "--friction", "4"]) == 2
+    assert "--friction=4.0: changes how episodes execute, and --episodes 0 runs none" in capsys.readouterr().err
+    assert len(task_success_calls) == 1  # refused before any episode
+
+
+def test_an_affordance_teacher_gives_the_targets(dataset, tmp_path):
+    """The affordance stage regresses the teacher's critic scores of its own proposals: a teacher
+    whose critic says sigmoid(2) everywhere makes that the target, and its checksum is recorded."""
+    from eqv_planner.learning.checkpoint import save_checkpoint
+    from eqv_planner.learning.common import losses
+
+    student, _ = load_checkpoint(path=SHIPPED)
+    teacher, _ = load_checkpoint(path=SHIPPED)
+    last = teacher.critic_head[-1]
+    with torch.no_grad():
+        last.weight.zero_()
+        last.bias.fill_(2.0)
+    g = torch.Generator().manual_seed(0)
+    points, normals = torch.randn(2, 64, 3, generator=g), torch.randn(2, 64, 3, generator=g)
+    cloud, point = torch.tensor([0, 1, 1]), torch.tensor([3, 5, 7])
+    primitive = torch.tensor([0, 3, 3])
+    R_WG = torch.eye(3).expand(3, 3, 3).contiguous()
+    enc = student.encode(points, normals)
+    args = dict(cloud=cloud, point=point, R_WG=R_WG, primitive=primitive, label=torch.ones(3), proposals=4,
+                terms=("affordance",))
+    taught = losses(student, enc, teacher=(teacher, teacher.encode(points, normals)), **args)["affordance"]
+    expected = ((student.affordance_at(enc, cloud, point, primitive) - torch.sigmoid(torch.tensor(2.0))) ** 2).mean()
+    assert torch.allclose(taught, expected, atol=1e-6)
+    own = losses(student, enc, **args)["affordance"]
+    assert not torch.allclose(own, expected, atol=1e-4)  # without it, the student's own critic
+    # Through train(): the teacher is loaded, used in the affordance stage and recorded.
+    save_checkpoint(path=tmp_path / "teacher.pt", model=teacher)
+    config = TrainConfig(data=str(dataset), **{**TINY, "steps": [0, 0, 2, 0]}, init_from=str(SHIPPED),
+                         affordance_teacher=str(tmp_path / "teacher.pt"))
+    train(config=config, out=tmp_path / "run", progress=False)
+    _, meta = load_checkpoint(path=tmp_path / "run/checkpoint.pt")
+    import hashlib
+    assert meta["affordance_teacher_sha256"] == hashlib.sha256((tmp_path / "teacher.pt").read_bytes()).hexdigest()
+    with pytest.raises(ValueError, match="train.affordance_teacher='nope.pt': checkpoint nope.pt: no such file"):
+        train(config=dataclasses.replace(config, affordance_teacher="nope.pt"), out=tmp_path / "run2", progress=False)
+
+
+def test_training_adds_the_maps_top_points_to_the_affordance_targets(dataset, tmp_path, monkeypatch):
+    import eqv_planner.training.train as train_module
+
+    seen, real = [], train_module.losses
+
+    def spy(model, enc, **kw):
+        if kw.get("affordance_at") is not None:
+            cloud, point, primitive = kw["affordance_at"]
+            U, P, T = enc.per_point[0].shape[0], 2, 3
+            top = point[-U * P * T:].reshape(P, U, T)
+            for k, p in enumerate((0, 3)):  # PRIMITIVES indices of pushing, pulling
+                best = model.affordance(enc, torch.full((U,), p)).topk(T, dim=1).indices
+                seen.append(bool((top[k] == best).all()) and bool((primitive[-U * P * T:].reshape(P, U, T)[k] == p).all()))
+            seen.append(len(point) == len(kw["point"]) + U * 4 + U * P * T)
+        return real(model, enc, **kw)
+
+    monkeypatch.setattr(train_module, "losses", spy)
+    config = TrainConfig(data=str(dataset), **{**TINY, "steps": [0, 0, 2, 0], "primitives": ["pushing", "pulling"]},
+                         affordance_points=4, affordance_top_points=3)
+    train(config=config, out=tmp_path / "run", progress=False)
+    assert len(seen) == 2 * 3 and all(seen)
