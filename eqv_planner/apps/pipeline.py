@@ -202,7 +202,7 @@ def run_learned(*, scenario: Scenario, name: str, model, scene: Scene, state: Ob
     from eqv_planner.decide.planner import plan
     from eqv_planner.decide.policy import Policy
     from eqv_planner.learning.part_kind import KindPrior
-    from eqv_planner.perception.observation import observe, sample_camera_pose
+    from eqv_planner.perception.observation import observe_with_retries
 
     task = scenario.task
     t0 = time.perf_counter()
@@ -224,13 +224,8 @@ def run_learned(*, scenario: Scenario, name: str, model, scene: Scene, state: Ob
     for k in range(task.max_steps if task.mode == "goal" else 1):
         stage = {}
         t = time.perf_counter()
-        obs = None
-        for _ in range(4):
-            X_OC = sample_camera_pose(scene=scene, config=scenario.camera, rng=rng)
-            res = observe(scene=scene, state=state, X_OC=X_OC, config=scenario.camera, rng=rng)
-            if res.ok:
-                obs = res.observation
-                break
+        res = observe_with_retries(scene=scene, state=state, config=scenario.camera, rng=rng)
+        obs = res.observation if res.ok else None
         stage["observe"] = time.perf_counter() - t
         if viz is not None:
             viz.begin_step(step=k)

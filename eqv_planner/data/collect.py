@@ -16,7 +16,7 @@ from typing import List
 import numpy as np
 
 from eqv_planner.data.split import SETTINGS, SPLITS, PoseConfig, load_split, sample_object_pose
-from eqv_planner.perception.observation import CameraConfig, Observation, observe, sample_camera_pose
+from eqv_planner.perception.observation import CameraConfig, Observation, observe_with_retries
 from eqv_planner.sim.objects import ObjectSpec, build_object, sample_initial_q
 from eqv_planner.sim.rollout import RolloutConfig, execute
 from eqv_planner.sim.sampling import where2act_rotation
@@ -25,7 +25,6 @@ from eqv_planner.types import PRIMITIVES, Action, ObjectState
 
 from . import records as rec
 
-OBSERVE_ATTEMPTS = 4  # new camera draws before a unit is given up as unobservable
 
 
 @dataclass
@@ -179,12 +178,9 @@ class UnitRunner:
         rng = np.random.default_rng([cfg.seed, task.index, 0])  # trials use [seed, index, j + 1]
         state = ObjectState(X_WO=sample_object_pose(setting=task.setting, rng=rng, config=cfg.pose),
                             q=sample_initial_q(model=scene.object_model, rng=rng))
-        result = None
-        for _ in range(OBSERVE_ATTEMPTS):
-            X_OC = sample_camera_pose(scene=scene, config=cfg.camera, rng=rng)
-            result = observe(scene=scene, state=state, X_OC=X_OC, config=cfg.camera, rng=rng)
-            if result.ok:
-                return UnitObservation("ok", result.observation, state)
+        result = observe_with_retries(scene=scene, state=state, config=cfg.camera, rng=rng)
+        if result.ok:
+            return UnitObservation("ok", result.observation, state)
         return UnitObservation(result.status, None, None)
 
     def plan(self, task: UnitTask, obs: Observation) -> list[tuple[int, Action, str]]:

@@ -25,14 +25,13 @@ import numpy as np
 import torch
 from tqdm import tqdm
 
-from eqv_planner.data.collect import OBSERVE_ATTEMPTS
 from eqv_planner.data.dataset import Dataset
 from eqv_planner.data.split import SETTINGS, load_split, sample_object_pose
 from eqv_planner.decide.clearance import ClearanceConfig
 from eqv_planner.decide.policy import Policy
 from eqv_planner.jsonio import write_json_atomic
 from eqv_planner.learning.part_kind import KindPrior, confusion, handle_precision_recall, recall
-from eqv_planner.perception.observation import CameraConfig, ObserveResult, observe, sample_camera_pose
+from eqv_planner.perception.observation import CameraConfig, ObserveResult, observe_with_retries
 from eqv_planner.sim.objects import ObjectSpec, build_object, sample_initial_q
 from eqv_planner.sim.part_geometry import handle_points
 from eqv_planner.sim.rollout import execute
@@ -127,12 +126,7 @@ def task_episodes(*, specs: list[ObjectSpec], setting: str, task: str, episodes:
         # camera (object frame) in every setting, and the object is elsewhere.
         pose_rng = np.random.default_rng([seed, list(TASKS).index(task), i, POSE_STREAM])
         state = ObjectState(X_WO=sample_object_pose(setting=setting, rng=pose_rng), q=q)
-        result = None
-        for _ in range(OBSERVE_ATTEMPTS):
-            result = observe(scene=scene, state=state, X_OC=sample_camera_pose(scene=scene, config=camera, rng=rng),
-                             config=camera, rng=rng)
-            if result.ok:
-                break
+        result = observe_with_retries(scene=scene, state=state, config=camera, rng=rng)
         yield Episode(index=i, scene=scene, state=state, observed=result, rng=rng)
 
 

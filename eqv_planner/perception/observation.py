@@ -27,6 +27,7 @@ from eqv_planner.sim.part_geometry import object_aabb_closed
 from eqv_planner.sim.scene import Scene
 from eqv_planner.types import PART_KINDS, ObjectState
 
+OBSERVE_ATTEMPTS = 4  # camera draws before an observation is given up as unobservable
 STATUSES = ("ok", "object_not_in_view", "too_few_points", "non_finite_depth", "camera_inside_object")
 
 
@@ -252,6 +253,20 @@ def observe(
         meta=json.loads(json.dumps(meta, default=_json_default)),
     )
     return ObserveResult("ok", obs, "", count)
+
+
+def observe_with_retries(*, scene: Scene, state: ObjectState, config: CameraConfig, rng: np.random.Generator,
+                         attempts: int = OBSERVE_ATTEMPTS) -> ObserveResult:
+    """Observe from up to `attempts` cameras drawn in turn from `rng` (sample_camera_pose), stopping at
+    the first that sees the object; the last result when none does. A drawn camera can sit inside
+    the object or see too little of it: collection, evaluation and scenario runs all retry alike."""
+    result = None
+    for _ in range(attempts):
+        X_OC = sample_camera_pose(scene=scene, config=config, rng=rng)
+        result = observe(scene=scene, state=state, X_OC=X_OC, config=config, rng=rng)
+        if result.ok:
+            break
+    return result
 
 
 def _json_default(o):
