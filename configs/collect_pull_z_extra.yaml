@@ -1,6 +1,7 @@
-# The "more pulls" experiment (scripts/pull_leg.sh): extra offline random data for pulling only (z setting, train shapes of train
-# categories). Pull positives were the scarcest in the first run (819 of 2828; random pulls
-# succeed ~2.3 % of the time vs ~5.7 % for pushes). Its own seed, so no unit repeats run 0's.
+# Extra offline random data for pulling only (z setting, train shapes of train categories), run by
+# scripts/pull_leg.sh and merged into both models' training data. Pull positives are the scarcest
+# in the random push/pull data (819 of 2828 after the first leg: random pulls succeed about 2.3 % of
+# the time, pushes about 5.7 %). Its own seed, so no unit repeats run 0's.
 split: train
 settings: [z]
 primitives: [pulling]

@@ -1,8 +1,8 @@
-# The part-kind head of the shipped EqvAfford (models/eqvafford_pushpull_z_part_kind/): the
-# release's weights unchanged (no policy stage runs), plus a head with its own encoder, copied from
-# the release's, trained on the per-point labels of configs/collect_part_kind_z.yaml's clouds (8 clouds
-# of 1024 points a step). Evaluated with `evaluate --kind-prior 0.25`. About 1.5 s a step on one
-# thread: run by scripts/part_kind.sh.
+# The part-kind head of models/eqvafford_pushpull_z_part_kind/, first of the three trainings of
+# scripts/part_kind.sh: the shipped EqvAfford's weights unchanged (no policy stage runs), plus a head
+# with its own encoder, copied from the policy's, trained on the per-point labels of
+# configs/collect_part_kind_z.yaml's clouds (8 clouds of 1024 points a step, a constant rate). About
+# 1.5 s a step on one thread.
 model: eqvafford
 data: data/part_kind_z
 init_from: models/eqvafford_pushpull_z/checkpoint.pt

@@ -1,9 +1,10 @@
-# The shipped part-kind head (models/eqvafford_pushpull_z_part_kind/), second step: session 12's
-# head (configs/train_eqvafford_part_kind.yaml, into runs/eqvafford_z_part_kind/) trained further on
-# the same clouds with each kind's loss weighted by its share of the points^-1 (drawers are 15 % of
-# them) and a cosine rate down to 0. The release's weights stay unchanged. Balance 1 was chosen
-# over 0.5 on held-out clouds (models/experiments/kind_gate_2026-12-17/). About 1.5-2.2 s a step on
-# one thread: run by scripts/part_kind.sh.
+# The part-kind head of models/eqvafford_pushpull_z_part_kind/, second of the three trainings of
+# scripts/part_kind.sh: the first training's head (configs/train_eqvafford_part_kind.yaml, in
+# runs/eqvafford_z_part_kind/) trained further on the same clouds with each kind's loss weighted by
+# its share of the points^-1 (drawers are 15 % of them), so the rarer drawers are found, and a cosine
+# rate down to 0, so the last step is not a noisy iterate. The policy's weights stay unchanged.
+# Balance 1 was chosen over 0.5 on held-out clouds (docs/FINDINGS.md). About 1.5-2.2 s a step on one
+# thread.
 model: eqvafford
 data: data/part_kind_z
 init_from: runs/eqvafford_z_part_kind/checkpoint.pt

@@ -1,9 +1,8 @@
-# The shipped part-kind head's handle output (models/eqvafford_pushpull_z_part_kind/), third step:
-# the balanced head (configs/train_eqvafford_part_kind_balanced.yaml, into
-# runs/eqvafford_z_part_kind_balanced/) with P(handle) per point learned from its frozen features,
-# on the same clouds: P(kind) and the release's weights stay bit for bit. Whole clouds (2048
-# points, the size the head sees in episodes), 4 a step. About 1 s a step on one thread: run by
-# scripts/part_kind.sh.
+# The part-kind head's handle output (models/eqvafford_pushpull_z_part_kind/), third of the three
+# trainings of scripts/part_kind.sh: the balanced head (configs/train_eqvafford_part_kind_balanced.yaml,
+# in runs/eqvafford_z_part_kind_balanced/) with P(handle) per point learned from its frozen features,
+# on the same clouds: P(kind) and the policy's weights stay bit for bit. Whole clouds (2048 points,
+# the size the head sees in episodes), 4 a step. About 1 s a step on one thread.
 model: eqvafford
 data: data/part_kind_z
 init_from: runs/eqvafford_z_part_kind_balanced/checkpoint.pt

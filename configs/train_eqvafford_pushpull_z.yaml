@@ -1,4 +1,6 @@
-# EqvAfford on push/pull, z setting (the first leg of the released checkpoint; see models/README.md).
+# EqvAfford on push/pull, z setting: the first leg of the shipped checkpoint (scripts/release.sh,
+# into runs/eqvafford_z; models/README.md), from fresh weights, with 2 adaptive rounds of its own
+# critic appended to the data.
 model: eqvafford
 data: data/pushpull_z
 primitives: [pushing, pulling]

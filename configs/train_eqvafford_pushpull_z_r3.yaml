@@ -1,7 +1,7 @@
-# EqvAfford on push/pull, z setting, the "more pulls" leg (an experiment of 2026-12-16, not
-# shipped; models/README.md): goes on from the first leg's run (runs/eqvafford_z, by
-# scripts/release.sh) on its data plus configs/collect_pull_z_extra.yaml's pulls, merged in as a
-# new run, with 3 more adaptive rounds of its own critic. Run by scripts/pull_leg.sh.
+# EqvAfford on push/pull, z setting, the more-pulls leg (scripts/pull_leg.sh): goes on from the first
+# leg's run (runs/eqvafford_z) on its data plus configs/collect_pull_z_extra.yaml's pulls, merged in
+# as a new run, with 3 more adaptive rounds of its own critic. Its checkpoint is not shipped; its
+# adaptive rounds are part of the shipped EqvAfford's data (models/README.md).
 model: eqvafford
 data: data/pushpull_z
 init_from: runs/eqvafford_z/checkpoint.pt

@@ -1,4 +1,6 @@
-# The Where2Act baseline on push/pull, z setting (the released checkpoint's recipe; see models/README.md).
+# The Where2Act baseline on push/pull, z setting, first leg (scripts/release.sh, into runs/where2act_z).
+# Its checkpoint is not shipped; its adaptive rounds are part of the shipped baseline's data, which
+# configs/train_where2act_pushpull_z_v2.yaml trains on (models/README.md).
 model: where2act
 data: data/pushpull_z
 primitives: [pushing, pulling]
@@ -11,7 +13,7 @@ val_every: 100
 invalid_as_negative: true
 adaptive_rounds: 2
 adaptive_observations: 40
-# Built as it was trained on 2026-12-16, before the points' own xyz joined the finest PointNet++
-# level (the default since): its adaptive rounds are part of the baseline's data.
+# Built without the points' own xyz at the finest PointNet++ level, the architecture that chose its
+# adaptive rounds, so the recipe reproduces that data (the default, xyz, is the shipped baseline's).
 model_config: {backbone.point_input: none}
 seed: 0

@@ -1,7 +1,7 @@
-# The Where2Act baseline on push/pull, z setting, the "more pulls" leg (an experiment of 2026-12-16, not
-# shipped; models/README.md): goes on from the released baseline's run (runs/where2act_z, by
-# scripts/release.sh) on its data plus configs/collect_pull_z_extra.yaml's pulls, merged in as a
-# new run, with 3 more adaptive rounds of its own critic. Run by scripts/pull_leg.sh.
+# The Where2Act baseline on push/pull, z setting, the more-pulls leg (scripts/pull_leg.sh): goes on
+# from the baseline's first leg (runs/where2act_z) on its data plus configs/collect_pull_z_extra.yaml's
+# pulls, merged in as a new run, with 3 more adaptive rounds of its own critic. Its checkpoint is not
+# shipped; its adaptive rounds are part of the shipped baseline's data (models/README.md).
 model: where2act
 data: data/pushpull_z_where2act
 init_from: runs/where2act_z/checkpoint.pt

@@ -1,8 +1,9 @@
-# The Where2Act baseline again, from scratch, with the points' own coordinates fed to the finest
-# PointNet++ feature-propagation step (pointnet2.point_input: xyz, the default since 2026-12-16,
-# as PointNet++ segmentation does). Without them the released baseline's per-point features
-# collapsed to one vector in training and its critic never learned (models/README.md). On its
-# data as it is after scripts/pull_leg.sh (the first leg's, more pulls, its 3 adaptive rounds).
+# The shipped Where2Act baseline (models/where2act_pushpull_z/), from fresh weights, with the points'
+# own coordinates fed to the finest PointNet++ feature-propagation step (backbone.point_input: xyz,
+# the default, as PointNet++ segmentation does): without them its per-point features collapse to one
+# vector in training and its critic never learns (docs/FINDINGS.md). On its data as it is after
+# scripts/pull_leg.sh (the random runs and the adaptive rounds of the baseline's first and
+# more-pulls legs).
 model: where2act
 data: data/pushpull_z_where2act
 primitives: [pushing, pulling]

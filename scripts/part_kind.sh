@@ -1,19 +1,19 @@
 #!/usr/bin/env bash
-# The shipped part-kind head (models/eqvafford_pushpull_z_part_kind/; models/README.md), in three
-# trainings of `eqv-planner train`, the release's weights unchanged in all:
+# The shipped part-kind checkpoint (models/eqvafford_pushpull_z_part_kind/; models/README.md), after
+# scripts/release.sh (it starts from models/eqvafford_pushpull_z/ and adds its cells to models/eval/),
+# in three trainings of `eqv-planner train`, the policy's weights unchanged in all:
 #   1. labelled clouds (configs/collect_part_kind_z.yaml, about 15 min on 2 cores), then a head
 #      copied from the shipped EqvAfford (configs/train_eqvafford_part_kind.yaml, about 80 min on
-#      one thread: session 12's head);
+#      one thread);
 #   2. that head trained further with per-kind loss weights and a cosine rate
-#      (configs/train_eqvafford_part_kind_balanced.yaml, about 60 min on one thread: session 13's);
+#      (configs/train_eqvafford_part_kind_balanced.yaml, about 60 min on one thread);
 #   3. its handle output, P(kind) unchanged (configs/train_eqvafford_part_kind_handle.yaml, the
-#      handle stage, about 30 min on one thread: session 14's).
+#      handle stage, about 30 min on one thread).
 # Then its held-out recall, its cells with `evaluate --kind-prior $KIND_PRIOR
 # --kind-prior-min-points $KIND_PRIOR_MIN_POINTS --handle-prior $KIND_PRIOR_HANDLE` (the power,
-# gate and handle power chosen on held-out clouds, models/experiments/kind_gate_2026-12-17/ and
-# handle_head_2026-12-17/), z and SO(3) at once, without and with the clearance
-# check (about 35 min each on 2 cores), and the table again. Every step resumes after a kill (run
-# the script again).
+# gate and handle power chosen on held-out clouds, docs/FINDINGS.md), z and SO(3) at once, without
+# and with the clearance check (about 35 min each on 2 cores), and the table again. Every step
+# resumes after a kill (run the script again).
 #   scripts/part_kind.sh [EPISODES_PER_TASK]   (default 200)
 set -euo pipefail
 cd "$(dirname "$0")/.."

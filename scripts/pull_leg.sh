@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
-# The "more pulls" leg of 2026-12-16 (models/README.md). Its checkpoints are not shipped; its
-# data is part of the shipped EqvAfford's. Run by scripts/release.sh after the first leg: collect
+# The more-pulls leg, run by scripts/release.sh after the first leg (models/README.md): collect
 # 1800 more observations of random pulls, merge them into both training sets, train each
 # first-leg model further (configs/train_*_pushpull_z_r3.yaml, into runs/MODEL_z_r3, 3 more
 # adaptive rounds) and evaluate it into runs/eval_r3 with its report runs/eval_r3/RESULTS.md.
+# Its checkpoints are not shipped: its pulls and adaptive rounds are there for the shipped models'
+# training data (random pulls succeed rarely, so pull positives are the scarcest).
 # About 2 h on 2 cores; resumes after a kill (run it again).
 #   scripts/pull_leg.sh [EPISODES_PER_TASK]   (default 200)
 set -euo pipefail

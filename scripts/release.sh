@@ -1,8 +1,10 @@
 #!/usr/bin/env bash
-# Reproduce the released checkpoints and table (models/). Long (about 7.5 h on 2 cores: the held-out
-# sets 0.5 h, the first leg 2.5 h, scripts/pull_leg.sh 2 h, scripts/onpolicy_leg.sh 1.5 h, the
-# baseline's retraining and evaluation 0.5 h, the clearance-checked cells 0.5 h): run it in the background;
-# every stage resumes after a kill (run the script again).
+# Reproduce the shipped EqvAfford and Where2Act checkpoints, their evaluation cells and the table
+# (models/; models/README.md). Long (about 7.5 h on 2 cores: the held-out sets 0.5 h, the first leg
+# 2.5 h, scripts/pull_leg.sh 2 h, scripts/onpolicy_leg.sh 1.5 h, the shipped baseline's training and
+# evaluation 0.5 h, the clearance-checked cells 0.5 h): run it in the background; every stage
+# resumes after a kill (run the script again). The part-kind checkpoint is scripts/part_kind.sh's:
+# run that afterwards, since step 6 here replaces models/eval/.
 #   scripts/release.sh [EPISODES_PER_TASK]   (default 200)
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -36,9 +38,9 @@ ship() {  # ship MODEL RUN: checkpoint with its config, curves, metrics and data
 spawn logs/pull_leg.log scripts/pull_leg.sh "$episodes" && wait_spawned
 spawn logs/onpolicy_leg.log scripts/onpolicy_leg.sh "$episodes" && wait_spawned
 
-# 4. The baseline again, from scratch on its data as it is now, with the points' coordinates at
-#    its finest PointNet++ level (configs/train_where2act_pushpull_z_v2.yaml), evaluated into
-#    runs/eval_v2 (z and SO(3) at once).
+# 4. The shipped baseline: from scratch on its data as the earlier legs left it (their adaptive
+#    rounds included), with the points' coordinates at its finest PointNet++ level
+#    (configs/train_where2act_pushpull_z_v2.yaml), evaluated into runs/eval_v2 (z and SO(3) at once).
 THREADS=2 leg where2act _v2
 mkdir -p runs/eval_v2
 evaluate_settings where2act _v2 "$episodes" runs/eval_v2
