@@ -179,7 +179,7 @@ def test_the_kind_prior_weights_the_map_and_moves_the_top_point(dataset, head_ru
     assert policy.decide_with_affordance(observation=obs, primitive="pushing", proposals=2, kind_prior=KindPrior(
         part_kind="door", power=0.5, min_points=2)).kind_prior_applied is True
     # A checkpoint without the head, or a prior that is not one, is named.
-    with pytest.raises(ValueError, match="kind_prior=.*'eqvafford' checkpoint has no part-kind head"):
+    with pytest.raises(ValueError, match=r"kind_prior.power=0.5: this 'eqvafford' checkpoint \(.*\) has no part-kind head"):
         Policy.from_checkpoint(SHIPPED).decide(observation=obs, primitive="pushing", kind_prior=prior)
     with pytest.raises(ValueError, match="kind_prior=0.25: expected a KindPrior or None"):
         policy.decide(observation=obs, primitive="pushing", kind_prior=0.25)
@@ -457,7 +457,7 @@ def test_the_handle_prior_weights_the_map_by_p_handle_as_well(dataset, head_run,
     moved = policy.decide(observation=obs, primitive="pulling", proposals=2,
                           kind_prior=KindPrior(part_kind="door", power=0.125, handle_power=1.0))
     assert plain.ranked[0].point_index != weakest and moved[0].point_index == weakest
-    with pytest.raises(ValueError, match="kind_prior.handle_power=2.0: this checkpoint's part-kind head has no handle"):
+    with pytest.raises(ValueError, match=r"kind_prior.handle_power=2.0: the part-kind head of this checkpoint \(.*\) has no handle"):
         Policy.from_checkpoint(head_run[0] / "checkpoint.pt").decide(observation=obs, primitive="pulling",
                                                                     kind_prior=prior)
 

@@ -210,12 +210,7 @@ def run_learned(*, scenario: Scenario, name: str, model, scene: Scene, state: Ob
                       min_points=task.kind_prior_min_points, handle_power=task.handle_prior) if task.kind_prior else None
     checkpoint = scenario.checkpoint or models_dir() / (PART_KIND_CHECKPOINT if prior else DEFAULT_CHECKPOINT)
     policy = Policy.from_checkpoint(checkpoint)
-    if prior and not policy.model.has_part_kind():
-        raise ValueError(f"task.kind_prior={task.kind_prior}: checkpoint {checkpoint} has no part-kind head "
-                         "(train one with train.part_kind_steps > 0)")
-    if prior and prior.handle_power and not policy.model.has_handle():
-        raise ValueError(f"task.handle_prior={task.handle_prior}: checkpoint {checkpoint}'s part-kind head has no "
-                         "handle output (train one with train.handle_steps > 0)")
+    policy.check_kind_prior(prior, field="task.kind_prior")
     timings["load_policy"] = time.perf_counter() - t0
     primitive = (GOALS[task.goal][1] or task.primitive) if task.mode == "goal" else task.primitive
     rng = np.random.default_rng([scenario.seed, 1])

@@ -47,7 +47,24 @@ class Policy:
     @classmethod
     def from_checkpoint(cls, path) -> "Policy":
         model, _ = load_checkpoint(path=path)
-        return cls(model)
+        policy = cls(model)
+        policy.checkpoint = str(path)
+        return policy
+
+    checkpoint: str = "(in memory)"  # where the weights came from, for messages
+
+    def check_kind_prior(self, kind_prior: KindPrior | None, *, field: str = "kind_prior") -> None:
+        """The one check that this policy's model can apply `kind_prior` (None: nothing to check): a
+        part-kind head, and a handle output where kind_prior.handle_power > 0. Raises ValueError
+        naming `field` (the config field the prior came from) and the checkpoint."""
+        if kind_prior is None:
+            return
+        if not self.model.has_part_kind():
+            raise ValueError(f"{field}.power={kind_prior.power}: this {self.model.kind!r} checkpoint ({self.checkpoint}) "
+                             "has no part-kind head (train one with train.part_kind_steps > 0)")
+        if kind_prior.handle_power and not self.model.has_handle():
+            raise ValueError(f"{field}.handle_power={kind_prior.handle_power}: the part-kind head of this checkpoint "
+                             f"({self.checkpoint}) has no handle output (train one with train.handle_steps > 0)")
 
     def decide(self, *, observation: Observation, primitive: str, top_points: int = 1, proposals: int = 100,
                seed: int = 0, candidates: np.ndarray | None = None,
@@ -74,12 +91,7 @@ class Policy:
         check_primitive(primitive)
         if kind_prior is not None and not isinstance(kind_prior, KindPrior):
             raise ValueError(f"kind_prior={kind_prior!r}: expected a KindPrior or None")
-        if kind_prior is not None and not self.model.has_part_kind():
-            raise ValueError(f"kind_prior={kind_prior}: this {self.model.kind!r} checkpoint has no part-kind head "
-                             "(train one with train.part_kind_steps > 0)")
-        if kind_prior is not None and kind_prior.handle_power and not self.model.has_handle():
-            raise ValueError(f"kind_prior.handle_power={kind_prior.handle_power}: this checkpoint's part-kind head "
-                             "has no handle output (train one with train.handle_steps > 0)")
+        self.check_kind_prior(kind_prior)
         n = len(observation.p_W)
         if candidates is not None:
             candidates = np.asarray(candidates)

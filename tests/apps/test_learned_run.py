@@ -165,7 +165,7 @@ def test_a_kind_prior_run_ranks_by_the_weighted_map_and_moves_with_the_object(tm
     path.write_text(textwrap.dedent(BASE % ("[0, 0, 0]", "[0, 0, 0]", "goal")).replace(
         "max_steps: 2", "max_steps: 1, kind_prior: 0.25") + "  checkpoint: %s\n" % (
         PRIOR_HEAD.parent.parent / "eqvafford_pushpull_z/checkpoint.pt"))
-    with pytest.raises(ValueError, match="task.kind_prior=0.25: checkpoint .* has no part-kind head"):
+    with pytest.raises(ValueError, match=r"task.kind_prior.power=0.25: this 'eqvafford' checkpoint \(.*\) has no part-kind head"):
         run(scenario=load_scenario(filename=path)[1])
 
 
