@@ -227,10 +227,7 @@ def _cmd_bench(args) -> int:
     return bench.main(args)
 
 
-def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="eqv-planner", description=__doc__)
-    sub = parser.add_subparsers(dest="command", required=True)
-
+def _add_run(sub) -> None:
     p = sub.add_parser("run", help="run the scenario(s) of a YAML file")
     p.add_argument("scenario_file", help="scenario YAML file")
     p.add_argument("--scenario", help="name of one scenario in the file (default: all of them)")
@@ -243,6 +240,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--html", help="write a standalone HTML recording (one file per scenario)")
     p.set_defaults(func=_cmd_run)
 
+
+def _add_show(sub) -> None:
     p = sub.add_parser("show", help="Meshcat view of a dataset observation or of a family's shapes")
     sh = p.add_subparsers(dest="show_command", required=True)
     d = sh.add_parser("dataset", help="one observation with its interactions (success green, failure red)")
@@ -260,6 +259,8 @@ def build_parser() -> argparse.ArgumentParser:
         d.add_argument("--hold", type=float, help="seconds to keep serving (default: until Ctrl+C)")
         d.set_defaults(func=_cmd_show)
 
+
+def _add_dataset(sub) -> None:
     p = sub.add_parser("dataset", help="the benchmark split: shapes per split, one shape in detail")
     ds = p.add_subparsers(dest="dataset_command", required=True)
     d = ds.add_parser("summary", help="shapes per family and split")
@@ -284,6 +285,8 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("dst", help="dataset directory to append them to")
     d.set_defaults(func=_cmd_dataset)
 
+
+def _add_collect(sub) -> None:
     p = sub.add_parser("collect", help="collect labelled interactions (offline random) into a dataset")
     p.add_argument("--config", help="collection config YAML (eqv_planner.data.collect.CollectConfig)")
     p.add_argument("--out", required=True, help="dataset directory (created, or appended to as a new run)")
@@ -297,6 +300,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--split", help="override config.split")
     p.set_defaults(func=_cmd_collect)
 
+
+def _add_train(sub) -> None:
     p = sub.add_parser("train", help="staged training (critic, actor, affordance) on a dataset")
     p.add_argument("--config", help="training config YAML (eqv_planner.training.train.TrainConfig)")
     p.add_argument("--out", required=True, help="run directory: checkpoint, metrics.jsonl, curves.png")
@@ -307,6 +312,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--resume", action="store_true", help="continue a killed run in --out")
     p.set_defaults(func=_cmd_train)
 
+
+def _add_evaluate(sub) -> None:
     p = sub.add_parser("evaluate", help="task success rate in Drake (and critic F1 with --data)")
     p.add_argument("--checkpoint", required=True)
     p.add_argument("--setting", default="z", help="z | so3")
@@ -353,11 +360,15 @@ def build_parser() -> argparse.ArgumentParser:
                         "with train.handle_steps; needs --kind-prior; default 0: off)")
     p.set_defaults(func=_cmd_evaluate)
 
+
+def _add_report(sub) -> None:
     p = sub.add_parser("report", help="the paper's Tables 1-2 layout from evaluation JSONs (markdown, JSON, PNG)")
     p.add_argument("results", nargs="+", help="evaluation JSON files")
     p.add_argument("--out", required=True, help="output stem, e.g. models/RESULTS (writes .md, .json, .png)")
     p.set_defaults(func=_cmd_report)
 
+
+def _add_bench(sub) -> None:
     p = sub.add_parser("bench", help="benchmarks; one JSON object per line")
     bench_sub = p.add_subparsers(dest="bench", required=True)
     b = bench_sub.add_parser("rollout", help="labelled trials per second per core, default vs fine physics")
@@ -389,6 +400,13 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--seed", type=int, default=0)
     b.add_argument("--n-points", type=int, default=2048)
     b.set_defaults(func=_cmd_bench)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="eqv-planner", description=__doc__)
+    sub = parser.add_subparsers(dest="command", required=True)
+    for add in (_add_run, _add_show, _add_dataset, _add_collect, _add_train, _add_evaluate, _add_report, _add_bench):
+        add(sub)
     return parser
 
 
