@@ -1,6 +1,6 @@
 """`eqv-planner dataset merge SRC DST`: append SRC's runs to DST as new runs.
 
-For data collected in several places (machines, sessions, an extra run for one primitive) that
+For data collected in several places (several machines, an extra run for one primitive) that
 one training should read. Shards are copied byte for byte (their checksums stay valid; the
 `unit_json` inside a shard keeps its source run number); each new run's entry in dataset.json
 records where it came from. Safe to re-run: a run already merged is completed, never

@@ -71,7 +71,7 @@ class EqvAfford(AffordanceModel):
 
     def add_part_kind_head(self) -> None:
         """A part-kind head whose encoder starts as a copy of this model's (the warm start that
-        learned fastest: models/experiments/segmentation_2026-12-17/). No-op when it has one."""
+        learned fastest, docs/FINDINGS.md). No-op when it has one."""
         if self.part_kind_head is not None:
             return
         self.config.part_kind = True

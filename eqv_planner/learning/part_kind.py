@@ -1,7 +1,7 @@
 """A per-point part-kind head: P(fixed, door, drawer) of each observed point, SE(3)-invariant.
 
 The critic's batches never ask the shared encoder which part a point is on, and it holds little
-of that (models/experiments/segmentation_2026-12-17/: a head on its frozen features finds 53 % of
+of that (docs/FINDINGS.md: a head on its frozen features finds 53 % of
 door points on training-category shapes, 16 % on test categories). Supervised per point on the
 observation's labels (free in simulation), a copy of the encoder learns it; multiplied into the
 affordance map as a prior it moves the top point off the carcass. Its own encoder, so training it
@@ -10,7 +10,7 @@ MLP reads only the encoder's invariant features.
 
 An optional handle output, P(handle) per point, reads the same features: a pull succeeds at a
 handle 62-83 % of the time and at 0-18 % elsewhere on its part
-(models/experiments/handles_2026-12-17/), and P(kind) sees a handle, which stands off its part's
+(docs/FINDINGS.md), and P(kind) sees a handle, which stands off its part's
 face, as carcass as often as not. It is trained after the kind head with the encoder frozen
 (train.handle_steps), so adding it leaves P(kind) bit for bit.
 """
@@ -112,12 +112,12 @@ class KindPrior:
     """The affordance map multiplied by P(part_kind)^power before the top points are taken.
 
     min_points: the prior applies only to a cloud with at least this many points of
-    P(part_kind) >= 0.5; elsewhere the map alone. A head that finds no part of the kind (session
-    12's found 1 % of test-category drawer points) ranks the points by noise, which moves the top
+    P(part_kind) >= 0.5; elsewhere the map alone. A head that finds no part of the kind (a head
+    that finds 1 % of test-category drawer points) ranks the points by noise, which moves the top
     point off the part the map had found.
     The shipped head's prior is power 0.125 with min_points 50 (of a cloud's 2048 points), and
     handle_power 1 on pulls, each chosen on held-out clouds before any episode ran
-    (models/experiments/kind_gate_2026-12-17/ and handle_head_2026-12-17/). A
+    (docs/FINDINGS.md). A
     stronger prior pulls pulls off their handles (the head sees a handle as carcass as often as
     not). min_points 0, the default, applies the prior to every cloud.
     handle_power: the map also times P(handle)^handle_power (a head with a handle output), on

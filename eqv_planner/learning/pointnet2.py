@@ -22,8 +22,8 @@ class PointNet2Config:
     out_dim: int = 128
     # Per-point input of the finest feature-propagation step, as PointNet++ segmentation feeds
     # its input points there: "xyz" (the centred coordinates) or "none" (only features
-    # interpolated from 512 centroids, so neighbours look nearly alike: the released baseline of
-    # 2026-12-16, whose per-point features collapsed to one vector in training).
+    # interpolated from 512 centroids, so neighbours look nearly alike: per-point features built
+    # that way collapse to one vector in training, docs/FINDINGS.md).
     point_input: str = "xyz"
 
     def __post_init__(self) -> None:

@@ -240,8 +240,7 @@ def test_baseline_feeds_points_to_its_finest_level_and_old_checkpoints_load_as_b
     fresh = build_model(kind="where2act")
     assert fresh.config.backbone.point_input == "xyz"
     assert fresh.backbone.fp[-1].mlp[0].in_features == 128 + 3  # interpolated features + the point's own xyz
-    # Checkpoints saved before the field existed (the baseline of the releases before 2026-12-16's
-    # last) load as they were built.
+    # A checkpoint whose config lacks the field loads as it was built (no xyz at the finest level).
     saved = tmp_path / "old.pt"
     config = fresh.config.to_dict()
     del config["backbone"]["point_input"]

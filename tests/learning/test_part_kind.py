@@ -91,7 +91,7 @@ def test_a_checkpoint_keeps_the_head_and_old_ones_load_without(tmp_path):
         assert torch.equal(loaded.part_kind_logits(points), model.part_kind_logits(points))
     plain = build_model(kind="eqvafford")
     payload = plain.config.to_dict()
-    del payload["part_kind"]  # a checkpoint written before the field existed
+    del payload["part_kind"]  # a checkpoint config without the field
     assert not build_model(kind="eqvafford", config=payload).has_part_kind()
     with pytest.raises(ValueError, match="'eqvafford' models only; this one is 'where2act'"):
         build_model(kind="where2act").add_part_kind_head()
