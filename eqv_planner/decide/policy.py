@@ -8,6 +8,7 @@ import torch
 
 from eqv_planner.decide.clearance import ClearanceConfig, SeenSurface, blocked
 from eqv_planner.learning.checkpoint import load_checkpoint
+from eqv_planner.learning.common import score_actions
 from eqv_planner.learning.part_kind import KindPrior
 from eqv_planner.perception.observation import Observation
 from eqv_planner.types import PRIMITIVES, Action, check_primitive
@@ -157,13 +158,12 @@ class Policy:
         m = len(point_index)
         g = torch.Generator().manual_seed(seed)
         z = torch.randn(m, proposals, model.latent_dim, generator=g)
-        cloud = torch.zeros(m, dtype=torch.long)
         point = torch.as_tensor(np.asarray(point_index), dtype=torch.long)
         primitive_ids = torch.as_tensor([PRIMITIVES.index(p) for p in primitive], dtype=torch.long)
-        R = model.propose(enc, cloud, point, primitive_ids, z)  # (m, K, 3, 3)
-        rep = lambda t: t.unsqueeze(1).expand(-1, proposals).reshape(-1)  # noqa: E731
-        s = model.score(enc, rep(cloud), rep(point), R.reshape(-1, 3, 3), rep(primitive_ids)).reshape(m, proposals)
-        return R.double().numpy(), s.numpy()
+        R = model.propose(enc, torch.zeros(m, dtype=torch.long), point, primitive_ids, z)  # (m, K, 3, 3)
+        s = score_actions(model, enc, point_index=point.repeat_interleave(proposals), R_WG=R.reshape(-1, 3, 3),
+                          primitive=[p for p in primitive for _ in range(proposals)]).reshape(m, proposals)
+        return R.double().numpy(), s
 
 
 def orthonormal(R: np.ndarray) -> np.ndarray:

@@ -30,8 +30,19 @@ from eqv_planner.data.split import SETTINGS, load_split, sample_object_pose
 from eqv_planner.decide.clearance import ClearanceConfig
 from eqv_planner.decide.policy import Policy
 from eqv_planner.jsonio import write_json_atomic
-from eqv_planner.learning.part_kind import KindPrior, confusion, handle_precision_recall, recall
-from eqv_planner.perception.observation import CameraConfig, ObserveResult, observe_with_retries
+from eqv_planner.learning.common import score_actions
+from eqv_planner.learning.metrics import auc, balanced_f1, confusion_counts
+from eqv_planner.learning.part_kind import (
+    KindPrior,
+    confusion,
+    handle_precision_recall,
+    recall,
+)
+from eqv_planner.perception.observation import (
+    CameraConfig,
+    ObserveResult,
+    observe_with_retries,
+)
 from eqv_planner.sim.objects import ObjectSpec, build_object, sample_initial_q
 from eqv_planner.sim.part_geometry import handle_points
 from eqv_planner.sim.rollout import execute
@@ -253,13 +264,6 @@ def held_out_units(*, data: str | Path | Dataset, setting: str, seed: int = 0, m
         yield entry, observation, inter
 
 
-def balanced_f1(tp, positives, fp, negatives):
-    """F1 at a 1:1 class balance: the negatives' false positives weighted by positives/negatives
-    (the expectation of subsampling the negatives, without its noise). Works on arrays."""
-    fp_balanced = fp * positives / np.maximum(negatives, 1)
-    return 2 * tp / np.maximum(2 * tp + (positives - tp) + fp_balanced, 1e-12)
-
-
 def _task_trials(policy: Policy, enc, entry, inter) -> dict:
     """One held-out unit's valid trials per task it has any of: (critic scores (n,), success (n,) bool)."""
     out = {}
@@ -268,31 +272,10 @@ def _task_trials(policy: Policy, enc, entry, inter) -> dict:
                              & np.array([c == KIND_CHAR[kind] for c in entry.kinds]))
         if sel.size == 0:
             continue
-        n = sel.size
-        s = policy.model.score(enc, torch.zeros(n, dtype=torch.long), torch.as_tensor(inter["point_index"][sel]),
-                               torch.as_tensor(inter["R_WG"][sel], dtype=torch.float32),
-                               torch.full((n,), PRIMITIVES.index(primitive), dtype=torch.long)).numpy()
+        s = score_actions(policy.model, enc, point_index=inter["point_index"][sel], R_WG=inter["R_WG"][sel],
+                          primitive=primitive)
         out[task] = (s, inter["success"][sel].astype(bool))
     return out
-
-
-def _f1_counts(scores: np.ndarray, y: np.ndarray) -> list:
-    """[tp, positives, fp, negatives] at threshold 0.5."""
-    s = scores > 0.5
-    return [np.sum(s & y), np.sum(y), np.sum(s & ~y), np.sum(~y)]
-
-
-def auc(scores: np.ndarray, y: np.ndarray) -> float | None:
-    """Area under the ROC curve of scores for labels y (ties count half): the chance that a
-    positive outscores a negative. What best-of-K selection needs, whatever the calibration;
-    None without both classes."""
-    scores, y = np.asarray(scores, dtype=float), np.asarray(y, dtype=bool)
-    P, N = int(y.sum()), int((~y).sum())
-    if P == 0 or N == 0:
-        return None
-    order = np.sort(scores)
-    ranks = (np.searchsorted(order, scores, "left") + np.searchsorted(order, scores, "right") + 1) / 2.0
-    return float((ranks[y].sum() - P * (P + 1) / 2) / (P * N))
 
 
 def _auc_summary(trials: list, *, seed: int, resamples: int) -> dict:
@@ -398,7 +381,7 @@ def held_out_figures(*, policy: Policy, data: str | Path, setting: str = "z", se
                                   **handle_precision_recall(pred, truth)}
     if not f1:
         return {}, maps, kind_figures
-    figures = _f1_summary({t: [_f1_counts(*st) for st in rows] for t, rows in trials.items()}, seed=seed,
+    figures = _f1_summary({t: [confusion_counts(*st) for st in rows] for t, rows in trials.items()}, seed=seed,
                           resamples=resamples)
     for task in figures:
         figures[task].update(_auc_summary(trials[task], seed=seed, resamples=resamples))

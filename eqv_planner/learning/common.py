@@ -6,7 +6,7 @@ import numpy as np
 import torch
 from torch import nn
 
-from eqv_planner.types import PRIMITIVES
+from eqv_planner.types import PRIMITIVES, check_primitive
 
 NUM_PRIMITIVES = len(PRIMITIVES)
 
@@ -48,6 +48,26 @@ class Encoding:
     """A model's per-point features for U clouds: whatever its heads need (model specific)."""
 
     per_point: tuple  # tensors with leading (U, N)
+
+
+@torch.no_grad()
+def score_actions(model, enc: Encoding, *, point_index, R_WG, primitive) -> np.ndarray:
+    """The critic's scores of M actions on one encoded cloud (an Encoding with U = 1, on any
+    device): point_index (M,) integer indices into its points, R_WG (M, 3, 3) tool orientations
+    (arrays or tensors; scored as float32), primitive one PRIMITIVES name for all M or a
+    sequence of M names. Returns (M,) float32 scores in [0, 1] on the CPU. The model's mode
+    (train or eval) is the caller's."""
+    device = enc.per_point[0].device
+    point = torch.as_tensor(point_index, dtype=torch.long, device=device)
+    m = point.shape[0]
+    names = [primitive] * m if isinstance(primitive, str) else list(primitive)
+    if len(names) != m:
+        raise ValueError(f"primitive: {len(names)} names for {m} actions; expected one name or one per action")
+    for name in set(names):
+        check_primitive(name)
+    ids = torch.as_tensor([PRIMITIVES.index(p) for p in names], dtype=torch.long, device=device)
+    R = torch.as_tensor(R_WG, dtype=torch.float32, device=device)
+    return model.score(enc, torch.zeros(m, dtype=torch.long, device=device), point, R, ids).cpu().numpy()
 
 
 def check_primitive_ids(primitive: torch.Tensor) -> None:

@@ -10,8 +10,13 @@ from eqv_planner.data.collect import CollectConfig
 from eqv_planner.data.dataset import Dataset
 from eqv_planner.data.run import collect
 from eqv_planner.decide.policy import Policy
-from eqv_planner.evaluation.evaluate import KIND_CHAR, TASKS, auc, balanced_f1, critic_f1_per_task, held_out_units
-from eqv_planner.training.train import f1_score
+from eqv_planner.evaluation.evaluate import (
+    KIND_CHAR,
+    TASKS,
+    critic_f1_per_task,
+    held_out_units,
+)
+from eqv_planner.learning.common import Encoding
 from eqv_planner.types import PRIMITIVES
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -29,26 +34,6 @@ def held_out(tmp_path_factory):
 def _in_object_frame(X_WO, p_W):
     X_OW = np.linalg.inv(X_WO)
     return p_W @ X_OW[:3, :3].T + X_OW[:3, 3]
-
-
-def test_balanced_f1_is_the_f1_of_a_one_to_one_subsample():
-    # 10 positives, 8 caught; 100 negatives, 20 false alarms: a 1:1 subsample holds 2 of those.
-    y = np.array([True] * 10 + [False] * 10)
-    predicted = np.array([True] * 8 + [False] * 2 + [True] * 2 + [False] * 8)
-    assert balanced_f1(8, 10, 20, 100) == pytest.approx(f1_score(predicted, y))
-    np.testing.assert_allclose(balanced_f1(np.array([8, 10]), 10, np.array([20, 0]), 100), [f1_score(predicted, y), 1.0])
-
-
-def test_auc_is_the_share_of_positive_negative_pairs_ranked_right():
-    rng = np.random.default_rng(0)
-    scores = np.round(rng.random(60), 1)  # many ties
-    y = rng.random(60) < 0.4
-    pos, neg = scores[y], scores[~y]
-    pairs = (pos[:, None] > neg[None]).mean() + 0.5 * (pos[:, None] == neg[None]).mean()
-    assert auc(scores, y) == pytest.approx(pairs)
-    assert auc(y.astype(float), y) == 1.0 and auc(-y.astype(float), y) == 0.0
-    assert auc(np.ones(60), y) == 0.5  # a constant critic ranks nothing
-    assert auc(scores, np.ones(60, dtype=bool)) is None
 
 
 def test_held_out_units_show_the_same_trials_in_both_settings(held_out):
@@ -77,7 +62,8 @@ def test_held_out_units_show_the_same_trials_in_both_settings(held_out):
 def _critic(rule):
     """A stand-in policy whose critic says yes where rule(point index tensor) holds."""
     model = type("Model", (), {"score": staticmethod(lambda enc, cloud, point, R_WG, primitive: rule(point).float())})
-    return type("Policy", (), {"model": model, "encode": lambda self, observation: None})()
+    return type("Policy", (), {"model": model,
+                               "encode": lambda self, observation: Encoding(per_point=(torch.zeros(1, 1),))})()
 
 
 ALWAYS_YES = _critic(lambda point: torch.ones_like(point, dtype=torch.bool))
