@@ -25,6 +25,7 @@ from tqdm import tqdm
 
 from eqv_planner.data.dataset import Dataset
 from eqv_planner.data.loader import BalancedLoader, CloudBatch, CloudLoader, InteractionBatch, check_flip_fraction
+from eqv_planner.config import Removed, drop_removed
 from eqv_planner.jsonio import file_sha256, write_bytes_atomic
 from eqv_planner.learning.checkpoint import MODELS, build_model, load_checkpoint, save_checkpoint
 from eqv_planner.learning.common import losses
@@ -44,6 +45,10 @@ from eqv_planner.validation import is_real
 POLICY_STAGES = ("critic", "actor", "affordance", "joint")
 STAGES = POLICY_STAGES + ("part_kind", "handle")
 LR_SCHEDULES = ("constant", "cosine")
+# Options that were tried and not adopted; an older train_config.json or recipe may still name them.
+REMOVED_FIELDS = {name: Removed(neutral=neutral, why="tried, not adopted: docs/FINDINGS.md")
+                  for name, neutral in (("affordance_top_points", 0), ("affordance_outcome_weight", 0.0),
+                                        ("affordance_teacher", ""))}
 
 
 def stage_lr(config: "TrainConfig", i: int, n: int) -> float:
@@ -75,15 +80,6 @@ class TrainConfig:
     # targets, besides the batch's interaction points (0: those only, as Where2Act). The policy
     # takes its top point over the whole cloud, most of which no trial ever touched.
     affordance_points: int = 0
-    # Each batch cloud's highest points on the model's current map, this many for each configured
-    # primitive, also in the affordance targets. The policy acts at the map's argmax, so the map
-    # must be right at its maxima, where random points seldom fall. Tried on the release, it did
-    # not move the top point off the carcass (models/experiments/handles_2026-12-17/).
-    affordance_top_points: int = 0
-    # Weight of the trials' own outcomes in the affordance targets at their points (the rest:
-    # the critic's score of proposals). 0 is Where2Act's affordance: the map then inherits every
-    # blind spot of the critic. The synthetic flipped negatives are not outcomes and stay out.
-    affordance_outcome_weight: float = 0.0
     flip_negatives: bool = True
     # Share of a batch cloud's negative draws that are flipped positives (the rest: its real
     # trials). Flips teach the critic which side to approach from; at 0.5 they crowd out the
@@ -104,10 +100,6 @@ class TrainConfig:
     # A checkpoint of the same model kind whose weights this run starts from (warm start: e.g. a
     # release trained further on more data); empty: fresh weights. Optimizer state starts fresh.
     init_from: str = ""
-    # A checkpoint whose critic, scoring its own actor's proposals, gives the affordance targets
-    # instead of this model's (empty: this model's, as Where2Act). It lets a map on one encoder
-    # learn what another model's critic knows.
-    affordance_teacher: str = ""
     # Fields of the model's config that differ from its defaults, by dotted name as in a
     # checkpoint's config (e.g. {backbone.point_input: none}), so a recipe keeps building the
     # architecture it was made with when a default changes. Empty with init_from: a warm start
@@ -154,12 +146,8 @@ class TrainConfig:
                              f"train.model='eqvafford' only, not {self.model!r}")
         if self.affordance_target not in ("mean", "topk"):
             raise ValueError(f"train.affordance_target={self.affordance_target!r}: allowed ['mean', 'topk']")
-        w = self.affordance_outcome_weight
-        if not (is_real(w) and 0.0 <= w <= 1.0):
-            raise ValueError(f"train.affordance_outcome_weight={w!r}: must be a number in [0, 1]")
-        for name in ("affordance_points", "affordance_top_points"):
-            if not (type(getattr(self, name)) is int and getattr(self, name) >= 0):
-                raise ValueError(f"train.{name}={getattr(self, name)!r}: must be an integer >= 0")
+        if not (type(self.affordance_points) is int and self.affordance_points >= 0):
+            raise ValueError(f"train.affordance_points={self.affordance_points!r}: must be an integer >= 0")
         check_flip_fraction(self.flip_fraction, clouds_per_batch=self.clouds_per_batch, prefix="train.")
         if not isinstance(self.model_config, dict):
             raise ValueError(f"train.model_config={self.model_config!r}: must be a mapping of model config fields")
@@ -181,6 +169,7 @@ def load_config(filename) -> TrainConfig:
     raw = yaml_load(filename=str(filename)) or {}
     if not isinstance(raw, dict):
         raise ValueError(f"{filename}: a train config is a mapping of TrainConfig fields, not {type(raw).__name__}")
+    raw = drop_removed(raw, removed=REMOVED_FIELDS, prefix="train.")
     model_config = raw.pop("model_config", {})
     config = yaml_load_typed(schema=TrainConfig, data=yaml_dump(raw)) if raw else TrainConfig()
     return dataclasses.replace(config, model_config=model_config if model_config is not None else {})
@@ -330,16 +319,6 @@ def train(*, config: TrainConfig, out: str | Path, resume: bool = False, progres
     state_path, ckpt_path, metrics_path = out / "train_state.pt", out / "checkpoint.pt", out / "metrics.jsonl"
     # Which weights a warm start began from, recorded in every checkpoint (its path may not travel).
     init_sha = file_sha256(config.init_from) if config.init_from and Path(config.init_from).is_file() else ""
-    teacher = None
-    if config.affordance_teacher:
-        try:
-            teacher, _ = load_checkpoint(path=config.affordance_teacher)
-        except ValueError as err:
-            raise ValueError(f"train.affordance_teacher={config.affordance_teacher!r}: {err}") from None
-        teacher.to(device).eval()
-        for p in teacher.parameters():
-            p.requires_grad_(False)
-        teacher_sha = file_sha256(config.affordance_teacher)
     cfg_dict = dataclasses.asdict(config)
     architecture = model_config_dict(config) if config.model_config else None  # None: the model's defaults
     if resume:
@@ -347,8 +326,12 @@ def train(*, config: TrainConfig, out: str | Path, resume: bool = False, progres
             raise ValueError(f"--resume: {out} has no train_state.pt/checkpoint.pt to resume from")
         # Fields added since the run started take their defaults (which it ran with); a run from
         # before model_config is judged by the architecture its checkpoint holds (below).
-        saved_cfg = {**dataclasses.asdict(TrainConfig()), "model_config": cfg_dict["model_config"],
-                     **json.loads((out / "train_config.json").read_text())}
+        stored = out / "train_config.json"
+        try:
+            saved = drop_removed(json.loads(stored.read_text()), removed=REMOVED_FIELDS, prefix="train.")
+        except ValueError as err:
+            raise ValueError(f"--resume: {stored}: {err}") from None
+        saved_cfg = {**dataclasses.asdict(TrainConfig()), "model_config": cfg_dict["model_config"], **saved}
         if saved_cfg != cfg_dict:
             diff = {k: (saved_cfg.get(k), v) for k, v in cfg_dict.items() if saved_cfg.get(k) != v}
             raise ValueError(f"--resume: {out} was trained with another configuration (train_config.json); "
@@ -417,9 +400,7 @@ def train(*, config: TrainConfig, out: str | Path, resume: bool = False, progres
     def save(tag: str) -> None:
         save_checkpoint(path=ckpt_path, model=model, meta={"step": step, "stage": STAGES[min(stage_index, len(STAGES) - 1)],
                                                            "val_f1": f1, "train_config": cfg_dict, "tag": tag,
-                                                           "init_from_sha256": init_sha,
-                                                           **({"affordance_teacher_sha256": teacher_sha}
-                                                              if teacher is not None else {})})
+                                                           "init_from_sha256": init_sha})
         tmp = state_path.with_suffix(".tmp")
         torch.save({"step": step, "stage": stage_index, "adaptive_done": adaptive_done,
                     "optimizer": optimizer.state_dict() if optimizer else {}}, tmp)
@@ -467,7 +448,7 @@ def train(*, config: TrainConfig, out: str | Path, resume: bool = False, progres
             objective = loss["handle"]
         else:
             b = to_tensors(batches.batch(), device)
-            loss = _policy_losses(model, b, stage, config, teacher)
+            loss = _policy_losses(model, b, stage, config)
             objective = loss[stage] if stage != "joint" else loss["critic"] + loss["actor"] + 100.0 * loss["affordance"]
         stage_start = stage_end - stage_steps[stage_index]
         lr = stage_lr(config, step - stage_start, stage_steps[stage_index])
@@ -520,7 +501,7 @@ def train(*, config: TrainConfig, out: str | Path, resume: bool = False, progres
                         part_kind_recall=kind_recall, handle=handle_pr)
 
 
-def _policy_losses(model, b: dict, stage: str, config: TrainConfig, teacher) -> dict:
+def _policy_losses(model, b: dict, stage: str, config: TrainConfig) -> dict:
     """The policy stages' losses on one interaction batch (the encoder frozen for actor and affordance)."""
     frozen = stage in ("actor", "affordance")
     with torch.set_grad_enabled(not frozen):
@@ -528,15 +509,10 @@ def _policy_losses(model, b: dict, stage: str, config: TrainConfig, teacher) -> 
     if frozen:
         enc = type(enc)(per_point=tuple(t.detach() for t in enc.per_point))
     terms = ("critic", "actor", "affordance") if stage == "joint" else (stage,)
-    aff_at = _affordance_points(b, config, model=model, enc=enc) if "affordance" in terms else None
     return losses(model, enc, cloud=b["cloud"], point=b["point"], R_WG=b["R_WG"], primitive=b["primitive"],
                   label=b["label"], proposals=config.proposals,
                   top_k=config.topk if config.affordance_target == "topk" else None, terms=terms,
-                  affordance_at=aff_at,
-                  outcome=_trial_outcomes(b, config, aff_at) if "affordance" in terms else None,
-                  outcome_weight=config.affordance_outcome_weight,
-                  teacher=(teacher, teacher.encode(b["points"], b["normals"]))
-                  if teacher is not None and "affordance" in terms else None)
+                  affordance_at=_affordance_points(b, config) if "affordance" in terms else None)
 
 
 def _cloud_tensors(batch: CloudBatch, device) -> dict:
@@ -598,41 +574,19 @@ def part_kind_recall(model, batches: list[dict]) -> dict:
     return recall(conf)
 
 
-def _affordance_points(b: dict, config: TrainConfig, *, model=None, enc=None) -> tuple | None:
-    """(cloud, point, primitive), each (M + U A + U P T,), for the affordance loss: the batch's M
-    interaction points, then A = config.affordance_points random ones of each of its U clouds, then
-    the T = config.affordance_top_points highest of each cloud on `model`'s current map (from `enc`)
-    for each of the P configured primitives (None when A and T are 0)."""
-    A, T = config.affordance_points, config.affordance_top_points
-    if not A and not T:
+def _affordance_points(b: dict, config: TrainConfig) -> tuple | None:
+    """(cloud, point, primitive), each (M + U A,), for the affordance loss: the batch's M
+    interaction points, then A = config.affordance_points random ones of each of its U clouds,
+    each with one of the configured primitives drawn at random (None when A is 0)."""
+    A = config.affordance_points
+    if not A:
         return None
     U, N = b["points"].shape[:2]
     device = b["points"].device
     ids = torch.tensor([PRIMITIVES.index(p) for p in config.primitives], device=device)
-    parts = [(b["cloud"], b["point"], b["primitive"])]
-    if A:
-        parts.append((torch.arange(U, device=device).repeat_interleave(A), torch.randint(N, (U * A,), device=device),
-                      ids[torch.randint(len(ids), (U * A,), device=device)]))
-    if T:
-        if model is None or enc is None:
-            raise ValueError(f"train.affordance_top_points={T}: the top points need the model and its encoding")
-        with torch.no_grad():
-            for p in ids:
-                top = model.affordance(enc, p.repeat(U)).topk(min(T, N), dim=1).indices  # (U, T)
-                parts.append((torch.arange(U, device=device).repeat_interleave(top.shape[1]), top.reshape(-1),
-                              p.repeat(top.numel())))
-    return tuple(torch.cat(t) for t in zip(*parts))
-
-
-def _trial_outcomes(b: dict, config: TrainConfig, affordance_at: tuple | None = None) -> torch.Tensor | None:
-    """(M [+ extra],) the labels of the batch's real trials at the affordance points, NaN at flipped
-    negatives and at the extra points of `affordance_at` beyond the M trial points (None when the
-    outcome weight is 0)."""
-    if not config.affordance_outcome_weight:
-        return None
-    y = torch.where(b["flipped"], torch.full_like(b["label"], float("nan")), b["label"])
-    extra = 0 if affordance_at is None else affordance_at[0].shape[0] - y.shape[0]
-    return torch.cat([y, torch.full((extra,), float("nan"), dtype=y.dtype, device=y.device)])
+    return (torch.cat([b["cloud"], torch.arange(U, device=device).repeat_interleave(A)]),
+            torch.cat([b["point"], torch.randint(N, (U * A,), device=device)]),
+            torch.cat([b["primitive"], ids[torch.randint(len(ids), (U * A,), device=device)]]))
 
 
 def _adaptive_round(*, model, config: TrainConfig, round_index: int, device) -> None:

@@ -66,45 +66,6 @@ def test_affordance_points_cover_the_whole_cloud():
         TrainConfig(affordance_points=-1)
 
 
-def test_affordance_top_points_are_each_clouds_maxima_of_the_current_map_per_primitive():
-    from eqv_planner.training.train import _affordance_points
-
-    class Map:  # a map that peaks at point 3 + primitive id + cloud (so each cloud and primitive differ)
-        def affordance(self, enc, primitive):
-            a = torch.zeros(primitive.shape[0], 40)
-            for u, p in enumerate(primitive.tolist()):
-                a[u, 3 + p + u], a[u, 30] = 1.0, 0.5
-            return a
-
-    config = TrainConfig(primitives=["pushing", "pulling"], affordance_points=2, affordance_top_points=2)
-    b = {"points": torch.zeros(2, 40, 3), "cloud": torch.tensor([0, 1]), "point": torch.tensor([7, 9]),
-         "primitive": torch.tensor([0, 3])}
-    cloud, point, primitive = _affordance_points(b, config, model=Map(), enc=object())
-    assert cloud.shape == point.shape == primitive.shape == (2 + 2 * 2 + 2 * 2 * 2,)
-    # After the trial points and the random ones: per primitive (pushing 0, pulling 3), each cloud's two highest.
-    assert cloud[6:].tolist() == [0, 0, 1, 1, 0, 0, 1, 1] and primitive[6:].tolist() == [0] * 4 + [3] * 4
-    assert point[6:].tolist() == [3, 30, 4, 30, 6, 30, 7, 30]
-    with pytest.raises(ValueError, match=r"train\.affordance_top_points=2: the top points need the model"):
-        _affordance_points(b, config)
-    with pytest.raises(ValueError, match=r"train\.affordance_top_points=-1: must be an integer >= 0"):
-        TrainConfig(affordance_top_points=-1)
-
-
-def test_trial_outcomes_leave_out_flipped_and_extra_points():
-    from eqv_planner.training.train import _trial_outcomes
-
-    b = {"points": torch.zeros(2, 40, 3), "label": torch.tensor([1.0, 0.0, 0.0, 1.0]),
-         "flipped": torch.tensor([False, True, False, False])}
-    assert _trial_outcomes(b, TrainConfig()) is None  # weight 0: Where2Act's affordance
-    at = (torch.zeros(4 + 2 * 3, dtype=torch.long),) * 3  # the 4 trial points, then 3 extra points per cloud
-    y = _trial_outcomes(b, TrainConfig(affordance_outcome_weight=0.5, affordance_points=3), at)
-    assert y.shape == (4 + 2 * 3,)
-    assert y[[0, 2, 3]].tolist() == [1.0, 0.0, 1.0] and torch.isnan(y[1]) and torch.isnan(y[4:]).all()
-    for bad in (-0.1, 1.5, True, "half"):
-        with pytest.raises(ValueError, match=r"train\.affordance_outcome_weight"):
-            TrainConfig(affordance_outcome_weight=bad)
-
-
 def test_flip_fraction_is_checked_by_name():
     for bad in (0.0, 1.5, True, "half"):
         with pytest.raises(ValueError, match=rf"train\.flip_fraction={bad!r}: must be a number in \(0, 1\]"):
@@ -745,61 +706,39 @@ def test_the_friction_diagnostic_through_the_cli(tmp_path, task_success_calls, c
     assert len(task_success_calls) == 1  # refused before any episode
 
 
-def test_an_affordance_teacher_gives_the_targets(dataset, tmp_path):
-    """The affordance stage regresses the teacher's critic scores of its own proposals: a teacher
-    whose critic says sigmoid(2) everywhere makes that the target, and its checksum is recorded."""
-    from eqv_planner.learning.checkpoint import save_checkpoint
-    from eqv_planner.learning.common import losses
-
-    student, _ = load_checkpoint(path=SHIPPED)
-    teacher, _ = load_checkpoint(path=SHIPPED)
-    last = teacher.critic_head[-1]
-    with torch.no_grad():
-        last.weight.zero_()
-        last.bias.fill_(2.0)
-    g = torch.Generator().manual_seed(0)
-    points, normals = torch.randn(2, 64, 3, generator=g), torch.randn(2, 64, 3, generator=g)
-    cloud, point = torch.tensor([0, 1, 1]), torch.tensor([3, 5, 7])
-    primitive = torch.tensor([0, 3, 3])
-    R_WG = torch.eye(3).expand(3, 3, 3).contiguous()
-    enc = student.encode(points, normals)
-    args = dict(cloud=cloud, point=point, R_WG=R_WG, primitive=primitive, label=torch.ones(3), proposals=4,
-                terms=("affordance",))
-    taught = losses(student, enc, teacher=(teacher, teacher.encode(points, normals)), **args)["affordance"]
-    expected = ((student.affordance_at(enc, cloud, point, primitive) - torch.sigmoid(torch.tensor(2.0))) ** 2).mean()
-    assert torch.allclose(taught, expected, atol=1e-6)
-    own = losses(student, enc, **args)["affordance"]
-    assert not torch.allclose(own, expected, atol=1e-4)  # without it, the student's own critic
-    # Through train(): the teacher is loaded, used in the affordance stage and recorded.
-    save_checkpoint(path=tmp_path / "teacher.pt", model=teacher)
-    config = TrainConfig(data=str(dataset), **{**TINY, "steps": [0, 0, 2, 0]}, init_from=str(SHIPPED),
-                         affordance_teacher=str(tmp_path / "teacher.pt"))
-    train(config=config, out=tmp_path / "run", progress=False)
-    _, meta = load_checkpoint(path=tmp_path / "run/checkpoint.pt")
-    import hashlib
-    assert meta["affordance_teacher_sha256"] == hashlib.sha256((tmp_path / "teacher.pt").read_bytes()).hexdigest()
-    with pytest.raises(ValueError, match="train.affordance_teacher='nope.pt': checkpoint nope.pt: no such file"):
-        train(config=dataclasses.replace(config, affordance_teacher="nope.pt"), out=tmp_path / "run2", progress=False)
+REMOVED_AT_NEUTRAL = {"affordance_top_points": 0, "affordance_outcome_weight": 0.0, "affordance_teacher": ""}
 
 
-def test_training_adds_the_maps_top_points_to_the_affordance_targets(dataset, tmp_path, monkeypatch):
-    import eqv_planner.training.train as train_module
+def test_a_config_naming_a_removed_option_loads_at_its_neutral_value_and_is_refused_at_another(tmp_path, capsys):
+    from eqv_planner.training.train import load_config
 
-    seen, real = [], train_module.losses
+    shipped = ROOT / "models/eqvafford_pushpull_z_part_kind/train_config.json"
+    older = tmp_path / "train_config.json"  # the shipped recipe as written while the options existed
+    older.write_text(json.dumps({**json.loads(shipped.read_text()), **REMOVED_AT_NEUTRAL}))
+    assert load_config(older) == load_config(shipped)
+    notes = capsys.readouterr().err.splitlines()
+    assert notes == [f"note: train.{k}={v!r}: this option was removed (tried, not adopted: docs/FINDINGS.md); "
+                     "ignored at its neutral value" for k, v in REMOVED_AT_NEUTRAL.items()]
+    for name, value in (("affordance_teacher", "x.pt"), ("affordance_top_points", 4),
+                        ("affordance_outcome_weight", 0.5), ("affordance_top_points", False)):
+        older.write_text(json.dumps({**json.loads(shipped.read_text()), name: value}))
+        with pytest.raises(ValueError) as err:
+            load_config(older)
+        assert str(err.value) == (f"train.{name}={value!r}: this option was removed (tried, not adopted: "
+                                  "docs/FINDINGS.md); remove it from the config")
 
-    def spy(model, enc, **kw):
-        if kw.get("affordance_at") is not None:
-            cloud, point, primitive = kw["affordance_at"]
-            U, P, T = enc.per_point[0].shape[0], 2, 3
-            top = point[-U * P * T:].reshape(P, U, T)
-            for k, p in enumerate((0, 3)):  # PRIMITIVES indices of pushing, pulling
-                best = model.affordance(enc, torch.full((U,), p)).topk(T, dim=1).indices
-                seen.append(bool((top[k] == best).all()) and bool((primitive[-U * P * T:].reshape(P, U, T)[k] == p).all()))
-            seen.append(len(point) == len(kw["point"]) + U * 4 + U * P * T)
-        return real(model, enc, **kw)
 
-    monkeypatch.setattr(train_module, "losses", spy)
-    config = TrainConfig(data=str(dataset), **{**TINY, "steps": [0, 0, 2, 0], "primitives": ["pushing", "pulling"]},
-                         affordance_points=4, affordance_top_points=3)
-    train(config=config, out=tmp_path / "run", progress=False)
-    assert len(seen) == 2 * 3 and all(seen)
+def test_a_run_whose_stored_config_names_removed_options_resumes_at_their_neutral_values(dataset, tmp_path, capsys):
+    cfg = TrainConfig(data=str(dataset), checkpoint_every_s=0.0, **{**TINY, "steps": [2, 0, 0, 0]})
+    train(config=cfg, out=tmp_path / "run", progress=False)
+    stored = tmp_path / "run/train_config.json"
+    saved = json.loads(stored.read_text())
+    stored.write_text(json.dumps({**saved, **REMOVED_AT_NEUTRAL}))
+    # As if killed after step 1: the resumed run does the last step.
+    torch.save({"step": 1, "stage": 0, "adaptive_done": 0, "optimizer": {}}, tmp_path / "run/train_state.pt")
+    assert train(config=cfg, out=tmp_path / "run", resume=True, progress=False).steps == 2
+    assert "note: train.affordance_teacher='': this option was removed" in capsys.readouterr().err
+    stored.write_text(json.dumps({**saved, "affordance_teacher": "x.pt"}))
+    with pytest.raises(ValueError, match=r"train_config.json: train.affordance_teacher='x.pt': this option was "
+                                         r"removed \(tried, not adopted: docs/FINDINGS.md\); remove it"):
+        train(config=cfg, out=tmp_path / "run", resume=True, progress=False)
