@@ -17,7 +17,7 @@ def test_is_real_takes_finite_numbers_only(value, expected):
 
 def test_the_configs_read_it_alike():
     # A YAML true or a quoted number is refused by every field that takes a number.
-    for make in (lambda v: ClearanceConfig(margin=v), lambda v: ClearanceConfig(grasp_margin=v),
+    for make in (lambda v: ClearanceConfig(margin=v), lambda v: ClearanceConfig(sweep_margin=v),
                  lambda v: ClearanceConfig(hidden_limit=v), lambda v: KindPrior(part_kind="door", power=v),
                  lambda v: KindPrior(part_kind="door", handle_power=v)):
         for bad in (True, "0.01", float("nan")):

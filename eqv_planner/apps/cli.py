@@ -133,19 +133,16 @@ def _f1_text(f: dict) -> str:
 
 
 def _clearance(args):
-    """evaluate's ClearanceConfig from --clearance, --hidden-limit, --hidden-tolerance and
-    --grasp-margin (None: unchecked)."""
+    """evaluate's ClearanceConfig from --clearance, --hidden-limit and --hidden-tolerance (None:
+    unchecked)."""
     from eqv_planner.decide.clearance import ClearanceConfig
 
     if not args.clearance:
-        for flag, value in (("--hidden-limit", args.hidden_limit), ("--hidden-tolerance", args.hidden_tolerance),
-                            ("--grasp-margin", args.grasp_margin)):
+        for flag, value in (("--hidden-limit", args.hidden_limit), ("--hidden-tolerance", args.hidden_tolerance)):
             if value is not None:
                 raise ValueError(f"{flag} {value}: needs --clearance (the check is part of it)")
         return None
     extra = {}
-    if args.grasp_margin is not None:
-        extra["grasp_margin"] = _number_or_off("--grasp-margin", args.grasp_margin, "a length in [0, 0.05] m")
     if args.hidden_limit is not None:
         extra["hidden_limit"] = _number_or_off("--hidden-limit", args.hidden_limit, "a fraction in [0, 1)")
     if args.hidden_tolerance is not None:
@@ -338,12 +335,9 @@ def _add_evaluate(sub) -> None:
     p.add_argument("--hidden-limit", metavar="FRACTION|off",
                    help="with --clearance: a proposal is also blocked where more than FRACTION of its hand at the "
                         "start pose lies behind the observed surfaces as the camera saw them (default 0.5; off: "
-                        "the cloud check alone, as before 2026-12-18)")
+                        "the cloud check alone)")
     p.add_argument("--hidden-tolerance", type=float, metavar="METRES",
                    help="with --clearance: how far behind a seen surface counts as hidden (default 0.01)")
-    p.add_argument("--grasp-margin", metavar="METRES|off",
-                   help="with --clearance: a pull is also blocked where observed points lie inside its open fingers, "
-                        "grown by METRES, where they close (default off)")
     p.add_argument("--tasks", metavar="LIST",
                    help="evaluate these tasks only, comma-separated (default: push door, pull door, push drawer, "
                         "pull drawer)")

@@ -5,28 +5,23 @@ puts them in the action's flight frame F (origin at the action point, axes of R_
 observed cloud. It needs no object model, so the policy can apply it wherever it acts (unlike
 `planner.check_action`, which queries the scene's geometry).
 
-Measured on the 1000 held-out clouds of random trials of train-category test shapes
-(`models/experiments/clearance_2026-12-16/`), with the defaults: the start-pose boxes, grown by
-5 mm because 2048 points leave gaps of about a centimetre, flag 91 % of the pulls that Drake
-finds in collision at the start and none of the successful pulls; with a push's approach swept
-too, 98 % of the pushes in collision at the start and 68 % of those with unexpected contact, at
-3.6 % of the successful pushes. The defaults are the largest margins that flag at most 5 % of
-either primitive's successful trials there. Pulls are not swept: their open fingers pass either
-side of a handle, which the cloud cannot resolve (the sweep flagged 26 % of successful pulls).
+The margins are calibrated on 1000 held-out clouds of random trials of train-category test
+shapes: the start-pose boxes, grown by 5 mm because 2048 points leave gaps of about a
+centimetre, flag 91 % of the pulls that Drake finds in collision at the start and none of the
+successful pulls; with a push's approach swept too, 98 % of the pushes in collision at the start
+and 68 % of those with unexpected contact, at 3.6 % of the successful pushes. The defaults are
+the largest margins that flag at most 5 % of either primitive's successful trials there. Pulls
+are not swept: their open fingers pass either side of a handle, which the cloud cannot resolve
+(a sweep flags 26 % of successful pulls).
 
 A cloud says nothing of what lies behind its surfaces, and most start-pose collisions that pass
 the check above are there: the hand placed behind a door, a drawer or the carcass as the camera
-saw them (`models/experiments/occlusion_2026-12-18/`). So a proposal is also blocked where more
-than `hidden_limit` of its hand at the start pose lies in that hidden space (`SeenSurface`):
-space the camera saw through is free, space behind a seen surface is not known to be. On fresh
-episodes (seed 1, z, the shipped part-kind settings) it raised push drawer from 49.0 to 64.5 %
-on training-category shapes and the 8 task cells by 23 points in all, no cell more than 1 point
-lower; it is on by default since then (`hidden_limit=None`: the observed points alone).
-
-`grasp_margin` (off by default) also blocks a pull whose open fingers hold observed points where
-they close: fingers closing along a handle's bar, which fail while the critic scores them as high
-as fingers across it. On fresh episodes it moved the pull cells by +1.0 in all, too little to
-adopt (`models/experiments/pull_grasp_2026-12-18/`): most pulls fail at the wrong point.
+saw them. So a proposal is also blocked where more than `hidden_limit` of its hand at the start
+pose lies in that hidden space (`SeenSurface`): space the camera saw through is free, space
+behind a seen surface is not known to be. On fresh episodes (seed 1, z, the shipped part-kind
+settings) this raises push drawer from 49.0 to 64.5 % on training-category shapes and the 8 task
+cells by 23 points in all, no cell more than 1 point lower; hence it is on by default
+(`hidden_limit=None`: the observed points alone). docs/FINDINGS.md has the measurements.
 """
 
 from dataclasses import dataclass
@@ -54,10 +49,6 @@ class ClearanceConfig:
     # surfaces by more than hidden_tolerance (None: not checked; then `blocked` needs no `seen`).
     hidden_limit: float | None = 0.5
     hidden_tolerance: float = 0.01  # [m] depth noise and the surfaces' own thickness as seen
-    # Pulls: also blocked where observed points lie inside the open fingers, grown by this, at the
-    # approach's end (the grasp pose): the fingers would meet them instead of straddling them, as
-    # fingers closing along a handle's bar do (None: not checked).
-    grasp_margin: float | None = None
 
     def __post_init__(self) -> None:
         for name in ("margin", "sweep_margin", "tip_tolerance", "hidden_tolerance"):
@@ -69,9 +60,6 @@ class ClearanceConfig:
             raise ValueError(f"clearance.fallback_points={self.fallback_points!r}: must be an integer in [1, 10000]")
         if not isinstance(self.sweep_pushes, bool):
             raise ValueError(f"clearance.sweep_pushes={self.sweep_pushes!r}: must be true or false")
-        grasp = self.grasp_margin
-        if grasp is not None and not (is_real(grasp) and 0.0 <= grasp <= 0.05):
-            raise ValueError(f"clearance.grasp_margin={grasp!r}: must be a number in [0, 0.05] m or None (not checked)")
         limit = self.hidden_limit
         if limit is not None and not (is_real(limit) and 0.0 <= limit < 1.0):
             raise ValueError(f"clearance.hidden_limit={limit!r}: must be a fraction in [0, 1) or None (not checked)")
@@ -134,26 +122,21 @@ class SeenSurface:
 
 
 @lru_cache(maxsize=8)
-def hand_samples_G(finger_opening: float, per_axis: int = 4, bodies: tuple[str, ...] | None = None) -> np.ndarray:
-    """(S, 3) points filling the gripper's proximity boxes in G (those of `bodies` where given),
-    per_axis^3 per box (corners included)."""
+def hand_samples_G(finger_opening: float, per_axis: int = 4) -> np.ndarray:
+    """(S, 3) points filling the gripper's proximity boxes in G, per_axis^3 per box (corners
+    included)."""
     g = np.linspace(-1.0, 1.0, per_axis)
     unit = np.stack(np.meshgrid(g, g, g, indexing="ij"), -1).reshape(-1, 3)
     out = np.concatenate([(unit * half) @ R_GB.T + p_GB
-                          for R_GB, p_GB, half in gripper_boxes_G(finger_opening, bodies)])
+                          for R_GB, p_GB, half in gripper_boxes_G(finger_opening)])
     out.flags.writeable = False  # cached: shared by every caller
     return out
 
 
-FINGER_BODIES = ("finger_left", "finger_right")
-
-
 @lru_cache(maxsize=8)
-def gripper_boxes_G(finger_opening: float,
-                    bodies: tuple[str, ...] | None = None) -> tuple[tuple[np.ndarray, np.ndarray, np.ndarray], ...]:
+def gripper_boxes_G(finger_opening: float) -> tuple[tuple[np.ndarray, np.ndarray, np.ndarray], ...]:
     """The gripper's proximity boxes in G at this finger opening [m per finger], read from its
-    SDFormat through Drake: (R_GB (3, 3), p_GB (3,), half extents (3,)) each; those of `bodies`
-    only where given (e.g. FINGER_BODIES)."""
+    SDFormat through Drake: (R_GB (3, 3), p_GB (3,), half extents (3,)) each."""
     from pydrake.geometry import Role
     from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
     from pydrake.systems.framework import DiagramBuilder
@@ -172,8 +155,6 @@ def gripper_boxes_G(finger_opening: float,
     frame_G = plant.GetBodyByName(TOOL_BODY, handles.instance).body_frame()
     boxes = []
     for name in handles.body_names:
-        if bodies is not None and name not in bodies:
-            continue
         body = plant.GetBodyByName(name, handles.instance)
         X_GBody = plant.CalcRelativeTransform(context, frame_G, body.body_frame())
         for gid in inspector.GetGeometries(plant.GetBodyFrameIdOrThrow(body.index()), Role.kProximity):
@@ -201,8 +182,7 @@ def blocked(*, p_W: np.ndarray, point_W: np.ndarray, R_WG: np.ndarray, primitive
             primitive_config: PrimitiveConfig | None = None, config: ClearanceConfig | None = None,
             seen: SeenSurface | None = None) -> np.ndarray:
     """(K,) bool: proposal k's gripper would start among observed points (or, for a push, meet
-    them on its approach; with config.grasp_margin, for a pull, hold them inside its open fingers
-    at the grasp pose), or (config.hidden_limit) with too much of it behind the seen surfaces.
+    them on its approach), or (config.hidden_limit) with too much of it behind the seen surfaces.
     p_W (N, 3) the cloud; point_W (3,) the action point; R_WG (K, 3, 3); seen the cloud's
     SeenSurface (needed with hidden_limit)."""
     check_primitive(primitive)
@@ -228,31 +208,13 @@ def blocked(*, p_W: np.ndarray, point_W: np.ndarray, R_WG: np.ndarray, primitive
         near = p_F[..., 2] < -config.tip_tolerance if i > 0 else True
         margin = config.sweep_margin if i > 0 else config.margin
         out |= _any_in_boxes(p_F, boxes, z_FG=z_FG, margin=margin, mask=near)
-    # The further checks only for the proposals still clear: a verdict needs one reason.
+    # The hidden-space check only for the proposals still clear: a verdict needs one reason.
     R_WG = np.asarray(R_WG, float)
-    if config.grasp_margin is not None and primitive.startswith("pulling") and not out.all():
-        out[~out] = grasp_blocked(p_W=p_W, point_W=point_W, R_WG=R_WG[~out], primitive=primitive,
-                                  primitive_config=primitive_config, margin=config.grasp_margin)
     if config.hidden_limit is not None and not out.all():
         out[~out] = hidden_share(seen=seen, point_W=point_W, R_WG=R_WG[~out], primitive=primitive,
                                  primitive_config=primitive_config,
                                  tolerance=config.hidden_tolerance) > config.hidden_limit
     return out
-
-
-def grasp_blocked(*, p_W: np.ndarray, point_W: np.ndarray, R_WG: np.ndarray, primitive: str,
-                  primitive_config: PrimitiveConfig | None = None, margin: float = 0.0) -> np.ndarray:
-    """(K,) bool: a pull's open fingers, grown by margin [m], hold observed points at the
-    approach's end (where they close). p_W (N, 3) the cloud; point_W (3,); R_WG (K, 3, 3).
-    The points between the fingers are what they grasp; points inside a finger are what it
-    would run into on the way there (a bar the fingers lie along, the face behind a shallow part)."""
-    check_primitive(primitive)
-    if not primitive.startswith("pulling"):
-        raise ValueError(f"primitive={primitive!r}: the grasp check is for pulls (pulling, pulling-up, pulling-left)")
-    grasp = primitive_waypoints(primitive=primitive, config=primitive_config or PrimitiveConfig()).q[1]
-    boxes = gripper_boxes_G(float(grasp[6]), FINGER_BODIES)
-    p_F = _points_in_F(p_W=p_W, point_W=point_W, R_WG=R_WG, boxes=boxes, grown=margin, travel=abs(grasp[2]))
-    return _any_in_boxes(p_F, boxes, z_FG=grasp[2], margin=margin)
 
 
 def _points_in_F(*, p_W, point_W, R_WG, boxes, grown: float, travel: float) -> np.ndarray:

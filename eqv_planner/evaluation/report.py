@@ -86,9 +86,8 @@ VARIANTS = [
     Variant("clearance", "the clearance check", ", clearance check", " checked",
             "proposals checked against the observed cloud (`evaluate --clearance`)",
             "A stated change of the protocol: each proposal's start pose (and a push's approach) is checked against "
-            "the observed points, (with a hidden_limit) its hand against the space hidden behind them as the "
-            "camera saw them, and (with a grasp_margin) a pull's open fingers where they close against the observed "
-            "points (`eqv_planner.decide.clearance`, settings `{clearance}`), the best clear one is executed, "
+            "the observed points, and (with a hidden_limit) its hand against the space hidden behind them as the "
+            "camera saw them (`eqv_planner.decide.clearance`, settings `{clearance}`), the best clear one is executed, "
             "and where the top point has none the next points by affordance are tried."),
     Variant("kind_prior", "the part-kind prior", ", kind prior", " prior",
             "the part-kind prior (`evaluate --kind-prior`)",
@@ -102,17 +101,22 @@ VARIANTS = [
 ]
 
 
-def _setting(r: dict, name: str):
+def _setting(r: dict, name: str, path: str):
     """A change's settings in an evaluation: clearance's fields, or the kind prior's power, gate and
-    handle power on pulls (files from before the gate or the handle had none: 0); None where the
-    change was not made. Files from before the hidden-space check had none: its tolerance is
-    then no setting of theirs; nor had they the grasp check (off)."""
+    handle power on pulls (a file that records no gate or handle power used none: 0); None where
+    the change was not made. A file that records no hidden_limit did not check the hidden space,
+    so its tolerance is no setting of it. A grasp_margin of null (a pull grasp check that was
+    off) is no setting either; a file whose pulls were grasp-checked is refused: no table has
+    that check."""
     if name == "kind_prior":
         return {"power": r["kind_prior"], "min_points": r.get("kind_prior_min_points", 0),
                 "handle_power": r.get("handle_prior", 0.0)} if r.get(name) else None
     value = r.get(name)
     if name == "clearance" and value:
-        value = {"hidden_limit": None, "grasp_margin": None, **value}
+        value = {"hidden_limit": None, **value}
+        if value.pop("grasp_margin", None) is not None:
+            raise ValueError(f"report: {path} checked the pulls' grasps (clearance.grasp_margin="
+                             f"{r[name]['grasp_margin']}), a check that is not part of clearance; no table holds it")
         if value["hidden_limit"] is None:
             value.pop("hidden_tolerance", None)
     return value
@@ -142,7 +146,7 @@ def report(*, results: list[str], out: str) -> list[Path]:
                              "the table holds task success")
         split = "test_cats" if r["split"] in ("test-cats", "test_cats") else "train_cats"
         for name, seen in settings.items():
-            value = _setting(r, name)
+            value = _setting(r, name, path)
             if value:
                 seen.setdefault(json.dumps(value, sort_keys=True), path)
                 if len(seen) > 1:

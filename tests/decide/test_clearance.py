@@ -8,7 +8,6 @@ from eqv_planner.decide.clearance import (
     ClearanceConfig,
     SeenSurface,
     blocked,
-    grasp_blocked,
     gripper_boxes_G,
     hidden_share,
 )
@@ -27,7 +26,7 @@ def _wall(z=0.0, half=0.3, step=0.005):
     return np.stack([x.ravel(), y.ravel(), np.full(x.size, z)], axis=1)
 
 
-# The observed points alone (the check before 2026-12-18; the hidden space is tested below).
+# The observed points alone (hidden_limit=None; the hidden space is tested below).
 CLOUD = ClearanceConfig(hidden_limit=None)
 
 
@@ -184,7 +183,7 @@ def test_a_hand_behind_the_seen_surface_is_hidden_and_one_before_it_is_not():
     # The tolerance: just behind the wall is hidden only beyond it.
     assert seen.hidden(np.array([[0.0, 0.0, 0.505]]), tolerance=0.0)[0]
     assert not seen.hidden(np.array([[0.0, 0.0, 0.505]]), tolerance=0.01)[0]
-    assert ClearanceConfig().hidden_limit == 0.5  # the default since 2026-12-18
+    assert ClearanceConfig().hidden_limit == 0.5  # on by default
     with pytest.raises(ValueError, match=r"clearance.hidden_limit=0.5: needs seen="):
         blocked(p_W=obs.p_W, point_W=point, R_WG=R_WG, primitive="pushing")
 
@@ -239,92 +238,3 @@ def test_the_hidden_space_holds_the_collisions_the_cloud_check_misses(cabinet_vi
     assert caught >= 0.9 * missed
     # Free hands behind the object are flagged too (the camera cannot tell them free), but not most.
     assert flagged_free <= 0.35 * free
-
-
-# ----- the grasp check (pulls: the open fingers where they close) ------------------------------
-
-def _bar_front(length=0.2, width=0.015, step=0.005, standoff=0.03):
-    """A handle bar along y_W, its front face at z = 0 facing -z, on a door face at z = standoff
-    + width behind it (5 mm grids)."""
-    y = np.arange(-length / 2, length / 2 + 1e-9, step)
-    x = np.arange(-width / 2, width / 2 + 1e-9, step)
-    gx, gy = np.meshgrid(x, y)
-    bar = np.stack([gx.ravel(), gy.ravel(), np.zeros(gx.size)], axis=1)
-    return np.concatenate([bar, _wall(z=standoff + width, half=0.2)])
-
-
-def _rot_z(angle):
-    c, s = np.cos(angle), np.sin(angle)
-    return np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
-
-
-def test_fingers_that_straddle_a_bar_are_clear_and_fingers_along_it_are_blocked():
-    cloud, point = _bar_front(), np.zeros(3)
-    along = np.eye(3)  # +z_G into the bar; the fingers close along y_G, the bar's axis: they meet it
-    # Straddling, along, 10 deg off it (still on it), 45 deg off it (across its width: clear).
-    R = np.stack([_rot_z(np.pi / 2), along, _rot_z(np.pi / 18), _rot_z(np.pi / 4)])
-    for margin in (0.0, 0.005):
-        assert grasp_blocked(p_W=cloud, point_W=point, R_WG=R, primitive="pulling", margin=margin).tolist() \
-            == [False, True, True, False]
-    # The start-pose check alone passes all four (the fingers are 5 cm back of the bar there).
-    assert not blocked(p_W=cloud, point_W=point, R_WG=R, primitive="pulling", config=CLOUD).any()
-    config = ClearanceConfig(hidden_limit=None, grasp_margin=0.0)
-    assert blocked(p_W=cloud, point_W=point, R_WG=R, primitive="pulling", config=config).tolist() \
-        == [False, True, True, False]
-    # Pushes close their fingers before they start: not a grasp, not checked.
-    assert np.array_equal(blocked(p_W=cloud, point_W=point, R_WG=R, primitive="pushing", config=config),
-                          blocked(p_W=cloud, point_W=point, R_WG=R, primitive="pushing", config=CLOUD))
-    with pytest.raises(ValueError, match="primitive='pushing': the grasp check is for pulls"):
-        grasp_blocked(p_W=cloud, point_W=point, R_WG=R, primitive="pushing")
-
-
-@pytest.mark.parametrize("dtype", [np.float32, np.float64])
-def test_the_grasp_check_moves_with_the_cloud(dtype):
-    rng = np.random.default_rng(3)
-    cloud, point = _bar_front(), np.zeros(3)
-    R = np.stack([_rot_z(a) for a in np.linspace(0, np.pi, 13)]) @ _rot_x(0.2)
-    ref = grasp_blocked(p_W=cloud, point_W=point, R_WG=R, primitive="pulling", margin=0.0025)
-    assert 0 < ref.sum() < len(ref)  # both verdicts, so the comparison can fail
-    for _ in range(5):
-        Q, t = random_rotation(rng), rng.normal(size=3)
-        moved = grasp_blocked(p_W=(cloud @ Q.T + t).astype(dtype), point_W=(Q @ point + t).astype(dtype),
-                              R_WG=(Q @ R).astype(dtype), primitive="pulling", margin=0.0025)
-        assert np.array_equal(moved, ref)
-
-
-@pytest.mark.parametrize("value", [-0.001, 0.06, float("nan"), "0.01", True])
-def test_a_bad_grasp_margin_names_the_field(value):
-    with pytest.raises(ValueError, match="clearance.grasp_margin="):
-        ClearanceConfig(grasp_margin=value)
-
-
-def test_the_grasp_check_flags_the_pulls_that_fail_along_a_real_bar():
-    """A closed cabinet door with a vertical bar, rendered; pulls square to its front at handle
-    points (learning.part_kind.handle_points), executed in Drake: fingers closing across the bar
-    open the door and are clear; fingers closing along it mostly fail, and those the check flags
-    all fail."""
-    from eqv_planner.sim.part_geometry import handle_points
-    from eqv_planner.sim.rollout import execute
-
-    scene = Scene(object_model=build_object(spec=ObjectSpec(family="storage_cabinet", seed=1)), render=True)
-    assert [p.handle for p in scene.object_model.movable_parts] == ["bar_v"]
-    state = ObjectState()
-    obs = _rendered(scene, state)
-    handle = np.flatnonzero(handle_points(obs.p_W, obs.n_W, obs.part_id))
-    points = handle[::max(1, len(handle) // 6)][:6]
-    assert len(points) == 6
-    # The door faces +x_W; z_G = -x_W into it; y_G (the fingers' closing axis) across the bar or along it.
-    R = {"across": np.column_stack([[0, 0, 1], [0, 1, 0], [-1, 0, 0]]),
-         "along": np.column_stack([[0, -1, 0], [0, 0, 1], [-1, 0, 0]])}
-    verdicts = {name: [] for name in R}
-    for k in points:
-        for name, R_WG in R.items():
-            outcome = execute(scene=scene, action=Action(p_W=obs.p_W[k], R_WG=R_WG, primitive="pulling"),
-                              state=state)
-            flagged = grasp_blocked(p_W=obs.p_W, point_W=obs.p_W[k], R_WG=R_WG[None], primitive="pulling")[0]
-            verdicts[name].append((bool(outcome.success), bool(flagged)))
-    assert verdicts["across"] == [(True, False)] * 6
-    along = verdicts["along"]
-    assert sum(not ok for ok, _ in along) >= 4  # the failure the check is for
-    assert all(not ok for ok, flagged in along if flagged)
-    assert sum(flagged for _, flagged in along) >= 4

@@ -558,6 +558,13 @@ def test_report_tabulates_clearance_checked_cells_apart(tmp_path):
                                                                        "hidden_tolerance": 0.01})))
     with pytest.raises(ValueError, match="hidden.json and .*z_c.json checked proposals with different clearance"):
         report(results=[str(tmp_path / f"{n}.json") for n in ("z_c", "hidden")], out=str(tmp_path / "R"))
+    # A file that names the grasp check's margin tabulates with the others where the check was off,
+    # and is refused where it was on.
+    (tmp_path / "off.json").write_text(json.dumps(cell("so3", 0.3, {**checked, "grasp_margin": None})))
+    report(results=[str(tmp_path / f"{n}.json") for n in ("z_c", "off")], out=str(tmp_path / "R"))
+    (tmp_path / "grasp.json").write_text(json.dumps(cell("so3", 0.3, {**checked, "grasp_margin": 0.0025})))
+    with pytest.raises(ValueError, match=r"grasp.json checked the pulls' grasps \(clearance.grasp_margin=0.0025\)"):
+        report(results=[str(tmp_path / f"{n}.json") for n in ("z_c", "grasp")], out=str(tmp_path / "R"))
 
 
 def test_clearance_ranks_clear_proposals_first_and_falls_back_to_the_next_points(dataset, tmp_path, monkeypatch,
@@ -653,33 +660,32 @@ def test_the_hidden_space_check_blocks_hidden_hands_in_decide_and_through_the_cl
         assert message in capsys.readouterr().err
 
 
-def test_the_grasp_check_and_a_task_subset_through_the_cli(tmp_path, task_success_calls, capsys):
-    """--grasp-margin reaches task_success's ClearanceConfig (pulls only, by blocked); --tasks
-    evaluates those tasks alone, and report leaves the others' cells empty."""
+def test_a_task_subset_through_the_cli(tmp_path, task_success_calls, capsys):
+    """--tasks evaluates those tasks alone, and report leaves the others' cells empty."""
     from eqv_planner.apps.cli import main
     from eqv_planner.decide.clearance import ClearanceConfig
 
     out = tmp_path / "pulls.json"
-    assert main(["evaluate", "--checkpoint", str(SHIPPED), "--episodes", "1", "--clearance", "--grasp-margin",
-                 "0.0025", "--tasks", "pull door, pull drawer", "--out", str(out)]) == 0
+    assert main(["evaluate", "--checkpoint", str(SHIPPED), "--episodes", "1", "--clearance",
+                 "--tasks", "pull door, pull drawer", "--out", str(out)]) == 0
     assert [(kw["task"], kw["clearance"]) for kw in task_success_calls] == \
-        [(t, ClearanceConfig(grasp_margin=0.0025)) for t in ("pull door", "pull drawer")]
+        [(t, ClearanceConfig()) for t in ("pull door", "pull drawer")]
     saved = json.loads(out.read_text())
-    assert list(saved["success"]) == ["pull door", "pull drawer"] and saved["clearance"]["grasp_margin"] == 0.0025
+    assert list(saved["success"]) == ["pull door", "pull drawer"] and "grasp_margin" not in saved["clearance"]
     assert main(["report", str(out), "--out", str(tmp_path / "R")]) == 0
     checked = (tmp_path / "R.md").read_text().split("## Task success rate, proposals checked")[1].split("##")[0]
-    assert "a pull's open fingers" in checked
     eqv_z = {row.split(" | ")[0][2:]: row.split(" | ")[3] for row in checked.splitlines() if row.startswith("| pu")}
     assert eqv_z["push door"] == eqv_z["push drawer"] == "– / –"  # not evaluated
     assert all(eqv_z[t] in ("0.0 / –", "100.0 / –") for t in ("pull door", "pull drawer"))
-    for args, message in ((["--grasp-margin", "0.01"], "--grasp-margin 0.01: needs --clearance"),
-                          (["--clearance", "--grasp-margin", "x"], "--grasp-margin x: expected a length"),
-                          (["--clearance", "--grasp-margin", "0.1"], "clearance.grasp_margin=0.1: must be a number"),
-                          (["--tasks", "pull doors"], "--tasks=['pull doors']: expected distinct names"),
+    for args, message in ((["--tasks", "pull doors"], "--tasks=['pull doors']: expected distinct names"),
                           (["--tasks", "pull door,pull door"], "expected distinct names"),
                           (["--tasks", "pull door,"], "--tasks=['pull door', '']: expected distinct names")):
         assert main(["evaluate", "--checkpoint", str(SHIPPED), "--episodes", "1", *args]) == 2
         assert message in capsys.readouterr().err
+    # The grasp check is not part of clearance: its flag is gone.
+    with pytest.raises(SystemExit):
+        main(["evaluate", "--checkpoint", str(SHIPPED), "--clearance", "--grasp-margin", "0.01"])
+    assert "unrecognized arguments: --grasp-margin" in capsys.readouterr().err
 
 
 def test_the_friction_diagnostic_through_the_cli(tmp_path, task_success_calls, capsys):
