@@ -27,13 +27,13 @@ def _cmd_run(args) -> int:
             html = viz.finish()
             if html:
                 print(f"wrote {html}")
-        results.append(result.to_dict())
+        results.append(result)
     if args.out:
         if len(results) == 1:
-            data = results[0]
+            data = results[0].to_dict()
         else:
-            ok = all(r["success"] for r in results)
-            data = {"success": ok, "status": "success" if ok else "failure", "runs": results}
+            ok = all(r.success for r in results)
+            data = {"success": ok, "status": "success" if ok else "failure", "runs": [r.to_dict() for r in results]}
         write_json_atomic(args.out, data)
         print(f"wrote {args.out}")
     if args.meshcat:
@@ -98,7 +98,8 @@ def _cmd_collect(args) -> int:
 def _cmd_train(args) -> int:
     import dataclasses
 
-    from eqv_planner.training.train import TrainConfig, load_config, train
+    from eqv_planner.training.config import TrainConfig, load_config
+    from eqv_planner.training.loop import train
 
     config = TrainConfig()
     if args.config:
@@ -300,7 +301,7 @@ def _add_collect(sub) -> None:
 
 def _add_train(sub) -> None:
     p = sub.add_parser("train", help="staged training (critic, actor, affordance) on a dataset")
-    p.add_argument("--config", help="training config YAML (eqv_planner.training.train.TrainConfig)")
+    p.add_argument("--config", help="training config YAML (eqv_planner.training.config.TrainConfig)")
     p.add_argument("--out", required=True, help="run directory: checkpoint, metrics.jsonl, curves.png")
     p.add_argument("--data", help="override config.data (dataset directory)")
     p.add_argument("--model", help="override config.model: eqvafford | where2act")

@@ -1,18 +1,108 @@
 """A scenario run, as one function that reads as the data flow."""
 
+from __future__ import annotations
+
+import dataclasses
 import time
 from contextlib import nullcontext
 from dataclasses import asdict, dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 from pydrake.common import RandomGenerator
 
-from eqv_planner.apps.scenario import ActionConfig, Scenario, object_spec
+from eqv_planner.apps.scenario import GOALS, ActionConfig, Scenario, object_spec
+from eqv_planner.assets import models_dir
+from eqv_planner.decide.planner import PlanResult, plan
+from eqv_planner.perception.observation import observe_with_retries
 from eqv_planner.sim.objects import build_object, sample_initial_q
 from eqv_planner.sim.part_geometry import body_pose, part_target
 from eqv_planner.sim.rollout import Outcome, execute
 from eqv_planner.sim.scene import Scene
 from eqv_planner.types import Action, ObjectState
+
+if TYPE_CHECKING:  # torch loads with these (seconds): an explicit-action run never needs them
+    from eqv_planner.decide.policy import Policy
+    from eqv_planner.learning.part_kind import KindPrior
+
+
+@dataclass(frozen=True)
+class ObservationSummary:
+    """What a learned step saw: the cloud's size and the camera pose X_WC (4x4)."""
+
+    n_points: int
+    X_WC: np.ndarray
+
+
+@dataclass(frozen=True)
+class StepResult:
+    """One observe -> decide -> plan -> execute step of a learned run.
+
+    status: "executed", or why the run stopped at this step: the observation's status (no drawn
+    camera saw the object; then nothing else ran) or the plan's (no ranked action was feasible).
+    top_actions: the decision's best TOP_ACTIONS ranked actions (their scores and the affordance
+    of their points), what the plan chose among; kind_prior_applied: whether the part-kind prior
+    weighted the map (None: no prior). outcome and q_after (the joint values after it) are there
+    for an executed step only."""
+
+    step: int
+    status: str
+    timings: dict  # [s] per stage that ran: observe, infer, plan, execute
+    observation: ObservationSummary | None = None
+    top_actions: tuple = ()  # RankedAction, best first
+    kind_prior_applied: bool | None = None
+    plan: PlanResult | None = None
+    outcome: Outcome | None = None
+    q_after: dict | None = None
+
+    def to_dict(self) -> dict:
+        """The step as the run's JSON holds it: the keys of the stages that ran."""
+        obs = self.observation
+        d = {"step": self.step,
+             "observation": None if obs is None else {"n_points": obs.n_points, "X_WC": obs.X_WC.tolist()}}
+        if self.plan is not None:
+            d["top_actions"] = [{"score": r.score, "affordance": r.affordance, "p_W": r.action.p_W.tolist()}
+                                for r in self.top_actions]
+            d["plan"] = self.plan.summary()
+            if self.kind_prior_applied is not None:
+                d["kind_prior_applied"] = self.kind_prior_applied
+        d["status"] = self.status
+        if self.outcome is not None:
+            d["outcome"] = self.outcome.to_dict()
+            d["q_after"] = self.q_after
+        d["timings"] = self.timings
+        return d
+
+    def summary(self, scenario: str) -> str:
+        tm = " ".join(f"{k}={1e3 * v:.0f}ms" for k, v in self.timings.items())
+        oc = self.outcome
+        if oc is None:
+            return f"{scenario} step {self.step}: {self.status} {tm}"
+        return (f"{scenario} step {self.step}: {oc.primitive} on {oc.target_link} dq={oc.dq:+.4f} "
+                f"{'moved' if oc.success else 'no success'} "
+                f"(score {self.plan.score:.2f}, {len(self.plan.rejected)} rejected) {tm}")
+
+
+@dataclass(frozen=True)
+class LearnedRun:
+    """A learned task's steps, in order; done: the goal holds (task.mode goal) or the one action
+    succeeded (task.mode primitive)."""
+
+    steps: list  # StepResult
+    done: bool
+    primitive: str
+    timings: dict  # [s] load_policy
+
+    @property
+    def last_executed(self) -> StepResult | None:
+        return next((s for s in reversed(self.steps) if s.outcome is not None), None)
+
+    @property
+    def status(self) -> str:
+        """success or failure once a step executed, else why the first step stopped."""
+        if self.last_executed is None:
+            return self.steps[-1].status
+        return "success" if self.done else "failure"
 
 
 @dataclass
@@ -28,25 +118,17 @@ class RunResult:
     action: dict  # p_W, R_WG, primitive
     outcome: dict  # Outcome.to_dict() (of the last executed step for learned tasks)
     timings: dict = field(default_factory=dict)  # [s] per stage
-    steps: list = field(default_factory=list)  # learned tasks: every observe/decide/plan/execute step
+    steps: list = field(default_factory=list)  # StepResult: learned tasks' observe/decide/plan/execute steps
 
     def to_dict(self) -> dict:
-        return asdict(self)
+        d = asdict(dataclasses.replace(self, steps=[]))
+        d["steps"] = [s.to_dict() for s in self.steps]
+        return d
 
     def summary(self) -> str:
         o = self.outcome
         if self.steps:
-            lines = []
-            for st in self.steps:
-                oc = st.get("outcome")
-                t = st.get("timings", {})
-                tm = " ".join(f"{k}={1e3 * v:.0f}ms" for k, v in t.items())
-                if oc:
-                    lines.append(f"{self.scenario} step {st['step']}: {oc['primitive']} on {oc['target_link']} "
-                                 f"dq={oc['dq']:+.4f} {'moved' if oc['success'] else 'no success'} "
-                                 f"(score {st['plan']['score']:.2f}, {len(st['plan']['rejected'])} rejected) {tm}")
-                else:
-                    lines.append(f"{self.scenario} step {st['step']}: {st['status']} {tm}")
+            lines = [st.summary(self.scenario) for st in self.steps]
             lines.append(f"{self.scenario}: {self.status.upper()} after {len(self.steps)} step(s) "
                          f"({self.timings.get('total', 0.0) * 1e3:.0f} ms)")
             return "\n".join(lines)
@@ -134,17 +216,16 @@ def run(*, scenario: Scenario, name: str = "scenario", viz=None) -> RunResult:
     q0.update(scenario.initial_state.q)
     state = ObjectState(X_WO=X_WO, q=q0)
     if learned:  # observe -> decide -> plan -> execute (closed loop for goals)
-        loop = run_learned(scenario=scenario, name=name, model=model, scene=scene, state=state, timings=timings,
-                           viz=viz)
+        loop = run_learned(scenario=scenario, model=model, scene=scene, state=state, viz=viz)
+        timings.update(loop.timings)
         timings["total"] = time.perf_counter() - t_start
-        last = next((s for s in reversed(loop["steps"]) if "outcome" in s), None)
-        status = ("success" if loop["goal_reached"] else "failure") if last else loop["steps"][-1]["status"]
+        last = loop.last_executed
         return RunResult(
-            scenario=name, success=loop["goal_reached"], status=status,
+            scenario=name, success=loop.done, status=loop.status,
             object={"family": spec.family, "seed": spec.seed, "params": model.params, "model_name": model.model_name},
             X_WO=X_WO.GetAsMatrix4().tolist(), initial_q=q0,
-            action=last["plan"]["action"] if last else {"primitive": loop["primitive"]},
-            outcome=last["outcome"] if last else {}, timings=timings, steps=loop["steps"])
+            action=last.plan.summary()["action"] if last else {"primitive": loop.primitive},
+            outcome=last.outcome.to_dict() if last else {}, timings=timings, steps=loop.steps)
     # Action: explicit (task.mode action).
     action = resolve_action(scene=scene, config=scenario.action, state=state)
     t = lap("resolve_action", t)
@@ -180,8 +261,6 @@ PART_KIND_CHECKPOINT = "eqvafford_pushpull_z_part_kind/checkpoint.pt"
 
 def goal_reached(*, goal: str, amount: float, model, q: dict, q0: dict, outcome) -> bool:
     """Whether the scenario's goal holds for joint values q (q0: at the start of the run)."""
-    from eqv_planner.apps.scenario import GOALS
-
     kind, _, default = GOALS[goal]
     if goal == "any":
         return bool(outcome is not None and outcome.success)
@@ -194,76 +273,81 @@ def goal_reached(*, goal: str, amount: float, model, q: dict, q0: dict, outcome)
     return all(q[p.joint_name] - p.lower <= amount for p in opened)
 
 
-def run_learned(*, scenario: Scenario, name: str, model, scene: Scene, state: ObjectState, timings: dict,
-                viz=None) -> dict:
-    """observe -> decide -> plan -> execute, once (task.mode primitive) or until the goal holds."""
-    from eqv_planner.apps.scenario import GOALS
-    from eqv_planner.assets import models_dir
-    from eqv_planner.decide.planner import plan
+TOP_ACTIONS = 5  # ranked actions a step records, best first
+
+
+def load_policy(*, scenario: Scenario) -> tuple[Policy, KindPrior | None]:
+    """The scenario's policy and its part-kind prior (None: none), checked to fit each other."""
     from eqv_planner.decide.policy import Policy
     from eqv_planner.learning.part_kind import KindPrior
-    from eqv_planner.perception.observation import observe_with_retries
 
     task = scenario.task
-    t0 = time.perf_counter()
     prior = KindPrior(part_kind=GOALS[task.goal][0], power=task.kind_prior,
                       min_points=task.kind_prior_min_points, handle_power=task.handle_prior) if task.kind_prior else None
     checkpoint = scenario.checkpoint or models_dir() / (PART_KIND_CHECKPOINT if prior else DEFAULT_CHECKPOINT)
     policy = Policy.from_checkpoint(checkpoint)
     policy.check_kind_prior(prior, field="task.kind_prior")
-    timings["load_policy"] = time.perf_counter() - t0
+    return policy, prior
+
+
+def run_learned(*, scenario: Scenario, model, scene: Scene, state: ObjectState, viz=None) -> LearnedRun:
+    """observe -> decide -> plan -> execute, once (task.mode primitive) or until the goal holds."""
+    task = scenario.task
+    t0 = time.perf_counter()
+    policy, prior = load_policy(scenario=scenario)
+    timings = {"load_policy": time.perf_counter() - t0}
     primitive = (GOALS[task.goal][1] or task.primitive) if task.mode == "goal" else task.primitive
     rng = np.random.default_rng([scenario.seed, 1])
     steps, done = [], False
     q0 = {**{p.joint_name: p.lower for p in model.movable_parts}, **state.q}
     for k in range(task.max_steps if task.mode == "goal" else 1):
-        stage = {}
-        t = time.perf_counter()
-        res = observe_with_retries(scene=scene, state=state, config=scenario.camera, rng=rng)
-        obs = res.observation if res.ok else None
-        stage["observe"] = time.perf_counter() - t
-        if viz is not None:
-            viz.begin_step(step=k)
-        step = {"step": k, "observation": None if obs is None else {"n_points": len(obs.p_W),
-                                                                     "X_WC": obs.X_WC.tolist()}}
-        if obs is None:
-            step.update(status=res.status, timings=stage)
-            steps.append(step)
-            break
-        t = time.perf_counter()
-        decision = policy.decide_with_affordance(observation=obs, primitive=primitive, top_points=task.top_points,
-                                                 proposals=task.proposals, seed=int(rng.integers(1 << 31)),
-                                                 kind_prior=prior)
-        ranked = decision.ranked
-        stage["infer"] = time.perf_counter() - t
-        t = time.perf_counter()
-        result = plan(scene=scene, state=state, ranked=ranked, config=scenario.planner)
-        stage["plan"] = time.perf_counter() - t
-        if viz is not None:
-            viz.show_observation(step=k, observation=obs, affordance=decision.affordance)
-            viz.show_decision(step=k, ranked=ranked, plan=result)
-        step["top_actions"] = [{"score": r.score, "affordance": r.affordance, "p_W": r.action.p_W.tolist()}
-                               for r in ranked[:5]]
-        step["plan"] = result.summary()
-        if decision.kind_prior_applied is not None:
-            step["kind_prior_applied"] = decision.kind_prior_applied
-        if result.status != "ok":
-            step.update(status=result.status, timings=stage)
-            steps.append(step)
-            break
-        t = time.perf_counter()
-        with _recording(viz, step=k) as recorder:
-            outcome = execute(scene=scene, action=result.action, state=state, config=scenario.rollout,
-                              recorder=recorder)
-        stage["execute"] = time.perf_counter() - t
-        q = {j: state.q.get(j, q0[j]) + outcome.dq_all.get(j, 0.0) for j in q0}
-        state = ObjectState(X_WO=state.X_WO, q=q)
-        step.update(status="executed", outcome=outcome.to_dict(), q_after=q, timings=stage)
+        step = learned_step(step=k, scenario=scenario, policy=policy, prior=prior, primitive=primitive, scene=scene,
+                            state=state, q0=q0, rng=rng, viz=viz)
         steps.append(step)
-        if task.mode == "primitive":
-            done = outcome.success
+        if step.outcome is None:
             break
-        if goal_reached(goal=task.goal, amount=task.amount, model=model, q=q, q0=q0, outcome=outcome):
+        state = ObjectState(X_WO=state.X_WO, q=step.q_after)
+        if task.mode == "primitive":
+            done = step.outcome.success
+            break
+        if goal_reached(goal=task.goal, amount=task.amount, model=model, q=step.q_after, q0=q0, outcome=step.outcome):
             done = True
             break
-    return {"steps": steps, "goal_reached": done, "primitive": primitive}
+    return LearnedRun(steps=steps, done=done, primitive=primitive, timings=timings)
+
+
+def learned_step(*, step: int, scenario: Scenario, policy: Policy, prior: KindPrior | None, primitive: str,
+                 scene: Scene, state: ObjectState, q0: dict, rng: np.random.Generator, viz=None) -> StepResult:
+    """One step from `state`: observe (cameras drawn from rng), decide, plan and, where a plan was
+    found, execute. q0: every joint's value at the start of the run (joints the state leaves out)."""
+    task, stage = scenario.task, {}
+    t = time.perf_counter()
+    res = observe_with_retries(scene=scene, state=state, config=scenario.camera, rng=rng)
+    stage["observe"] = time.perf_counter() - t
+    if viz is not None:
+        viz.begin_step(step=step)
+    if not res.ok:
+        return StepResult(step=step, status=res.status, timings=stage)
+    obs = res.observation
+    seen = ObservationSummary(n_points=len(obs.p_W), X_WC=obs.X_WC)
+    t = time.perf_counter()
+    decision = policy.decide_with_affordance(observation=obs, primitive=primitive, top_points=task.top_points,
+                                             proposals=task.proposals, seed=int(rng.integers(1 << 31)),
+                                             kind_prior=prior)
+    stage["infer"] = time.perf_counter() - t
+    t = time.perf_counter()
+    result = plan(scene=scene, state=state, ranked=decision.ranked, config=scenario.planner)
+    stage["plan"] = time.perf_counter() - t
+    if viz is not None:
+        viz.show_observation(step=step, observation=obs, affordance=decision.affordance)
+        viz.show_decision(step=step, ranked=decision.ranked, plan=result)
+    decided = dict(observation=seen, top_actions=tuple(decision.ranked[:TOP_ACTIONS]),
+                   kind_prior_applied=decision.kind_prior_applied, plan=result)
+    if result.status != "ok":
+        return StepResult(step=step, status=result.status, timings=stage, **decided)
+    t = time.perf_counter()
+    with _recording(viz, step=step) as recorder:
+        outcome = execute(scene=scene, action=result.action, state=state, config=scenario.rollout, recorder=recorder)
+    stage["execute"] = time.perf_counter() - t
+    q = {j: state.q.get(j, q0[j]) + outcome.dq_all.get(j, 0.0) for j in q0}
+    return StepResult(step=step, status="executed", timings=stage, outcome=outcome, q_after=q, **decided)

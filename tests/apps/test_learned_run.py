@@ -38,11 +38,37 @@ def test_learned_run_reports_every_step_and_is_deterministic(tmp_path):
     b = run(scenario=_scenario(tmp_path))
     assert a.steps and 1 <= len(a.steps) <= 2
     for step in a.steps:
-        assert {"observe", "infer", "plan"} <= set(step["timings"])
-        assert step["observation"]["n_points"] == 2048
-        assert len(step["top_actions"]) == 5 and step["plan"]["status"] in ("ok", "no_feasible_proposal")
-    assert _untimed(a.steps) == _untimed(b.steps)  # same seed, same run (timings aside)
+        assert {"observe", "infer", "plan"} <= set(step.timings)
+        assert step.observation.n_points == 2048
+        assert len(step.top_actions) == 5 and step.plan.status in ("ok", "no_feasible_proposal")
+        assert [r.score for r in step.top_actions] == sorted((r.score for r in step.top_actions), reverse=True)
+    # same seed, same run (timings aside)
+    assert _untimed([s.to_dict() for s in a.steps]) == _untimed([s.to_dict() for s in b.steps])
     assert a.status in ("success", "failure", "no_feasible_proposal")
+
+
+def test_the_run_json_holds_each_step_as_it_ran(tmp_path):
+    """RunResult.to_dict (what the CLI writes) holds every stage that ran, with the typed values."""
+    r = run(scenario=_scenario(tmp_path))
+    d = r.to_dict()
+    assert [s["step"] for s in d["steps"]] == list(range(len(r.steps)))
+    for step, s in zip(r.steps, d["steps"]):
+        assert s["status"] == step.status and s["timings"] == step.timings
+        assert s["observation"] == {"n_points": 2048, "X_WC": step.observation.X_WC.tolist()}
+        assert s["top_actions"] == [{"score": t.score, "affordance": t.affordance, "p_W": t.action.p_W.tolist()}
+                                    for t in step.top_actions]
+        assert s["plan"]["status"] == step.plan.status and len(s["plan"]["rejected"]) == len(step.plan.rejected)
+        assert s["plan"]["action"] == (None if step.plan.action is None else {
+            "p_W": step.plan.action.p_W.tolist(), "R_WG": step.plan.action.R_WG.tolist(), "primitive": "pulling"})
+        assert "kind_prior_applied" not in s  # no prior in this task
+        executed = step.status == "executed"
+        assert executed == (step.outcome is not None) == ("outcome" in s) == ("q_after" in s)
+        if executed:
+            assert s["outcome"] == step.outcome.to_dict() and s["q_after"] == step.q_after
+    last = [s for s in r.steps if s.outcome is not None]
+    if last:
+        assert d["outcome"] == last[-1].outcome.to_dict()
+        assert d["action"]["p_W"] == last[-1].plan.action.p_W.tolist()
 
 
 def test_a_rotated_scenario_gives_the_rotated_plan(tmp_path):
@@ -53,18 +79,18 @@ def test_a_rotated_scenario_gives_the_rotated_plan(tmp_path):
     B = run(scenario=_scenario(tmp_path, translation="[-0.5, 0.8, 1.1]", rpy="[70, -40, 155]", mode="primitive"))
     X_A, X_B = np.array(A.X_WO), np.array(B.X_WO)
     g = X_B @ np.linalg.inv(X_A)
-    pa, pb = A.steps[0]["top_actions"], B.steps[0]["top_actions"]
+    pa, pb = A.steps[0].top_actions, B.steps[0].top_actions
     for x, y in zip(pa, pb):
-        np.testing.assert_allclose(g[:3, :3] @ np.array(x["p_W"]) + g[:3, 3], y["p_W"], atol=1e-5)
-        assert abs(x["score"] - y["score"]) < 1e-3
-    assert A.steps[0]["plan"]["status"] == B.steps[0]["plan"]["status"]
-    if A.steps[0]["plan"]["action"]:
-        Ra, Rb = np.array(A.steps[0]["plan"]["action"]["R_WG"]), np.array(B.steps[0]["plan"]["action"]["R_WG"])
+        np.testing.assert_allclose(g[:3, :3] @ x.action.p_W + g[:3, 3], y.action.p_W, atol=1e-5)
+        assert abs(x.score - y.score) < 1e-3
+    assert A.steps[0].plan.status == B.steps[0].plan.status
+    if A.steps[0].plan.action is not None:
+        Ra, Rb = A.steps[0].plan.action.R_WG, B.steps[0].plan.action.R_WG
         # float32 scores of nearby proposals can tie to 1e-6 and swap ranks, so the chosen one may
         # be a neighbour: same score to 1e-3, rotation within 3°.
         angle = np.arccos(np.clip((np.trace((g[:3, :3] @ Ra).T @ Rb) - 1) / 2, -1, 1))
         assert np.rad2deg(angle) < 3.0, np.rad2deg(angle)
-        assert abs(A.steps[0]["plan"]["score"] - B.steps[0]["plan"]["score"]) < 1e-3
+        assert abs(A.steps[0].plan.score - B.steps[0].plan.score) < 1e-3
         assert A.success == B.success
 
 
@@ -114,14 +140,13 @@ def test_learned_example_scenarios_run_through_the_cli(path, tmp_path):
 
 def test_the_readme_main_job_reaches_its_goal(tmp_path):
     """scenarios/learned/open_drawer_so3.yaml (the README's main command), with the shipped
-    checkpoint, opens the drawer by 15 cm (measured with the on-policy release of 2026-12-16: 4
-    steps of the 8 allowed; 7 with the release before, once 8; 5 with the first checkpoint)."""
+    checkpoint, opens the drawer by 15 cm within the 8 steps it allows."""
     from pathlib import Path
 
     path = Path(__file__).resolve().parents[2] / "scenarios/learned/open_drawer_so3.yaml"
     result = run(scenario=load_scenario(filename=path)[1], name="so3")
     assert result.success and result.status == "success"
-    assert max(result.steps[-1]["q_after"].values()) >= 0.15
+    assert result.steps[-1].status == "executed" and max(result.steps[-1].q_after.values()) >= 0.15
 
 
 PRIOR_HEAD = __import__("pathlib").Path(__file__).resolve().parents[2] / \
@@ -138,9 +163,9 @@ def _prior_run(tmp_path, translation, rpy, task_fields):
 
 def _assert_top_actions_move_with_the_object(A, B):
     g = np.array(B.X_WO) @ np.linalg.inv(np.array(A.X_WO))
-    for x, y in zip(A.steps[0]["top_actions"], B.steps[0]["top_actions"]):
-        np.testing.assert_allclose(g[:3, :3] @ np.array(x["p_W"]) + g[:3, 3], y["p_W"], atol=1e-5)
-        assert abs(x["affordance"] - y["affordance"]) < 1e-3
+    for x, y in zip(A.steps[0].top_actions, B.steps[0].top_actions):
+        np.testing.assert_allclose(g[:3, :3] @ x.action.p_W + g[:3, 3], y.action.p_W, atol=1e-5)
+        assert abs(x.affordance - y.affordance) < 1e-3
 
 
 @pytest.mark.skipif(not PRIOR_HEAD.is_file(), reason="no shipped part-kind head")
@@ -155,12 +180,12 @@ def test_a_kind_prior_run_ranks_by_the_weighted_map_and_moves_with_the_object(tm
     _assert_top_actions_move_with_the_object(A, B)
     # The recorded affordance is the weighted one: a stronger prior changes it.
     C = prior_run("[0.3, 0.1, 0.0]", "[0, 0, 30]", 4.0)
-    assert A.steps[0]["top_actions"][0]["affordance"] != C.steps[0]["top_actions"][0]["affordance"]
-    assert A.steps[0]["kind_prior_applied"] is True
+    assert A.steps[0].top_actions[0].affordance != C.steps[0].top_actions[0].affordance
+    assert A.steps[0].kind_prior_applied is True
     # Gated off (no cloud of 2048 points has 10**6 of a kind), the same power leaves the map alone.
     D = prior_run("[0.3, 0.1, 0.0]", "[0, 0, 30]", 4.0, min_points=10 ** 6)
-    assert D.steps[0]["kind_prior_applied"] is False
-    assert D.steps[0]["top_actions"][0]["affordance"] != C.steps[0]["top_actions"][0]["affordance"]
+    assert D.steps[0].kind_prior_applied is False
+    assert D.steps[0].top_actions[0].affordance != C.steps[0].top_actions[0].affordance
     path = tmp_path / "nohead.yaml"
     path.write_text(textwrap.dedent(BASE % ("[0, 0, 0]", "[0, 0, 0]", "goal")).replace(
         "max_steps: 2", "max_steps: 1, kind_prior: 0.25") + "  checkpoint: %s\n" % (
@@ -182,4 +207,4 @@ def test_a_handle_prior_run_ranks_by_p_handle_too_and_moves_with_the_object(tmp_
     _assert_top_actions_move_with_the_object(A, B)
     # Without the handle's factor (0: off) the recorded map is another one.
     C = prior_run("[0.3, 0.1, 0.0]", "[0, 0, 30]", 0.0)
-    assert A.steps[0]["top_actions"][0]["affordance"] != C.steps[0]["top_actions"][0]["affordance"]
+    assert A.steps[0].top_actions[0].affordance != C.steps[0].top_actions[0].affordance

@@ -1,9 +1,9 @@
 """Planning integration: seeded closed-loop goal scenarios with the shipped checkpoint.
 
-Stated fraction: the learned planner reaches the goal in at least 4 of these 8 scenarios
-(measured 4/8 — cases 0, 1, 6, 7 — with models/eqvafford_pushpull_z of the on-policy release
-of 2026-12-16; the releases before reached 3/8; the runs are deterministic, so this is the
-measured figure, not a loosened bound). Raise it when a better checkpoint ships.
+Stated fraction: the learned planner reaches the goal in at least 4 of these 8 scenarios with
+the shipped models/eqvafford_pushpull_z. The runs are deterministic and it reaches 4 (cases 0, 1,
+6, 7), so this is the measured figure, not a loosened bound. Raise it when a better checkpoint
+ships.
 """
 
 import textwrap
@@ -42,10 +42,10 @@ def test_learned_planner_reaches_the_goal_in_the_stated_fraction(tmp_path):
     reached = sum(r.success for r in results)
     assert reached >= REQUIRED, [(c[0], c[3], r.status) for c, r in zip(CASES, results)]
     for case, r in zip(CASES, results):
-        executed = [s for s in r.steps if "outcome" in s]
+        executed = [s for s in r.steps if s.outcome is not None]
         if r.success:  # a reached goal is backed by the joint values after the last step
-            assert executed and executed[-1]["outcome"]["valid"]
+            assert executed and executed[-1].outcome.valid
             amount = GOALS[case[3]][2]  # default amount: 15 cm for a drawer, 30° for a door
-            assert max(executed[-1]["q_after"].values()) >= amount
+            assert max(executed[-1].q_after.values()) >= amount
         for s in executed:  # every executed step ran a planned, feasible action
-            assert s["plan"]["status"] == "ok" and s["plan"]["action"] is not None
+            assert s.status == "executed" and s.plan.status == "ok" and s.plan.action is not None
