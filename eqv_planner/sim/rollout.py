@@ -9,6 +9,7 @@ of its range, and, for directed primitives, the touched point moved with cosine 
 """
 
 
+import functools
 import time
 from dataclasses import asdict, dataclass, field
 
@@ -16,6 +17,7 @@ import numpy as np
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.systems.framework import EventStatus
 
+from eqv_planner.sim.objects.types import PartInfo
 from eqv_planner.sim.primitives import PrimitiveConfig, primitive_waypoints
 from eqv_planner.sim.scene import Scene
 from eqv_planner.sim.timing import time_polyline
@@ -203,8 +205,6 @@ def execute(
     X_WF = RigidTransform(RotationMatrix(action.R_WG), action.p_W)
     waypoints = primitive_waypoints(primitive=action.primitive, config=config.primitive)
     scene.reset(state=state, X_WF=X_WF, q_gripper=waypoints.start)
-    part_of = scene.part_by_body
-    parts = scene.object_model.parts
 
     distance, body = nearest_part(scene, action.p_W)
     if distance > config.far_distance:
@@ -213,43 +213,49 @@ def execute(
             f"(more than far_distance={config.far_distance} m); is the point in the world frame?"
         )
     q_before = scene.object_q()
-
-    def outcome(*, valid, reason, success=False, dq=0.0, dq_all=None, cos=None, disp=None, contacts=None,
-                sim_time=0.0) -> Outcome:
-        part = parts[part_of[body]] if (body is not None and reason != "point_not_on_object") else None
-        return Outcome(
-            valid=valid,
-            reason=reason,
-            success=success,
-            primitive=action.primitive,
-            target_part_id=part.part_id if part else None,
-            target_link=part.link_name if part else None,
-            target_joint=part.joint_name if part else None,
-            target_kind=part.kind if part else None,
-            distance_to_surface=float(distance),
-            dq=float(dq),
-            dq_all=dq_all or {k: 0.0 for k in q_before},
-            motion_cos=cos,
-            point_displacement_W=list(map(float, disp)) if disp is not None else [0.0, 0.0, 0.0],
-            contacts=contacts,
-            sim_time=sim_time,
-            wall_time=time.perf_counter() - t_wall,
-        )
-
+    label = functools.partial(_outcome, action=action, distance=distance, q_before=q_before, t_wall=t_wall)
     if distance > config.on_surface_tolerance:
-        return outcome(valid=False, reason="point_not_on_object")
+        return label(part=None, valid=False, reason="point_not_on_object")
+    target = scene.object_model.parts[scene.part_by_body[body]]
     if gripper_contacts(scene):
-        return outcome(valid=False, reason="start_pose_in_collision")
+        return label(part=target, valid=False, reason="start_pose_in_collision")
 
-    target = parts[part_of[body]]
     X_WP0 = scene.X_WB(target.link_name)
     p_P = X_WP0.inverse() @ action.p_W
-
     path = time_polyline(waypoints=waypoints.q, limits=config.primitive.limits)
-    dt = scene.physics.time_step
-    scene.set_gripper_trajectory(path.to_piecewise_polynomial(dt=dt, row_order=scene.gripper_row_order))
+    scene.set_gripper_trajectory(path.to_piecewise_polynomial(dt=scene.physics.time_step,
+                                                              row_order=scene.gripper_row_order))
+    monitor, t_end, ok = _simulate(scene=scene, duration=path.duration, target=target, config=config,
+                                   recorder=recorder)
+    if not ok:  # solver failure: a label, not a crash
+        return label(part=target, valid=False, reason="simulation_failed", contacts=None, sim_time=t_end)
 
-    every = max(1, int(round(config.contact_check_period / dt)))
+    x = scene.plant.GetPositionsAndVelocities(scene.plant_context)
+    contacts = monitor.summary()
+    if not np.all(np.isfinite(x)):
+        return label(part=target, valid=False, reason="non_finite_state", contacts=contacts, sim_time=t_end)
+
+    q_after = scene.object_q()
+    dq_all = {k: q_after[k] - q_before[k] for k in q_before}
+    disp = scene.X_WB(target.link_name) @ p_P - action.p_W
+    norm = float(np.linalg.norm(disp))
+    cos = float(disp @ action.stroke_direction_W / norm) if norm > 1e-6 else None
+    moved = dict(dq_all=dq_all, cos=cos, disp=disp, contacts=contacts, sim_time=t_end)
+
+    strict_violation = config.strict_push and action.primitive.startswith("pushing") and contacts.unexpected
+    if strict_violation:
+        return label(part=target, valid=False, reason="unexpected_contact", **moved)
+    dq = dq_all.get(target.joint_name, 0.0) if target.movable else 0.0
+    return label(part=target, valid=True, reason="ok", success=_succeeded(target=target, dq=dq, cos=cos,
+                                                                          action=action, config=config),
+                 dq=dq, **moved)
+
+
+def _simulate(*, scene: Scene, duration: float, target: PartInfo, config: RolloutConfig,
+              recorder) -> tuple[_ContactMonitor, float, bool]:
+    """Run the scene's gripper trajectory (`duration` s), settle, and keep going in 50 ms chunks
+    while the object moves; (contact monitor, simulated time, whether the solver succeeded)."""
+    every = max(1, int(round(config.contact_check_period / scene.physics.time_step)))
     monitor = _ContactMonitor(scene, target.part_id, every)
     sim = scene.simulator
     if recorder is None:
@@ -260,7 +266,7 @@ def execute(
             return monitor(root_context)
 
         sim.set_monitor(record_and_monitor)
-    t_end = path.duration + config.primitive.settle_time
+    t_end = duration + config.primitive.settle_time
     try:
         sim.Initialize()
         sim.AdvanceTo(t_end)
@@ -268,32 +274,44 @@ def execute(
         while t_end < t_limit - 1e-9 and scene.object_speed() > config.rest_speed:
             t_end = min(t_end + 0.05, t_limit)
             sim.AdvanceTo(t_end)
-    except RuntimeError:  # solver failure: a label, not a crash
+    except RuntimeError:
         sim.clear_monitor()
-        return outcome(valid=False, reason="simulation_failed", contacts=None, sim_time=sim.get_context().get_time())
+        return monitor, sim.get_context().get_time(), False
     sim.clear_monitor()
+    return monitor, t_end, True
 
-    x = scene.plant.GetPositionsAndVelocities(scene.plant_context)
-    contacts = monitor.summary()
-    if not np.all(np.isfinite(x)):
-        return outcome(valid=False, reason="non_finite_state", contacts=contacts, sim_time=t_end)
 
-    q_after = scene.object_q()
-    dq_all = {k: q_after[k] - q_before[k] for k in q_before}
-    p_W_after = scene.X_WB(target.link_name) @ p_P
-    disp = p_W_after - action.p_W
-    norm = float(np.linalg.norm(disp))
-    cos = float(disp @ action.stroke_direction_W / norm) if norm > 1e-6 else None
-
-    strict_violation = config.strict_push and action.primitive.startswith("pushing") and contacts.unexpected
-    if strict_violation:
-        return outcome(valid=False, reason="unexpected_contact", dq_all=dq_all, cos=cos, disp=disp,
-                       contacts=contacts, sim_time=t_end)
-    dq = dq_all.get(target.joint_name, 0.0) if target.movable else 0.0
+def _succeeded(*, target: PartInfo, dq: float, cos: float | None, action: Action, config: RolloutConfig) -> bool:
+    """The success rule: the touched part's joint moved enough and, for directed primitives, the
+    touched point moved along the stroke."""
     moved = False
     if target.movable:
         joint_range = target.upper - target.lower
         moved = abs(dq) > config.success_dq or (joint_range > 0 and abs(dq) / joint_range > config.success_range_fraction)
     directed_ok = action.primitive not in DIRECTED or (cos is not None and cos > config.direction_cos)
-    return outcome(valid=True, reason="ok", success=bool(moved and directed_ok), dq=dq, dq_all=dq_all, cos=cos,
-                   disp=disp, contacts=contacts, sim_time=t_end)
+    return bool(moved and directed_ok)
+
+
+def _outcome(*, action: Action, part: PartInfo | None, distance: float, q_before: dict, t_wall: float, valid: bool,
+             reason: str, success: bool = False, dq: float = 0.0, dq_all: dict | None = None,
+             cos: float | None = None, disp=None, contacts: ContactSummary | None = None,
+             sim_time: float = 0.0) -> Outcome:
+    """The Outcome of a trial on `part` (None: the point is on no part)."""
+    return Outcome(
+        valid=valid,
+        reason=reason,
+        success=success,
+        primitive=action.primitive,
+        target_part_id=part.part_id if part else None,
+        target_link=part.link_name if part else None,
+        target_joint=part.joint_name if part else None,
+        target_kind=part.kind if part else None,
+        distance_to_surface=float(distance),
+        dq=float(dq),
+        dq_all=dq_all or {k: 0.0 for k in q_before},
+        motion_cos=cos,
+        point_displacement_W=list(map(float, disp)) if disp is not None else [0.0, 0.0, 0.0],
+        contacts=contacts,
+        sim_time=sim_time,
+        wall_time=time.perf_counter() - t_wall,
+    )

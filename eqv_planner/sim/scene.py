@@ -75,6 +75,17 @@ def set_friction(*, plant, scene_graph, mu: float) -> int:
     return len(ids)
 
 
+def _hide_from_cameras(*, plant, scene_graph, instance) -> None:
+    """Removes the perception role from every geometry of `instance`'s bodies."""
+    inspector = scene_graph.model_inspector()
+    for body in plant.GetBodyIndices(instance):
+        frame_id = plant.GetBodyFrameIdIfExists(body)
+        if frame_id is None:
+            continue
+        for gid in inspector.GetGeometries(frame_id, Role.kPerception):
+            scene_graph.RemoveRole(plant.get_source_id(), gid, Role.kPerception)
+
+
 class Scene:
     """Plant + SceneGraph + gripper trajectory source + a reusable Simulator.
 
@@ -113,18 +124,24 @@ class Scene:
         plant.set_gravity_enabled(self.object_instance, False)  # physics stays SE(3) equivariant
         gripper = add_gripper(plant=plant)
         if render:  # the camera sees the object only: the gripper is not in the picture
-            inspector = self.scene_graph.model_inspector()
-            for body in plant.GetBodyIndices(gripper.instance):
-                frame_id = plant.GetBodyFrameIdIfExists(body)
-                if frame_id is None:
-                    continue
-                for gid in inspector.GetGeometries(frame_id, Role.kPerception):
-                    self.scene_graph.RemoveRole(plant.get_source_id(), gid, Role.kPerception)
+            _hide_from_cameras(plant=plant, scene_graph=self.scene_graph, instance=gripper.instance)
         if self.physics.friction is not None:
             set_friction(plant=plant, scene_graph=self.scene_graph, mu=self.physics.friction)
         plant.Finalize()
         self.gripper: GripperHandles = finalize_gripper(plant=plant, handles=gripper)
+        self._connect_inputs(builder)
+        self.visualizer = None if visualizer is None else visualizer(builder=builder, scene_graph=self.scene_graph)
+        self.diagram = builder.Build()
+        self.simulator = Simulator(self.diagram)
+        self.context = self.simulator.get_mutable_context()
+        self.plant_context = plant.GetMyMutableContextFromRoot(self.context)
+        self.sg_context = self.scene_graph.GetMyContextFromRoot(self.context)
+        self._index_bodies_and_joints()
 
+    def _connect_inputs(self, builder: DiagramBuilder) -> None:
+        """The gripper's desired state from a trajectory source; the object's actuators, where it
+        has any, from zero sources."""
+        plant = self.plant
         n = self.gripper.num_actuated
         self._traj_source = builder.AddSystem(
             TrajectorySource(PiecewisePolynomial(np.zeros((n, 1))), output_derivative_order=1)
@@ -140,13 +157,11 @@ class Scene:
         if actuators and all(a.has_controller() for a in actuators):
             zero = builder.AddSystem(ConstantVectorSource(np.zeros(2 * len(actuators))))
             builder.Connect(zero.get_output_port(), plant.get_desired_state_input_port(self.object_instance))
-        self.visualizer = None if visualizer is None else visualizer(builder=builder, scene_graph=self.scene_graph)
-        self.diagram = builder.Build()
-        self.simulator = Simulator(self.diagram)
-        self.context = self.simulator.get_mutable_context()
-        self.plant_context = plant.GetMyMutableContextFromRoot(self.context)
-        self.sg_context = self.scene_graph.GetMyContextFromRoot(self.context)
 
+    def _index_bodies_and_joints(self) -> None:
+        """Lookups of the finalised plant: parts by body, gripper bodies, object joints, and the
+        gripper's joint order in the desired state and in the positions."""
+        plant, object_model = self.plant, self.object_model
         # body index -> part_id; a model file's part may span several welded bodies
         self.part_by_body: dict[int, int] = part_of_body(plant=plant, instance=self.object_instance, model=object_model)
         # Label images carry body indices: body index -> part id (-1: not the object).

@@ -1,8 +1,10 @@
-"""Shared parameter schemas and the cabinet body (carcass, base, worktop) most families use."""
+"""Shared parameter schemas, shared draws (handles, a count and the size it needs) and the
+cabinet body (carcass, base, worktop) most families use."""
 
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 from .layout import Rect
 from .params import Choice, Draw, Range
@@ -139,3 +141,46 @@ def cabinet_body(d: Draw, *, W: float, H: float, D: float, base: str, base_h: fl
 def fit_count(extent: float, min_size: float, sep: float) -> int:
     """How many cells of at least min_size fit in extent with sep between them."""
     return max(1, math.floor((extent + sep) / (min_size + sep)))
+
+
+def design_handles(d: Draw, *, door: str | None = None, drawer: str | None = None,
+                  height: float | None = None, knob_radius: float | None = None) -> dict:
+    """The design's handle specs by part kind (one shared draw of their detail)."""
+    spec = handle_spec(d, "none", height=height, knob_radius=knob_radius)
+    return {"door": replace(spec, kind=door or "none"),
+            "drawer": replace(spec, kind=drawer or "none")}
+
+
+def count_then_size(d: Draw, count: str, size: str, *, need, prefer, weights=None,
+                   optional: bool = False):
+    """Draw `count`, then `size` >= need(count), sampled in the range prefer(count) (lo, hi).
+
+    An overridden size limits the counts that can be drawn, so an override never conflicts with
+    a sampled value (which would make a spec fail for some seeds only).
+    """
+    cap = d.overrides.get(size)
+    dfn = d.schema[count]
+    why = f"{size}={cap} has no room for more"
+    if isinstance(dfn, Choice):
+        opts = tuple(c for c in dfn.options if cap is None or need(c) <= cap)
+        w = None if weights is None else tuple(weights[dfn.options.index(c)] for c in opts)
+        n = d(count, options=opts or dfn.options[:1], weights=w, why=why)
+    else:
+        fits = [c for c in range(int(dfn.lo), int(dfn.hi) + 1) if cap is None or need(c) <= cap]
+        hi = max(fits, default=int(dfn.lo))
+        n = d.optional(count, hi=hi, why=why) if optional else d(count, hi=hi, why=why)
+    k = 1 if n is None else n
+    slo, shi = prefer(k)
+    value = d(size, lo=need(k), sample_lo=slo, sample_hi=shi,
+              why=f"{count}={k} needs {size} >= {need(k):.3f}")
+    return n, value
+
+
+def check_fit(n: int, extent: float, min_size: float, sep: float, what: str) -> None:
+    if n * min_size + (n - 1) * sep > extent:  # the need() bounds are meant to prevent this
+        raise AssertionError(f"{n} {what} of {min_size} m do not fit in {extent:.4f} m")
+
+
+def equal_split(n: int, leaf_fn) -> list:
+    """n equal (weight, node) pairs of a Split, node i = leaf_fn(i)."""
+    return [(1.0, leaf_fn(i)) for i in range(n)]
