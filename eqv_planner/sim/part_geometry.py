@@ -100,12 +100,6 @@ def sample_front_points(
     return (X_BO @ p_O.T).T, X_BO.rotation().multiply(np.array([1.0, 0.0, 0.0]))
 
 
-def world_point(*, scene: Scene, state: ObjectState, link_name: str, p_B: np.ndarray) -> np.ndarray:
-    """p_B on link `link_name` expressed in W for the object in `state` (evaluated, not simulated)."""
-    X_WB = body_pose(scene=scene, state=state, link_name=link_name)
-    return X_WB @ np.asarray(p_B)
-
-
 def body_pose(*, scene: Scene, state: ObjectState, link_name: str) -> RigidTransform:
     plant = scene.plant
     context = plant.CreateDefaultContext()

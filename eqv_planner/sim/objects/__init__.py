@@ -35,22 +35,8 @@ from .sdf import FRICTION_SERVO_D
 from .types import ObjectModel, ObjectSpec, PartInfo
 
 
-def single_drawer_spec(*, seed: int = 0, handle: str = "bar_h", **params) -> ObjectSpec:
-    """A drawer chest with exactly one drawer (default: a horizontal bar handle)."""
-    return ObjectSpec("drawer_chest", seed, {"rows": 1, "cols": 1, "handle": handle, **params})
-
-
-def single_door_spec(*, seed: int = 0, handle: str = "bar_v", hinge: str | None = None,
-                     **params) -> ObjectSpec:
-    """A storage cabinet with exactly one side-hinged door (default: a vertical bar handle)."""
-    p = {"rows": 1, "cols": 1, "part_kinds": "doors", "flaps": False, "handle": handle}
-    if hinge is not None:
-        p["hinge"] = hinge
-    return ObjectSpec("storage_cabinet", seed, {**p, **params})
-
-
 __all__ = [
     "DEFAULT_PRISMATIC_RANGE", "DEFAULT_REVOLUTE_RANGE", "FAMILIES", "FILE_FAMILY", "FRICTION_SERVO_D",
     "Family", "ObjectModel", "ObjectSpec", "PartInfo", "build_object", "cache_dir", "load_object_file",
-    "model_name", "part_of_body", "sample_initial_q", "single_door_spec", "single_drawer_spec",
+    "model_name", "part_of_body", "sample_initial_q",
 ]

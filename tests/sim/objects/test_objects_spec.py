@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from objects_drake import SEEDS
 
-from eqv_planner.sim.objects import FAMILIES, ObjectSpec, build_object, single_door_spec, single_drawer_spec
+from eqv_planner.sim.objects import FAMILIES, ObjectSpec, build_object
 from eqv_planner.sim.objects.params import Choice
 
 FAMILY_NAMES = sorted(FAMILIES)
@@ -140,10 +140,10 @@ def test_single_drawer_and_single_door_specs():
         (drawer,) = build_object(spec=ObjectSpec(
             "drawer_chest", seed, {"rows": 1, "cols": 1, "handle": "bar_h"})).movable_parts
         assert drawer.kind == "drawer" and drawer.handle == "bar_h"
-        (drawer,) = build_object(spec=single_drawer_spec(seed=seed)).movable_parts
-        assert drawer.handle == "bar_h"
-        for hinge in ("left", "right"):
-            (door,) = build_object(spec=single_door_spec(seed=seed, hinge=hinge)).movable_parts
+        for hinge in ("left", "right"):  # storage_cabinet's docstring: exactly one side-hinged door
+            (door,) = build_object(spec=ObjectSpec("storage_cabinet", seed, {
+                "rows": 1, "cols": 1, "part_kinds": "doors", "flaps": False, "handle": "bar_v",
+                "hinge": hinge})).movable_parts
             assert door.kind == "door" and door.hinge_side == hinge and door.handle == "bar_v"
         for spec in (ObjectSpec("wardrobe", seed, {"cols": 1, "drawer_rows": 0}),
                      ObjectSpec("refrigerator", seed, {"layout": "single"}),
