@@ -1,16 +1,14 @@
-"""Meshcat drawing: coloured point clouds, colour-bar legends, gripper markers, triads, paths.
+"""Meshcat drawing: coloured point clouds, gripper markers, triads, paths.
 
 Everything is drawn under a caller-given path, so the scene tree groups it (per step, per kind)
 and each group can be shown or hidden from the Meshcat controls.
 """
 
 import numpy as np
-from pydrake.geometry import Box, Cylinder, Rgba, Sphere
+from pydrake.geometry import Cylinder, Rgba, Sphere
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.perception import BaseField, Fields, PointCloud
 
-AFFORDANCE_CMAP = "viridis"  # low (purple) -> high (yellow)
-SCORE_CMAP = "RdYlGn"  # low (red) -> high (green)
 SUCCESS = Rgba(0.1, 0.8, 0.2, 1.0)
 FAILURE = Rgba(0.9, 0.15, 0.1, 1.0)
 INVALID = Rgba(0.55, 0.55, 0.55, 0.6)
@@ -41,19 +39,6 @@ def draw_cloud(meshcat, path: str, *, p_W: np.ndarray, rgb: np.ndarray | None = 
     meshcat.SetObject(path, cloud, point_size=point_size)
 
 
-def draw_colorbar(meshcat, path: str, *, name: str, cmap: str, p_W: np.ndarray, height: float = 0.3,
-                  vmin: float = 0.0, vmax: float = 1.0, steps: int = 10) -> str:
-    """A vertical bar of `steps` boxes at p_W; its folder name states the scale. Returns the folder."""
-    folder = f"{path}/{name} {vmin:g} (bottom) to {vmax:g} (top), {cmap}"
-    values = np.linspace(vmin, vmax, steps)
-    h = height / steps
-    for i, (value, color) in enumerate(zip(values, colormap(values, name=cmap, vmin=vmin, vmax=vmax))):
-        box = f"{folder}/{value:.2f}"
-        meshcat.SetObject(box, Box(0.02, 0.02, h * 0.95), rgba(color))
-        meshcat.SetTransform(box, RigidTransform(np.asarray(p_W, dtype=float) + [0.0, 0.0, (i + 0.5) * h]))
-    return folder
-
-
 def gripper_segments(X_WG: RigidTransform, *, size: float = 0.04) -> tuple[np.ndarray, np.ndarray]:
     """A U-shaped parallel-jaw marker: fingertips at the origin of G, opening along y_G, palm back
     along -z_G. Returns start, end (3, 4) of its four line segments, in W."""
@@ -74,6 +59,11 @@ def draw_gripper_marker(meshcat, path: str, *, X_WG: RigidTransform, color: Rgba
                         line_width: float = 3.0) -> None:
     start, end = gripper_segments(X_WG, size=size)
     meshcat.SetLineSegments(path, start, end, line_width, color)
+
+
+def draw_point(meshcat, path: str, *, p_W: np.ndarray, color: Rgba, radius: float = 0.01) -> None:
+    meshcat.SetObject(path, Sphere(radius), color)
+    meshcat.SetTransform(path, RigidTransform(np.asarray(p_W, dtype=float)))
 
 
 def draw_triad(meshcat, path: str, *, X_WT: RigidTransform, length: float = 0.06, radius: float = 0.003,

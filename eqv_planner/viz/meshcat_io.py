@@ -37,8 +37,15 @@ def hold(*, meshcat: Meshcat, seconds: float | None) -> None:
     time.sleep(max(0.0, seconds))
 
 
-def write_html(*, meshcat: Meshcat, path: str | Path) -> Path:
-    """meshcat.StaticHtml() (the scene tree and its animation, viewer code inlined) to `path`."""
+def write_html(*, meshcat: Meshcat, path: str | Path, overlay: str = "") -> Path:
+    """meshcat.StaticHtml() (the scene tree and its animation, viewer code inlined) to `path`;
+    `overlay` (an HTML element, e.g. legend.overlay_html) goes at the end of the page's body."""
     path = check_html_path(path)
-    write_bytes_atomic(path, meshcat.StaticHtml().encode("utf-8"))
+    page = meshcat.StaticHtml()
+    if overlay:
+        end = page.rfind("</body>")
+        if end < 0:
+            raise RuntimeError("meshcat.StaticHtml() has no </body> to put the overlay before")
+        page = page[:end] + overlay + "\n" + page[end:]
+    write_bytes_atomic(path, page.encode("utf-8"))
     return path

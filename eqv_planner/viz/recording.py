@@ -80,7 +80,8 @@ class Recorder:
     def duration(self) -> float:
         return self.frames[-1][0] if self.frames else 0.0
 
-    def _poses(self) -> dict[str, np.ndarray]:
+    def poses(self) -> dict[str, np.ndarray]:
+        """The current body poses: Meshcat path -> X_WB (4x4)."""
         plant, ctx = self.scene.plant, self.scene.plant_context
         return {path: plant.EvalBodyPoseInWorld(ctx, plant.get_body(BodyIndex(i))).GetAsMatrix4()
                 for i, path in self.paths.items()}
@@ -88,7 +89,7 @@ class Recorder:
     def sample_now(self, hold: float = 0.0) -> None:
         """A still frame of the current state (held `hold` seconds on the run's clock)."""
         t = self.duration + (1.0 / self.fps if self.frames else 0.0)
-        poses = self._poses()
+        poses = self.poses()
         self.frames.append((t, poses))
         if hold > 0:
             self.frames.append((t + hold, poses))
@@ -101,7 +102,7 @@ class Recorder:
     def on_step(self, t_trial: float) -> None:
         if not self._active or t_trial + 1e-9 < self._next:
             return
-        poses = self._poses()
+        poses = self.poses()
         self.frames.append((self._t0 + t_trial, poses))
         if self._hold > 0:
             self._t0 += self._hold
@@ -123,12 +124,13 @@ class Recorder:
         if visibility and self.frames:
             last = int(round(self.duration * self.fps))
             for path, intervals in visibility.items():
-                for frame in range(0, last + 1):
+                prev = None  # a key at frame 0, then one at each change
+                for frame in range(last + 1):
                     # The last frame is rounded, up to half a frame past the recording's end,
                     # where the last interval ends: it must still show what the end shows.
                     t = min(frame / self.fps, self.duration)
                     shown = any(a - 1e-9 <= t <= b + 1e-9 for a, b in intervals)
-                    if frame == 0 or shown != prev:
+                    if shown != prev:
                         anim.SetProperty(frame, path, "visible", shown)
                     prev = shown
         return anim

@@ -2,13 +2,16 @@
 grid of one procedural family's shapes.
 
 Scene tree (each folder can be shown or hidden):
-  /eqv/observation/cloud                      observed points: carcass grey, each movable part a colour
-  /eqv/observation/camera                     the camera pose X_WC (triad)
+  /eqv/observation/cloud (carcass grey, each movable part a colour)   observed points
+  /eqv/observation/camera (x red, y green, z blue)   the camera pose X_WC
   /eqv/interactions/success/KKK_<primitive>   gripper markers at (p_W, R_WG), green
   /eqv/interactions/failure/KKK_<primitive>   valid trials labelled unsuccessful, red
   /eqv/interactions/invalid/KKK_<primitive>_<reason>   grey
   /drake/scene/<model>/...                    the observed object at X_WO in its joint state
   /drake/family/<family>_<seed>/...           `show family`: one folder per shape, closed
+
+Both open on a 3/4 view of the object (the grid) from in front (camera.framing_view); the dataset
+view's export lays the interaction colours over its bottom-left corner (legend.overlay_html).
 """
 
 from dataclasses import dataclass, field
@@ -18,21 +21,25 @@ import numpy as np
 from pydrake.geometry import MeshcatVisualizer, MeshcatVisualizerParams, Role
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
-from pydrake.multibody.tree import FixedOffsetFrame
+from pydrake.multibody.tree import BodyIndex, FixedOffsetFrame
 from pydrake.systems.framework import DiagramBuilder
 
+from .camera import CameraView, corners_W, framing_view, geometry_corners_B
 from .draw import FAILURE, INVALID, SUCCESS, colormap, draw_cloud, draw_gripper_marker, draw_triad
+from .legend import Swatch, overlay_html
 from .meshcat_io import check_html_path, hold, open_meshcat, write_html
 
 ROOT = "/eqv"
 FAMILY_PREFIX = "family"  # MeshcatVisualizer prefix of `show family`: /drake/family/<model>/<body>
-VIEW_SWING = 0.35  # [rad] dataset view: about z_W from the observing camera
-VIEW_DISTANCE = 0.6  # dataset view: distance to the cloud centre / the observing camera's
 MAX_GRID = 10  # rows and cols each
 GRID_GAP = 0.15  # [m] between neighbouring shapes' bounding boxes
+# The grid is wide and shallow: seen nearer its front than one object, so its rows and columns read.
+GRID_AZIMUTH_DEG, GRID_ELEVATION_DEG = -15.0, 15.0
 CARCASS_RGB = (0.6, 0.6, 0.6)
 # tab10 without its green, red and grey, which the interaction markers use.
 PART_RGB = colormap(np.array([0, 1, 4, 5, 6, 8, 9]) + 0.5, name="tab10", vmin=0.0, vmax=10.0)
+CLOUD = "cloud (carcass grey, each movable part a colour)"
+LABEL_COLORS = {"success": SUCCESS, "failure": FAILURE, "invalid": INVALID}
 
 
 @dataclass(frozen=True)
@@ -42,7 +49,8 @@ class ShowSummary:
     line: str  # one-line description, printed by the CLI
     paths: tuple[str, ...]  # Meshcat paths drawn: cloud, camera, markers, object folders
     counts: dict = field(default_factory=dict)  # dataset: success / failure / invalid; family: shapes
-    camera_W: tuple = ()  # (camera p_W, target p_W) of the initial view
+    camera: CameraView | None = None  # the opening view
+    overlay: str = ""  # the legend the HTML export lays over the page (legend.overlay_html)
 
 
 # ----- dataset ----------------------------------------------------------------------------------
@@ -95,13 +103,11 @@ def show_dataset(*, meshcat, path: str | Path, index: int) -> ShowSummary:
     obs, inter = unit.observation, unit.interactions
 
     base = f"{ROOT}/observation"
-    draw_cloud(meshcat, f"{base}/cloud", p_W=obs.p_W, rgb=part_colors(obs.part_id))
-    X_WC = np.asarray(obs.X_WC, dtype=float)
-    draw_triad(meshcat, f"{base}/camera", X_WT=RigidTransform(X_WC), length=0.08)
-    paths = [f"{base}/cloud", f"{base}/camera"]
+    paths = [f"{base}/{CLOUD}", f"{base}/camera (x red, y green, z blue)"]
+    draw_cloud(meshcat, paths[0], p_W=obs.p_W, rgb=part_colors(obs.part_id))
+    draw_triad(meshcat, paths[1], X_WT=RigidTransform(np.asarray(obs.X_WC, dtype=float)), length=0.08)
 
-    colors = {"success": SUCCESS, "failure": FAILURE, "invalid": INVALID}
-    counts = dict.fromkeys(colors, 0)
+    counts = dict.fromkeys(LABEL_COLORS, 0)
     for k in range(len(inter["valid"])):
         label = interaction_label(valid=bool(inter["valid"][k]), success=bool(inter["success"][k]))
         name = f"{k:03d}_{PRIMITIVES[int(inter['primitive'][k])]}"
@@ -110,31 +116,29 @@ def show_dataset(*, meshcat, path: str | Path, index: int) -> ShowSummary:
         marker = f"{ROOT}/interactions/{label}/{name}"
         X_WG = RigidTransform(RotationMatrix(np.asarray(inter["R_WG"][k], dtype=float)),
                               np.asarray(inter["p_W"][k], dtype=float))
-        draw_gripper_marker(meshcat, marker, X_WG=X_WG, color=colors[label])
+        draw_gripper_marker(meshcat, marker, X_WG=X_WG, color=LABEL_COLORS[label])
         paths.append(marker)
         counts[label] += 1
 
-    note = ""
+    note, p_W = "", obs.p_W  # without the object's geometry, the view frames its cloud
     try:
-        paths.append(_draw_observed_object(meshcat=meshcat, observation=obs))
+        folder, p_W = _draw_observed_object(meshcat=meshcat, observation=obs)
+        paths.append(folder)
     except ValueError as err:  # e.g. a model file that has moved since collection: the cloud still shows
         note = f"; object not drawn: {err}"
-
-    # Toward the robot's camera, swung about z_W (from X_WC itself its triad fills the view) and
-    # nearer (Meshcat's field of view is about twice the camera's 35°).
-    target = obs.p_W.mean(axis=0)
-    offset = RotationMatrix.MakeZRotation(VIEW_SWING) @ (X_WC[:3, 3] - target)
-    camera_W = (target + VIEW_DISTANCE * offset, target)
-    meshcat.SetCameraPose(*camera_W)
+    camera = framing_view(X_WO=RigidTransform(np.asarray(obs.X_WO, dtype=float)), p_W=p_W)
+    camera.apply(meshcat)
+    overlay = overlay_html(swatches=tuple(Swatch(label=k, rgb=(c.r(), c.g(), c.b())) for k, c in LABEL_COLORS.items()))
     line = (f"{path} unit {entry.run}/{entry.unit} (index {index} of {n}): {entry.family} seed {entry.seed}, "
             f"setting {entry.setting}, {len(obs.p_W)} points; {counts['success']} success, "
             f"{counts['failure']} failure, {counts['invalid']} invalid{note}")
-    return ShowSummary(line=line, paths=tuple(paths), counts=counts, camera_W=camera_W)
+    return ShowSummary(line=line, paths=tuple(paths), counts=counts, camera=camera, overlay=overlay)
 
 
-def _draw_observed_object(*, meshcat, observation) -> str:
+def _draw_observed_object(*, meshcat, observation) -> tuple[str, np.ndarray]:
     """The object at X_WO with the observation's joint state, through the Scene that collection
-    uses (same loading, same state checks). Returns its Meshcat folder."""
+    uses (same loading, same state checks). Returns its Meshcat folder and the corners (K, 3) of
+    its geometry's boxes in W."""
     from eqv_planner.sim.objects import build_object
     from eqv_planner.sim.scene import Scene
     from eqv_planner.types import ObjectState
@@ -150,7 +154,11 @@ def _draw_observed_object(*, meshcat, observation) -> str:
     # The Scene always holds the flying gripper, parked at the origin: hidden, one click to show.
     gripper = scene.plant.GetModelInstanceName(scene.gripper.instance)
     meshcat.SetProperty(f"/drake/{SCENE_PREFIX}/{gripper}", "visible", False)
-    return f"/drake/{SCENE_PREFIX}/{model.model_name}"
+    plant = scene.plant
+    corners_B = geometry_corners_B(plant=plant, scene_graph=scene.scene_graph, instances=[scene.object_instance])
+    X_WB = {i: plant.EvalBodyPoseInWorld(scene.plant_context, plant.get_body(BodyIndex(i))).GetAsMatrix4()
+            for i in corners_B}
+    return f"/drake/{SCENE_PREFIX}/{model.model_name}", corners_W(corners_B=corners_B, X_WB=X_WB)
 
 
 # ----- family -----------------------------------------------------------------------------------
@@ -192,27 +200,32 @@ def show_family(*, meshcat, family: str, rows: int, cols: int, seed: int) -> Sho
     # Discrete like the Scene's plant: procedural joints carry PD (friction) actuators. Nothing
     # is simulated; the default context has every joint closed.
     plant, scene_graph = AddMultibodyPlant(MultibodyPlantConfig(time_step=0.005), builder)
+    instances = []
     for model, p in zip(models, p_WO):
         frame_O = plant.AddFrame(FixedOffsetFrame(f"{model.model_name}_pose", plant.world_frame(), RigidTransform(p)))
-        add_object_to_plant(plant=plant, scene_graph=scene_graph, model=model, frame_O=frame_O)
+        instances.append(add_object_to_plant(plant=plant, scene_graph=scene_graph, model=model, frame_O=frame_O))
     plant.Finalize()
     MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat,
                                    MeshcatVisualizerParams(role=Role.kIllustration, prefix=FAMILY_PREFIX))
     diagram = builder.Build()
-    diagram.ForcedPublish(diagram.CreateDefaultContext())
 
-    size = np.array([m.size_O for m in models])
-    lo, hi = p_WO - size * [0.0, 0.5, 0.0], p_WO + size * [0.0, 0.5, 1.0]
-    target = (lo.min(axis=0) + hi.max(axis=0)) / 2
-    extent = float(max(hi[:, 1].max() - lo[:, 1].min(), hi[:, 2].max() - lo[:, 2].min()))
-    # In front, a little to the left and above: the fronts and some depth both show.
-    camera_W = (target + extent * np.array([0.9, -0.25, 0.3]), target)
-    meshcat.SetCameraPose(*camera_W)
+    context = diagram.CreateDefaultContext()
+    diagram.ForcedPublish(context)
+
+    corners_B = geometry_corners_B(plant=plant, scene_graph=scene_graph, instances=instances)
+    plant_context = plant.GetMyContextFromRoot(context)
+    X_WB = {i: plant.EvalBodyPoseInWorld(plant_context, plant.get_body(BodyIndex(i))).GetAsMatrix4()
+            for i in corners_B}
+    p_W = corners_W(corners_B=corners_B, X_WB=X_WB)
+    camera = framing_view(X_WO=RigidTransform(), p_W=p_W, azimuth_deg=GRID_AZIMUTH_DEG,  # all face +x_W
+                          elevation_deg=GRID_ELEVATION_DEG)
+    camera.apply(meshcat)
+    extent = float(max(np.ptp(p_W[:, 1]), np.ptp(p_W[:, 2])))
     paths = tuple(f"/drake/{FAMILY_PREFIX}/{m.model_name}" for m in models)
     plural = "s" if len(models) > 1 else ""
     line = (f"{family}: {len(models)} shape{plural} (seeds {seed}..{seed + len(models) - 1}), {rows} x {cols}, "
             f"closed, grid {extent:.2f} m across")
-    return ShowSummary(line=line, paths=paths, counts={"shapes": len(models)}, camera_W=camera_W)
+    return ShowSummary(line=line, paths=paths, counts={"shapes": len(models)}, camera=camera)
 
 
 # ----- command line -----------------------------------------------------------------------------
@@ -233,7 +246,7 @@ def main(args) -> int:
         summary = show_family(meshcat=meshcat, family=args.family, rows=args.rows, cols=args.cols, seed=args.seed)
     print(summary.line, flush=True)
     if args.html:
-        print(f"wrote {write_html(meshcat=meshcat, path=args.html)}", flush=True)
+        print(f"wrote {write_html(meshcat=meshcat, path=args.html, overlay=summary.overlay)}", flush=True)
     if live:  # the URL once the scene is drawn (about a second): bad input fails before it
         print(f"Meshcat: {meshcat.web_url()} (localhost only)", flush=True)
         hold(meshcat=meshcat, seconds=args.hold)

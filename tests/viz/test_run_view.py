@@ -1,5 +1,5 @@
-"""`eqv-planner run --meshcat / --html`: what the views hold, that a browser renders them, and
-that the live server is on localhost only."""
+"""`eqv-planner run --meshcat / --html`: what the views hold, where they open, that a browser
+shows the object large with the legend over the page, and that the live server is on localhost only."""
 
 import json
 import socket
@@ -11,25 +11,37 @@ import numpy as np
 import pytest
 from meshcat_html import (  # noqa: F401
     animation_tracks,
+    assert_opens_on,
     commands_by_path,
     geometry_attributes,
+    hidden,
     html_commands,
     material_rgb,
     screenshot,
     serve_dir,
+    without_line,
 )
+from pydrake.math import RigidTransform
+from pydrake.multibody.tree import BodyIndex
 
 from eqv_planner.apps.cli import main
 from eqv_planner.apps.pipeline import run
 from eqv_planner.apps.scenario import load_scenario
-from eqv_planner.types import Action
+from eqv_planner.sim.objects import build_object
+from eqv_planner.sim.scene import Scene
+from eqv_planner.types import Action, ObjectState
 from eqv_planner.viz import RunViz, open_meshcat
-from eqv_planner.viz.draw import AFFORDANCE_CMAP, SCORE_CMAP, colormap
+from eqv_planner.viz.camera import corners_W, geometry_corners_B
+from eqv_planner.viz.draw import colormap
+from eqv_planner.viz.legend import AFFORDANCE, ELEMENT_ID, SCORE
 from eqv_planner.viz.run_view import action_waypoints_W
+from eqv_planner.viz.show import object_spec
 
 REPO = Path(__file__).resolve().parents[2]
 MAIN_JOB = REPO / "scenarios/learned/open_drawer_so3.yaml"  # the README's main job
 PUSH = REPO / "scenarios/push_drawer.yaml"
+CLOUD = "observation/cloud (affordance 0 purple to 1 yellow)"
+PROPOSALS = "proposals (critic score 0 red to 1 green)"
 
 
 @pytest.fixture(scope="module")
@@ -49,23 +61,23 @@ def test_learned_run_html_holds_every_step(learned_export):
     assert len(steps) >= 2  # the main job takes several steps: the view must show each of them
     for step in steps:
         base = f"/eqv/step_{step['step']:02d}"
-        cloud = geometry_attributes(objects[f"{base}/observation/cloud"])
+        cloud = geometry_attributes(objects[f"{base}/{CLOUD}"])
         assert cloud["position"].shape == (step["observation"]["n_points"], 3)
         # The cloud is coloured by the predicted affordance: at the top points, the colour of
         # their affordance on the named colour map; over the cloud, many colours.
         for top in step["top_actions"]:
             i = np.argmin(np.linalg.norm(cloud["position"] - np.array(top["p_W"]), axis=1))
-            np.testing.assert_allclose(cloud["color"][i], colormap([top["affordance"]], name=AFFORDANCE_CMAP)[0],
+            np.testing.assert_allclose(cloud["color"][i], colormap([top["affordance"]], name=AFFORDANCE.cmap)[0],
                                        atol=1 / 255)
         assert len(np.unique(np.round(cloud["color"], 3), axis=0)) > 20
         # Proposals coloured by score; the planner's rejections in their own folder, with reasons.
-        top = [p for p in objects if p.startswith(f"{base}/proposals/top/")]
+        top = [p for p in objects if p.startswith(f"{base}/{PROPOSALS}/top/")]
         assert 1 <= len(top) <= 20
         for path in top:
             score = float(path.rsplit("_score_", 1)[1])
-            np.testing.assert_allclose(material_rgb(objects[path]), colormap([score], name=SCORE_CMAP)[0],
+            np.testing.assert_allclose(material_rgb(objects[path]), colormap([score], name=SCORE.cmap)[0],
                                        atol=2 / 255 + 0.01)
-        rejected = [p for p in objects if p.startswith(f"{base}/proposals/rejected/")]
+        rejected = [p for p in objects if p.startswith(f"{base}/{PROPOSALS}/rejected/")]
         assert len(rejected) == len(step["plan"]["rejected"])
         for path, rej in zip(sorted(rejected), step["plan"]["rejected"]):
             assert path.endswith(rej["reason"])
@@ -76,9 +88,32 @@ def test_learned_run_html_holds_every_step(learned_export):
             line = geometry_attributes(objects[f"{base}/chosen/path/line"])["position"]
             np.testing.assert_allclose(line, action_waypoints_W(action=action, config=RunViz(meshcat=None)
                                                                 .primitive_config), atol=1e-6)
-            assert f"{base}/chosen/gripper" in objects and f"{base}/chosen/triad/z" in objects
-    legends = {p.split("/")[3] for p in objects if p.startswith("/eqv/legend/")}
-    assert legends == {"affordance 0 (bottom) to 1 (top), viridis", "proposal score 0 (bottom) to 1 (top), RdYlGn"}
+            assert f"{base}/chosen/gripper" in objects and f"{base}/chosen/frame G (x red, y green, z blue)/z" in objects
+            point = commands_by_path(commands, "set_transform")[f"{base}/chosen/point"]
+            np.testing.assert_allclose(np.reshape(point["matrix"], (4, 4))[3, :3], action.p_W, atol=1e-9)
+    # No legend stands in the scene: the folders name the scales, and the page lays them over its corner.
+    assert not [p for p in objects if "legend" in p.lower()]
+    assert not [p for p, c in objects.items() if p.startswith("/eqv/")
+                and any(g["type"] == "BoxGeometry" for g in c["object"].get("geometries", []))]
+    assert html.count(f'<div id="{ELEMENT_ID}"') == 1
+    assert "affordance (viridis)" in html and "critic score (RdYlGn)" in html
+
+
+def _object_corners_W(*, obj: dict, X_WO) -> np.ndarray:
+    """The corners of the boxes of the object's drawn geometry, closed, at X_WO (4x4)."""
+    scene = Scene(object_model=build_object(spec=object_spec(meta={"object": obj})))
+    scene.reset(state=ObjectState(X_WO=RigidTransform(np.asarray(X_WO))), X_WF=RigidTransform(), q_gripper=np.zeros(8))
+    plant = scene.plant
+    corners_B = geometry_corners_B(plant=plant, scene_graph=scene.scene_graph, instances=[scene.object_instance])
+    X_WB = {i: plant.EvalBodyPoseInWorld(scene.plant_context, plant.get_body(BodyIndex(i))).GetAsMatrix4()
+            for i in corners_B}
+    return corners_W(corners_B=corners_B, X_WB=X_WB)
+
+
+def test_learned_run_html_opens_on_the_object(learned_export):
+    html, result = learned_export
+    assert_opens_on(commands=html_commands(html), p_W=_object_corners_W(obj=result["object"], X_WO=result["X_WO"]),
+                    X_WO=result["X_WO"])
 
 
 def test_learned_run_html_plays_the_executed_motion(learned_export):
@@ -86,7 +121,7 @@ def test_learned_run_html_plays_the_executed_motion(learned_export):
     tracks = animation_tracks(html_commands(html))
     model = result["object"]["model_name"]
     drawer = tracks[(f"/drake/scene/{model}/drawer_1", ".position")]
-    hand = tracks[(f"/drake/scene/eqv_gripper/hand", ".position")]
+    hand = tracks[("/drake/scene/eqv_gripper/hand", ".position")]
     assert len(drawer) == len(hand) > 30 * len(result["steps"])  # 30 fps over every step
     # The drawer opens over the run: from closed to past the goal (the goal's amount is 0.1 m).
     p = np.array([k["value"] for k in drawer])
@@ -116,10 +151,14 @@ def test_live_view_has_the_expected_scene_paths():
     assert result.success and html is None
     model = result.object["model_name"]
     for path in [f"/drake/scene/{model}/base_link", f"/drake/scene/{model}/drawer_1", "/drake/scene/eqv_gripper/hand",
-                 "/eqv/step_00/chosen/gripper", "/eqv/step_00/chosen/path/line", "/eqv/step_00/chosen/triad/x"]:
+                 "/eqv/step_00/chosen/gripper", "/eqv/step_00/chosen/point", "/eqv/step_00/chosen/path/line",
+                 "/eqv/step_00/chosen/frame G (x red, y green, z blue)/x"]:
         assert meshcat.HasPath(path), path
     assert not meshcat.HasPath("/eqv/step_00/observation")  # an explicit action observes nothing
     assert viz.recorder.duration > 0.5
+    # The live page opens on the object too (the export replays the same scene state).
+    assert_opens_on(commands=html_commands(meshcat.StaticHtml()),
+                    p_W=_object_corners_W(obj=result.object, X_WO=result.X_WO), X_WO=result.X_WO)
 
 
 def _listening_addresses(port: int) -> set[str]:
@@ -159,17 +198,42 @@ def test_live_server_answers_on_localhost_only():
             urllib.request.urlopen(f"http://{other}:{port}/", timeout=3)
 
 
-def test_browser_renders_the_exported_html(tmp_path, serve_dir):
-    """Headless Chromium opens the export from a localhost server: the object is drawn."""
-    _, _, html = _explicit_run(meshcat=open_meshcat(), html=tmp_path / "push.html")
-    empty = open_meshcat()
-    (tmp_path / "empty.html").write_text(empty.StaticHtml())
+def _changed(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Pixels where two screenshots differ by more than 30 of 255 in some channel."""
+    return np.abs(a.astype(int) - b.astype(int)).max(axis=2) > 30
+
+
+def test_browser_shows_the_object_large_and_the_legend_over_the_page(learned_export, tmp_path, serve_dir):
+    """Headless Chromium opens variants of the README main job's export from a localhost server.
+
+    The object's share of the frame: the pixels where the object alone (the export with /eqv and
+    the gripper hidden, the legend removed) differs from the empty scene (everything hidden) seen
+    from the same camera, i.e. its silhouette. From the robot's camera it was 4.5%; the opening
+    view must give at least 15%, around the frame's centre. The legend: adding it to the empty
+    scene changes pixels only in the page's bottom-left corner, and those show both scales' ends."""
+    html, _ = learned_export
+    plain = without_line(html, f'<div id="{ELEMENT_ID}"')
+    pages = {"object": hidden(plain, "/eqv", "/drake/scene/eqv_gripper"), "empty": hidden(plain, "/eqv", "/drake"),
+             "legend": hidden(html, "/eqv", "/drake")}
+    for name, page in pages.items():
+        (tmp_path / f"{name}.html").write_text(page)
     url = serve_dir(tmp_path)
-    shot = screenshot(f"{url}/push.html", tmp_path / "push.png")
-    blank = screenshot(f"{url}/empty.html", tmp_path / "empty.png")
-    assert len(np.unique(shot.reshape(-1, 3), axis=0)) > 50  # not a single colour
-    differs = np.abs(shot.astype(int) - blank.astype(int)).max(axis=2) > 30
-    assert differs.mean() > 0.01, differs.mean()  # the scene, not only the empty viewer's grid
+    shots = {name: screenshot(f"{url}/{name}.html", tmp_path / f"{name}.png") for name in pages}
+    height, width = shots["empty"].shape[:2]
+
+    silhouette = _changed(shots["object"], shots["empty"])
+    assert silhouette.mean() >= 0.15, silhouette.mean()
+    rows, cols = np.nonzero(silhouette)
+    assert abs(cols.mean() / width - 0.5) < 0.15 and abs(rows.mean() / height - 0.5) < 0.15, (cols.mean(), rows.mean())
+
+    legend = _changed(shots["legend"], shots["empty"])
+    rows, cols = np.nonzero(legend)
+    assert legend.mean() > 0.01, legend.mean()
+    assert cols.max() < 0.4 * width and rows.min() > 0.6 * height, (cols.max(), rows.min())
+    corner = shots["legend"][rows.min():rows.max() + 1, :cols.max() + 1].reshape(-1, 3).astype(int)
+    for scale in (AFFORDANCE, SCORE):
+        for rgb in colormap([scale.vmin, scale.vmax], name=scale.cmap):
+            assert np.abs(corner - np.round(rgb * 255)).max(axis=1).min() <= 12, (scale.cmap, rgb)
 
 
 def test_cli_view_errors(capsys, tmp_path):

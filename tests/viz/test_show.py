@@ -1,11 +1,11 @@
-"""`eqv-planner show dataset|family`: what the exported views hold, the live view's paths, and
-the errors for bad input."""
+"""`eqv-planner show dataset|family`: what the exported views hold, where they open, the live
+view's paths, and the errors for bad input."""
 
 import itertools
 
 import numpy as np
 import pytest
-from meshcat_html import commands_by_path, geometry_attributes, html_commands, material_rgb
+from meshcat_html import assert_opens_on, box_corners_W, commands_by_path, geometry_attributes, html_commands, material_rgb
 from pydrake.math import RigidTransform, RotationMatrix
 
 from eqv_planner.apps.cli import main
@@ -17,9 +17,11 @@ from eqv_planner.sim.scene import Scene
 from eqv_planner.types import ObjectState
 from eqv_planner.viz import open_meshcat
 from eqv_planner.viz.draw import FAILURE, INVALID, SUCCESS, gripper_segments
+from eqv_planner.viz.legend import ELEMENT_ID
 from eqv_planner.viz.show import CARCASS_RGB, GRID_GAP, grid_layout, object_spec, part_colors, show_dataset, show_family
 
 LABELS = {"p": ("success", SUCCESS), "n": ("failure", FAILURE), "x": ("invalid", INVALID)}
+CLOUD = "/eqv/observation/cloud (carcass grey, each movable part a colour)"
 
 
 @pytest.fixture(scope="module")
@@ -53,7 +55,7 @@ def test_dataset_html_holds_cloud_markers_and_object(dataset, tmp_path, capsys, 
     objects = commands_by_path(commands, "set_object")
     transforms = commands_by_path(commands, "set_transform")
     # The cloud: every observed point, coloured by part (carcass grey, movable parts not).
-    cloud = geometry_attributes(objects["/eqv/observation/cloud"])
+    cloud = geometry_attributes(objects[CLOUD])
     np.testing.assert_allclose(cloud["position"], obs.p_W, atol=1e-5)
     np.testing.assert_allclose(cloud["color"], part_colors(obs.part_id), atol=1 / 255)
     assert obs.movable.any() and (obs.part_id == 0).any()
@@ -81,6 +83,14 @@ def test_dataset_html_holds_cloud_markers_and_object(dataset, tmp_path, capsys, 
         np.testing.assert_allclose(X_WB, scene.X_WB(part.link_name).GetAsMatrix4(), atol=1e-9)
     properties = {(c["path"], c["property"]): c["value"] for c in commands if c["type"] == "set_property"}
     assert properties[("/drake/scene/eqv_gripper", "visible")] is False  # parked at the origin: hidden
+    # It opens on the object (its closed box: the observed parts may stand out of it), and the page
+    # names the markers' colours in its corner.
+    size = scene.object_model.size_O
+    assert_opens_on(commands=commands, X_WO=obs.X_WO, p_W=box_corners_W(
+        X_WO=obs.X_WO, lo_O=[-size[0] / 2, -size[1] / 2, 0.0], hi_O=[size[0] / 2, size[1] / 2, size[2]]))
+    text = html.read_text()
+    assert text.count(f'<div id="{ELEMENT_ID}"') == 1
+    assert all(f"</span> {name}</span>" in text for name, _ in LABELS.values())
 
 
 def test_dataset_labels_cover_all_three_colours(dataset):
@@ -122,11 +132,15 @@ def test_family_html_one_folder_per_shape_without_overlap(tmp_path, capsys):
             np.testing.assert_allclose(_matrix(transforms[f"/drake/family/{model.model_name}/{part.link_name}"]),
                                        scene.X_WB(part.link_name).GetAsMatrix4(), atol=1e-9)
         p = X_WO[:3, 3]
-        half_y = model.size_O[1] / 2
-        boxes.append((p + [0, -half_y, 0], p + [0, half_y, model.size_O[2]]))
+        half_x, half_y = model.size_O[:2] / 2
+        boxes.append((p + [-half_x, -half_y, 0], p + [half_x, half_y, model.size_O[2]]))
     for (lo_a, hi_a), (lo_b, hi_b) in itertools.combinations(boxes, 2):
         gap = np.maximum(lo_a - hi_b, lo_b - hi_a)[1:]  # y and z
         assert gap.max() >= GRID_GAP - 1e-9, (lo_a, hi_a, lo_b, hi_b)
+    # It opens on the whole grid, from in front (every shape faces +x_W).
+    corners = np.concatenate([box_corners_W(X_WO=np.eye(4), lo_O=lo, hi_O=hi) for lo, hi in boxes])
+    assert_opens_on(commands=commands, p_W=corners, X_WO=np.eye(4))
+    assert ELEMENT_ID not in html.read_text()  # nothing to explain: no legend
 
 
 def test_grid_layout_rows_top_down_last_row_on_the_floor():
@@ -151,7 +165,7 @@ def test_live_views_have_the_expected_paths(dataset):
     entry = dataset.entries[1]
     assert sum(summary.counts.values()) == entry.n
     model = dataset.load(entry).observation.meta["object"]["model_name"]
-    assert "/eqv/observation/cloud" in summary.paths and f"/drake/scene/{model}" in summary.paths
+    assert CLOUD in summary.paths and f"/drake/scene/{model}" in summary.paths
     assert len([p for p in summary.paths if p.startswith("/eqv/interactions/")]) == entry.n
     for path in summary.paths:
         assert meshcat.HasPath(path), path
