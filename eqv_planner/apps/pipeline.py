@@ -279,11 +279,8 @@ TOP_ACTIONS = 5  # ranked actions a step records, best first
 def load_policy(*, scenario: Scenario) -> tuple[Policy, KindPrior | None]:
     """The scenario's policy and its part-kind prior (None: none), checked to fit each other."""
     from eqv_planner.decide.policy import Policy
-    from eqv_planner.learning.part_kind import KindPrior
 
-    task = scenario.task
-    prior = KindPrior(part_kind=GOALS[task.goal][0], power=task.kind_prior,
-                      min_points=task.kind_prior_min_points, handle_power=task.handle_prior) if task.kind_prior else None
+    prior = scenario.task.part_kind_prior()
     checkpoint = scenario.checkpoint or models_dir() / (PART_KIND_CHECKPOINT if prior else DEFAULT_CHECKPOINT)
     policy = Policy.from_checkpoint(checkpoint)
     policy.check_kind_prior(prior, field="task.kind_prior")

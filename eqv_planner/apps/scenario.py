@@ -9,7 +9,7 @@ parts, as in Drake's hardware_sim) and are not scenarios. Loading checks every v
 import dataclasses
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Dict, List, Union
+from typing import TYPE_CHECKING, Dict, List, Mapping, Optional, Union
 
 import numpy as np
 import yaml
@@ -21,8 +21,10 @@ from eqv_planner.perception.observation import CameraConfig
 from eqv_planner.sim.objects.types import ObjectSpec
 from eqv_planner.sim.rollout import RolloutConfig
 from eqv_planner.sim.scene import PhysicsConfig
-from eqv_planner.sim.timing import MotionLimits
 from eqv_planner.types import PRIMITIVES
+
+if TYPE_CHECKING:  # torch loads with it (seconds): only a scenario with a prior needs it
+    from eqv_planner.learning.part_kind import KindPrior
 
 
 class ScenarioError(ValueError):
@@ -83,6 +85,43 @@ TASK_MODES = ("action", "primitive", "goal")
 
 
 @dataclass
+class KindPriorConfig:
+    """task.kind_prior, the part-kind prior of a goal task: the points are ranked by the map x
+    P(the goal's part kind)^power, from the checkpoint's part-kind head, applied only where the head
+    finds at least min_points points of the kind (P >= 0.5; 0: everywhere), and for a pulling goal
+    (open_door, open_drawer) also x P(handle)^handle_power, from the head's handle output (pulls
+    succeed at handles; 0: off). The shipped head's chosen prior is {power: 0.125, min_points: 50,
+    handle_power: 1} (evaluate's kind prior measures it). learning.part_kind.KindPrior, which the
+    goal's part kind completes, checks the values."""
+
+    power: float = 0.125
+    min_points: int = 0
+    handle_power: float = 0.0
+
+
+# The flat form of the prior: task field -> its KindPriorConfig field.
+FLAT_PRIOR_FIELDS = {"kind_prior": "power", "kind_prior_min_points": "min_points", "handle_prior": "handle_power"}
+
+
+def refuse_flat_prior(task: Mapping) -> None:
+    """Refuses `task` (a scenario's task as read from YAML) where it gives the part-kind prior in
+    the flat form (task.kind_prior a number, task.kind_prior_min_points, task.handle_prior), with
+    the nested form of the same values."""
+    flat = {k: task[k] for k in FLAT_PRIOR_FIELDS
+            if k in task and not (k == "kind_prior" and (task[k] is None or isinstance(task[k], Mapping)))}
+    if not flat:
+        return
+    given = ", ".join(f"task.{k}={v!r}" for k, v in flat.items())
+    if not flat.get("kind_prior", 1):
+        raise ValueError(f"{given}: the part-kind prior is one object, task.kind_prior; leave it out for no prior")
+    nested = {**({} if isinstance(task.get("kind_prior"), Mapping) else {"power": KindPriorConfig.power}),
+              **{FLAT_PRIOR_FIELDS[k]: v for k, v in flat.items()}}
+    body = ", ".join(f"{k}: {v}" for k, v in nested.items())
+    raise ValueError(f"{given}: the part-kind prior is one object, task.kind_prior; write "
+                     f"task: {{kind_prior: {{{body}}}}}")
+
+
+@dataclass
 class TaskConfig:
     # action: run `action` as given; primitive: the learned policy chooses one `primitive`
     # action; goal: observe -> decide -> plan -> execute until `goal` holds or max_steps.
@@ -95,18 +134,45 @@ class TaskConfig:
     max_steps: int = 4
     top_points: int = 10  # m highest-affordance points ...
     proposals: int = 100  # ... K proposals each, scored in one pass
-    # The part-kind prior (mode goal, a goal with a part kind): the points are ranked by the map x
-    # P(the goal's part kind)^kind_prior, from the checkpoint's part-kind head (0.125 with
-    # kind_prior_min_points 50 is the chosen prior; evaluate --kind-prior measures it). 0: off.
-    # With it, an empty `checkpoint` is the shipped EqvAfford with its part-kind head
+    # The part-kind prior (mode goal, a goal with a part kind; KindPriorConfig); null: none. With
+    # it, an empty `checkpoint` is the shipped EqvAfford with its part-kind head
     # (models/eqvafford_pushpull_z_part_kind/).
-    kind_prior: float = 0.0
-    # ... applied only where the head finds at least this many points of the kind (P >= 0.5);
-    # elsewhere the map alone (learning/part_kind.KindPrior.min_points).
-    kind_prior_min_points: int = 0
-    # ... and for a pulling goal (open_door, open_drawer) the map also x P(handle)^handle_prior,
-    # from the head's handle output (KindPrior.handle_power: pulls succeed at handles). 0: off.
-    handle_prior: float = 0.0
+    kind_prior: Optional[KindPriorConfig] = None
+
+    def __post_init__(self) -> None:
+        if self.mode not in TASK_MODES:
+            raise ValueError(f"task.mode={self.mode!r}: allowed {list(TASK_MODES)}")
+        if self.mode == "action":
+            return
+        if self.primitive not in PRIMITIVES:
+            raise ValueError(f"task.primitive={self.primitive!r}: allowed {list(PRIMITIVES)}")
+        if self.mode == "goal" and self.goal not in GOALS:
+            raise ValueError(f"task.goal={self.goal!r}: allowed {list(GOALS)}")
+        for name, lo in (("max_steps", 1), ("top_points", 1), ("proposals", 1)):
+            if getattr(self, name) < lo:
+                raise ValueError(f"task.{name}={getattr(self, name)!r}: must be >= {lo}")
+        if not (np.isfinite(self.amount) and self.amount >= 0):
+            raise ValueError(f"task.amount={self.amount!r}: must be >= 0")
+        self.part_kind_prior()  # checked where the task is made, not when a run reaches it
+
+    def part_kind_prior(self) -> "KindPrior | None":
+        """kind_prior as the policy takes it, completed with the goal's part kind (None: no prior);
+        KindPrior checks its values."""
+        if self.kind_prior is None:
+            return None
+        if self.mode != "goal" or GOALS[self.goal][0] == "any":
+            raise ValueError(f"task.kind_prior={self.kind_prior}: needs a goal's part kind (task.mode goal with "
+                             f"task.goal one of {[g for g, v in GOALS.items() if v[0] != 'any']}); got task.mode="
+                             f"{self.mode!r}, task.goal={self.goal!r}")
+        if self.kind_prior.handle_power and GOALS[self.goal][1] != "pulling":
+            raise ValueError(f"task.kind_prior.handle_power={self.kind_prior.handle_power}: for a pulling goal only "
+                             f"({[g for g, v in GOALS.items() if v[1] == 'pulling']}); got task.goal={self.goal!r}")
+        from eqv_planner.learning.part_kind import KindPrior
+
+        try:
+            return KindPrior(part_kind=GOALS[self.goal][0], **dataclasses.asdict(self.kind_prior))
+        except ValueError as err:  # KindPrior names its fields kind_prior.*
+            raise ValueError(f"task.{err}") from None
 
 
 @dataclass
@@ -175,6 +241,7 @@ def load_scenario(*, filename: str | Path, name: str | None = None) -> tuple[str
         name = names[0]
     if name not in names:
         raise ScenarioError(f"{filename}: no scenario {name!r}; valid names are {names}")
+    refuse_flat_prior_in_file(filename=filename, name=name)
     try:
         scenario = yaml_load_typed(schema=Scenario, filename=str(filename), child_name=name)
     except (RuntimeError, ValueError, TypeError) as err:
@@ -185,6 +252,17 @@ def load_scenario(*, filename: str | Path, name: str | None = None) -> tuple[str
         scenario.object.file = str((Path(filename).resolve().parent / scenario.object.file).resolve())
     try:
         return name, check_scenario(scenario)
+    except ValueError as err:
+        raise ScenarioError(f"{filename}: scenario {name!r}: {err}") from None
+
+
+def refuse_flat_prior_in_file(*, filename: str | Path, name: str) -> None:
+    """refuse_flat_prior on scenario `name` of the file, before typed loading: there a number
+    where the prior's object belongs fails without naming the field."""
+    raw = yaml.load(Path(filename).read_text(), Loader=_TagTolerantLoader)[name]
+    task = raw.get("task") if isinstance(raw, Mapping) else None
+    try:
+        refuse_flat_prior(task if isinstance(task, Mapping) else {})
     except ValueError as err:
         raise ScenarioError(f"{filename}: scenario {name!r}: {err}") from None
 
@@ -206,38 +284,8 @@ def check_scenario(scenario: Scenario) -> Scenario:
     scenario.rollout = dataclasses.replace(scenario.rollout, primitive=primitive)
     scenario.camera = dataclasses.replace(scenario.camera)
     scenario.planner = dataclasses.replace(scenario.planner, primitive=scenario.rollout.primitive)
-    t = scenario.task
-    if t.mode not in TASK_MODES:
-        raise ValueError(f"task.mode={t.mode!r}: allowed {list(TASK_MODES)}")
-    if t.mode != "action":
-        if t.primitive not in PRIMITIVES:
-            raise ValueError(f"task.primitive={t.primitive!r}: allowed {list(PRIMITIVES)}")
-        if t.mode == "goal" and t.goal not in GOALS:
-            raise ValueError(f"task.goal={t.goal!r}: allowed {list(GOALS)}")
-        for name, lo in (("max_steps", 1), ("top_points", 1), ("proposals", 1)):
-            if getattr(t, name) < lo:
-                raise ValueError(f"task.{name}={getattr(t, name)!r}: must be >= {lo}")
-        if not (np.isfinite(t.amount) and t.amount >= 0):
-            raise ValueError(f"task.amount={t.amount!r}: must be >= 0")
-        if not (np.isfinite(t.kind_prior) and t.kind_prior >= 0):
-            raise ValueError(f"task.kind_prior={t.kind_prior!r}: must be a finite number >= 0 (0: off)")
-        if not (type(t.kind_prior_min_points) is int and t.kind_prior_min_points >= 0):
-            raise ValueError(f"task.kind_prior_min_points={t.kind_prior_min_points!r}: must be an integer >= 0")
-        if t.kind_prior_min_points and not t.kind_prior:
-            raise ValueError(f"task.kind_prior_min_points={t.kind_prior_min_points}: gates the part-kind prior, "
-                             "which is off (set task.kind_prior > 0)")
-        if not (np.isfinite(t.handle_prior) and t.handle_prior >= 0):
-            raise ValueError(f"task.handle_prior={t.handle_prior!r}: must be a finite number >= 0 (0: off)")
-        if t.handle_prior and not t.kind_prior:
-            raise ValueError(f"task.handle_prior={t.handle_prior}: weights the part-kind prior's map, which is off "
-                             "(set task.kind_prior > 0)")
-        if t.handle_prior and GOALS.get(t.goal, ("", ""))[1] != "pulling":
-            raise ValueError(f"task.handle_prior={t.handle_prior}: for a pulling goal only "
-                             f"({[g for g, v in GOALS.items() if v[1] == 'pulling']}); got task.goal={t.goal!r}")
-        if t.kind_prior and (t.mode != "goal" or GOALS[t.goal][0] == "any"):
-            raise ValueError(f"task.kind_prior={t.kind_prior!r}: needs a goal's part kind (task.mode goal with "
-                             f"task.goal one of {[g for g, v in GOALS.items() if v[0] != 'any']}); got task.mode="
-                             f"{t.mode!r}, task.goal={t.goal!r}")
+    scenario.task = dataclasses.replace(scenario.task)
+    if scenario.task.mode != "action":
         if scenario.checkpoint and not Path(scenario.checkpoint).is_file():
             raise ValueError(f"checkpoint={scenario.checkpoint!r}: no such file")
         _check_object(scenario)
@@ -291,10 +339,11 @@ def object_spec(config: ObjectConfig) -> ObjectSpec:
 __all__ = [
     "ActionConfig",
     "InitialStateConfig",
-    "MotionLimits",
+    "KindPriorConfig",
     "ObjectConfig",
     "Scenario",
     "ScenarioError",
+    "TaskConfig",
     "check_scenario",
     "load_scenario",
     "object_spec",

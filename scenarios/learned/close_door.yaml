@@ -25,11 +25,11 @@ test_so3:
   initial_state: {mode: closed, q: {door_2_joint: 0.8}}
   task: *task
   seed: 4
-# The same with the part-kind prior (task.kind_prior: the map x P(door)^0.125 where the shipped
-# checkpoint's part-kind head finds 50 or more door points; models/README.md).
+# The same with the part-kind prior (task.kind_prior: the map x P(door)^power where the shipped
+# checkpoint's part-kind head finds min_points or more door points; models/README.md).
 train_so3_kind_prior:
   object: {family: microwave, seed: 0, params: {handle: bar_v}}
   pose: {translation: [0.6, 0.3, 0.5], rotation: !Uniform {}}
   initial_state: {mode: closed, q: {door_1_joint: 0.9}}
-  task: {mode: goal, goal: close_door, max_steps: 4, kind_prior: 0.125, kind_prior_min_points: 50}
+  task: {mode: goal, goal: close_door, max_steps: 4, kind_prior: {power: 0.125, min_points: 50}}
   seed: 2

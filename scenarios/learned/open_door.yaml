@@ -26,11 +26,15 @@ test_so3:
   initial_state: {mode: closed}
   task: *task
   seed: 2
-# The same with the part-kind prior and, for this pull, the handle prior (task.handle_prior: the
-# map also x P(handle)^1 from the shipped head's handle output; models/README.md).
+# The same with the part-kind prior and, for this pull, its handle power (task.kind_prior.handle_power:
+# the map also x P(handle)^1 from the shipped head's handle output; models/README.md).
 train_so3_handle_prior:
   object: {family: storage_cabinet, seed: 3}
   pose: {translation: [0.2, -0.3, 0.4], rotation: !Uniform {}}
   initial_state: {mode: closed}
-  task: {mode: goal, goal: open_door, max_steps: 6, kind_prior: 0.125, kind_prior_min_points: 50, handle_prior: 1.0}
+  task:
+    mode: goal
+    goal: open_door
+    max_steps: 6
+    kind_prior: {power: 0.125, min_points: 50, handle_power: 1.0}
   seed: 7

@@ -101,23 +101,44 @@ def test_bad_learned_scenarios(tmp_path):
         ("task: {mode: goal, goal: fly}", "task.goal='fly'"),
         ("task: {mode: primitive}\n  checkpoint: nope.pt", "checkpoint="),
         ("task: {mode: primitive, proposals: 0}", "task.proposals=0"),
-        ("task: {mode: goal, goal: open_door, kind_prior: -1}", "task.kind_prior=-1.0: must be a finite number >= 0"),
-        ("task: {mode: primitive, kind_prior: 0.25}", "task.kind_prior=0.25: needs a goal's part kind"),
-        ("task: {mode: goal, goal: any, kind_prior: 0.25}", "task.goal='any'"),
-        ("task: {mode: goal, goal: open_door, kind_prior: 0.25, kind_prior_min_points: -3}",
-         "task.kind_prior_min_points=-3: must be an integer >= 0"),
-        ("task: {mode: goal, goal: open_door, kind_prior_min_points: 25}",
-         "task.kind_prior_min_points=25: gates the part-kind prior, which is off"),
-        ("task: {mode: goal, goal: open_door, kind_prior: 0.125, handle_prior: -1}",
-         "task.handle_prior=-1.0: must be a finite number >= 0"),
+        ("task: {mode: goal, goal: open_door, kind_prior: {power: -1}}",
+         r"task.kind_prior.power=-1.0: must be a finite number > 0"),
+        ("task: {mode: goal, goal: open_door, kind_prior: {power: 0}}", r"task.kind_prior.power=0.0: must be"),
+        ("task: {mode: primitive, kind_prior: {power: 0.25}}", "task.kind_prior=.*: needs a goal's part kind"),
+        ("task: {mode: goal, goal: any, kind_prior: {}}", "task.goal='any'"),
+        ("task: {mode: goal, goal: open_door, kind_prior: {min_points: -3}}",
+         "task.kind_prior.min_points=-3: must be an integer >= 0"),
+        ("task: {mode: goal, goal: open_door, kind_prior: {handle_power: -1}}",
+         "task.kind_prior.handle_power=-1.0: must be a finite number >= 0"),
+        ("task: {mode: goal, goal: close_door, kind_prior: {handle_power: 0.5}}",
+         "task.kind_prior.handle_power=0.5: for a pulling goal only .*got task.goal='close_door'"),
+        ("task: {mode: goal, goal: open_door, kind_prior: {power: 0.5, gate: 3}}", r"\['gate'\] were unknown"),
+        # The flat form names the nested one, with the values given.
+        ("task: {mode: goal, goal: open_door, kind_prior: 0.25}",
+         r"task.kind_prior=0.25: the part-kind prior is one object, task.kind_prior; write "
+         r"task: {kind_prior: {power: 0.25}}"),
+        ("task: {mode: goal, goal: open_door, kind_prior: 0.125, kind_prior_min_points: 50, handle_prior: 1.0}",
+         r"task.kind_prior=0.125, task.kind_prior_min_points=50, task.handle_prior=1.0: .* write "
+         r"task: {kind_prior: {power: 0.125, min_points: 50, handle_power: 1.0}}"),
         ("task: {mode: goal, goal: open_door, handle_prior: 0.5}",
-         "task.handle_prior=0.5: weights the part-kind prior's map, which is off"),
-        ("task: {mode: goal, goal: close_door, kind_prior: 0.125, handle_prior: 0.5}",
-         "task.handle_prior=0.5: for a pulling goal only .*got task.goal='close_door'"),
+         r"task.handle_prior=0.5: .* write task: {kind_prior: {power: 0.125, handle_power: 0.5}}"),
+        ("task: {mode: goal, goal: open_door, kind_prior: 0}", "task.kind_prior=0: .* leave it out for no prior"),
     ]:
         path.write_text(f"s:\n  object: {{family: safe}}\n  {body}\n")
-        with pytest.raises(ScenarioError, match=message.replace("(", r"\(")):
+        with pytest.raises(ScenarioError, match=message.replace("(", r"\(").replace("{", r"\{")):
             load_scenario(filename=path)
+
+
+def test_the_scenario_prior_reaches_the_policy_as_one_object_with_the_goals_part_kind():
+    from eqv_planner.learning.part_kind import KindPrior
+
+    root = __import__("pathlib").Path(__file__).resolve().parents[2] / "scenarios/learned"
+    _, door = load_scenario(filename=root / "open_door.yaml", name="train_so3_handle_prior")
+    assert door.task.part_kind_prior() == KindPrior(part_kind="door", power=0.125, min_points=50, handle_power=1.0)
+    _, closing = load_scenario(filename=root / "close_door.yaml", name="train_so3_kind_prior")
+    assert closing.task.part_kind_prior() == KindPrior(part_kind="door", power=0.125, min_points=50)
+    _, plain = load_scenario(filename=root / "open_door.yaml", name="train_so3")
+    assert plain.task.kind_prior is None and plain.task.part_kind_prior() is None
 
 
 @pytest.mark.parametrize("path", sorted((__import__("pathlib").Path(__file__).resolve().parents[2]
@@ -173,7 +194,7 @@ def test_a_kind_prior_run_ranks_by_the_weighted_map_and_moves_with_the_object(tm
     """task.kind_prior: the shipped head's checkpoint by default; its top actions are ranked by the
     map x P(drawer)^power and move with the object (the head is invariant)."""
     def prior_run(translation, rpy, power, min_points=0):
-        return _prior_run(tmp_path, translation, rpy, f"kind_prior: {power}, kind_prior_min_points: {min_points}")
+        return _prior_run(tmp_path, translation, rpy, f"kind_prior: {{power: {power}, min_points: {min_points}}}")
 
     A = prior_run("[0.3, 0.1, 0.0]", "[0, 0, 30]", 0.25)
     B = prior_run("[-0.5, 0.8, 1.1]", "[70, -40, 155]", 0.25)
@@ -188,7 +209,7 @@ def test_a_kind_prior_run_ranks_by_the_weighted_map_and_moves_with_the_object(tm
     assert D.steps[0].top_actions[0].affordance != C.steps[0].top_actions[0].affordance
     path = tmp_path / "nohead.yaml"
     path.write_text(textwrap.dedent(BASE % ("[0, 0, 0]", "[0, 0, 0]", "goal")).replace(
-        "max_steps: 2", "max_steps: 1, kind_prior: 0.25") + "  checkpoint: %s\n" % (
+        "max_steps: 2", "max_steps: 1, kind_prior: {power: 0.25}") + "  checkpoint: %s\n" % (
         PRIOR_HEAD.parent.parent / "eqvafford_pushpull_z/checkpoint.pt"))
     with pytest.raises(ValueError, match=r"task.kind_prior.power=0.25: this 'eqvafford' checkpoint \(.*\) has no part-kind head"):
         run(scenario=load_scenario(filename=path)[1])
@@ -196,11 +217,11 @@ def test_a_kind_prior_run_ranks_by_the_weighted_map_and_moves_with_the_object(tm
 
 @pytest.mark.skipif(not PRIOR_HEAD.is_file(), reason="no shipped part-kind head")
 def test_a_handle_prior_run_ranks_by_p_handle_too_and_moves_with_the_object(tmp_path):
-    """task.handle_prior on a pulling goal: the shipped head's P(handle) weights the map as well,
-    and the top actions still move with the object."""
+    """task.kind_prior.handle_power on a pulling goal: the shipped head's P(handle) weights the map
+    as well, and the top actions still move with the object."""
     def prior_run(translation, rpy, handle):
         return _prior_run(tmp_path, translation, rpy,
-                          f"kind_prior: 0.125, kind_prior_min_points: 50, handle_prior: {handle}")
+                          f"kind_prior: {{power: 0.125, min_points: 50, handle_power: {handle}}}")
 
     A = prior_run("[0.3, 0.1, 0.0]", "[0, 0, 30]", 1.0)
     B = prior_run("[-0.5, 0.8, 1.1]", "[70, -40, 155]", 1.0)
