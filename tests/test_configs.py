@@ -6,7 +6,7 @@ import pytest
 from pydrake.common.yaml import yaml_load_typed
 
 from eqv_planner.data.collect import CollectConfig, load_collect_config
-from eqv_planner.training.train import load_config
+from eqv_planner.training.config import load_config
 
 CONFIGS = Path(__file__).resolve().parent.parent / "configs"
 SHIPPED = CONFIGS.parent / "models" / "eqvafford_pushpull_z" / "checkpoint.pt"
@@ -40,7 +40,7 @@ def test_the_onpolicy_leg_is_chosen_by_the_model_it_goes_on_from():
 
 def test_the_first_baseline_leg_builds_the_architecture_it_was_trained_with():
     from eqv_planner.learning.checkpoint import load_checkpoint
-    from eqv_planner.training.train import model_config_dict
+    from eqv_planner.training.config import model_config_dict
 
     leg1 = load_config(CONFIGS / "train_where2act_pushpull_z.yaml")
     v2 = load_config(CONFIGS / "train_where2act_pushpull_z_v2.yaml")

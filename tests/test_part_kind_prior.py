@@ -18,7 +18,8 @@ from eqv_planner.evaluation.evaluate import TASKS
 from eqv_planner.evaluation.report import report
 from eqv_planner.learning.checkpoint import load_checkpoint
 from eqv_planner.learning.part_kind import KindPrior
-from eqv_planner.training.train import TrainConfig, train
+from eqv_planner.training.config import TrainConfig
+from eqv_planner.training.loop import train
 from eqv_planner.types import PART_KINDS
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -82,7 +83,7 @@ def test_the_part_kind_stage_trains_the_head_alone_and_logs_it(head_run):
 
 
 def test_a_killed_part_kind_stage_resumes_from_its_head(dataset, head_run, tmp_path, monkeypatch):
-    import eqv_planner.training.train as train_module
+    import eqv_planner.training.stages as train_module
 
     cfg = TrainConfig(data=str(dataset), init_from=str(SHIPPED), steps=[0, 0, 0, 0], part_kind_steps=6,
                       checkpoint_every_s=0.0, lr_schedule="cosine", **TINY)
@@ -115,7 +116,7 @@ def test_a_killed_part_kind_stage_resumes_from_its_head(dataset, head_run, tmp_p
 
 def test_a_balanced_part_kind_stage_weighs_each_kind_by_its_share_of_the_training_points(dataset, tmp_path,
                                                                                          monkeypatch):
-    import eqv_planner.training.train as train_module
+    import eqv_planner.training.stages as train_module
 
     real, seen = train_module.part_kind_loss, []
     monkeypatch.setattr(train_module, "part_kind_loss", lambda *a: seen.append(a[2]) or real(*a))
@@ -123,7 +124,7 @@ def test_a_balanced_part_kind_stage_weighs_each_kind_by_its_share_of_the_trainin
                       checkpoint_every_s=0.0, part_kind_balance=1.0, **TINY)
     train(config=cfg, out=tmp_path / "run", progress=False)
     ds = Dataset(str(dataset))
-    counts = train_module.kind_counts(ds.select(lambda e: not train_module._is_val(e)))
+    counts = train_module.kind_counts(ds.select(lambda e: not train_module.is_validation(e)))
     assert counts.sum() > 0 and (counts > 0).all()  # the tiny set holds every kind, so weights differ
     share = counts / counts.sum()
     assert len(seen) == 2 and all(w is not None for w in seen)
@@ -376,7 +377,7 @@ def test_cloud_batches_carry_the_handle_labels_of_their_whole_clouds(dataset):
 
 
 def test_the_handle_stage_trains_the_handle_output_alone_and_logs_it(dataset, head_run, handle_run):
-    import eqv_planner.training.train as train_module
+    import eqv_planner.training.stages as train_module
 
     out, cfg = handle_run
     rows = [json.loads(line) for line in (out / "metrics.jsonl").read_text().splitlines()]
@@ -397,9 +398,9 @@ def test_the_handle_stage_trains_the_handle_output_alone_and_logs_it(dataset, he
     from eqv_planner.learning.common import observation_tensors
     from eqv_planner.learning.part_kind import handle_loss
     from eqv_planner.sim.part_geometry import handle_points
-    from eqv_planner.training.train import handle_counts
+    from eqv_planner.training.stages import handle_counts
 
-    counts = handle_counts(Dataset(dataset).select(lambda e: not train_module._is_val(e)))
+    counts = handle_counts(Dataset(dataset).select(lambda e: not train_module.is_validation(e)))
     weight = float(counts[0] / counts[1])
     model.eval()
     got, constant = [], []

@@ -98,7 +98,8 @@ def _cmd_collect(args) -> int:
 def _cmd_train(args) -> int:
     import dataclasses
 
-    from eqv_planner.training.train import TrainConfig, load_config, train
+    from eqv_planner.training.config import TrainConfig, load_config
+    from eqv_planner.training.loop import train
 
     config = TrainConfig()
     if args.config:
@@ -300,7 +301,7 @@ def _add_collect(sub) -> None:
 
 def _add_train(sub) -> None:
     p = sub.add_parser("train", help="staged training (critic, actor, affordance) on a dataset")
-    p.add_argument("--config", help="training config YAML (eqv_planner.training.train.TrainConfig)")
+    p.add_argument("--config", help="training config YAML (eqv_planner.training.config.TrainConfig)")
     p.add_argument("--out", required=True, help="run directory: checkpoint, metrics.jsonl, curves.png")
     p.add_argument("--data", help="override config.data (dataset directory)")
     p.add_argument("--model", help="override config.model: eqvafford | where2act")

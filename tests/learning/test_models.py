@@ -218,7 +218,7 @@ def test_affordance_target_mixes_trial_outcomes():
 
 
 def test_feature_spread_tells_a_collapsed_encoder():
-    from eqv_planner.training.train import COLLAPSED, feature_spread
+    from eqv_planner.training.stages import COLLAPSED, feature_spread
 
     model = _model("where2act", torch.float32).train()
     points = random_cloud(n=300, batch=2, dtype=torch.float32, seed=8)

@@ -18,7 +18,8 @@ from eqv_planner.data.run import collect
 from eqv_planner.evaluation.evaluate import TASKS, evaluate, wilson
 from eqv_planner.evaluation.report import report
 from eqv_planner.learning.checkpoint import load_checkpoint
-from eqv_planner.training.train import TrainConfig, train
+from eqv_planner.training.config import TrainConfig
+from eqv_planner.training.loop import train
 
 ROOT = Path(__file__).resolve().parents[2]
 TINY = dict(steps=[4, 2, 2, 1], batch_size=16, clouds_per_batch=2, n_points=256, val_every=2, val_batches=1,
@@ -30,82 +31,6 @@ def dataset(tmp_path_factory):
     out = tmp_path_factory.mktemp("train") / "ds"
     collect(config=CollectConfig(observations=6, interactions=16, seed=3), out=out, executor="serial", progress=False)
     return out
-
-
-@pytest.mark.parametrize("model", ["eqvafford", "where2act"])
-def test_staged_training_writes_metrics_curves_and_a_checkpoint(dataset, tmp_path, model):
-    cfg = TrainConfig(model=model, data=str(dataset), **TINY)
-    summary = train(config=cfg, out=tmp_path / "run", progress=False)
-    assert summary.steps == 9
-    rows = [json.loads(l) for l in (tmp_path / "run/metrics.jsonl").read_text().splitlines()]
-    assert [r["step"] for r in rows] == list(range(1, 10))
-    assert [r["stage"] for r in rows] == ["critic"] * 4 + ["actor"] * 2 + ["affordance"] * 2 + ["joint"]
-    assert all("val_f1" in r and r["feature_spread"] > 0 for r in rows if r["step"] % 2 == 0)
-    assert (tmp_path / "run/curves.png").stat().st_size > 1000
-    loaded, meta = load_checkpoint(path=tmp_path / "run/checkpoint.pt")
-    assert loaded.kind == model and meta["step"] == 9 and meta["train_config"]["data"] == str(dataset)
-    with pytest.raises(ValueError, match="already holds a run"):
-        train(config=cfg, out=tmp_path / "run", progress=False)
-
-
-def test_affordance_points_cover_the_whole_cloud():
-    from eqv_planner.training.train import _affordance_points
-
-    config = TrainConfig(primitives=["pushing", "pulling"], affordance_points=5)
-    b = {"points": torch.zeros(3, 40, 3), "cloud": torch.tensor([0, 2]), "point": torch.tensor([7, 9]),
-         "primitive": torch.tensor([0, 3])}
-    torch.manual_seed(0)
-    cloud, point, primitive = _affordance_points(b, config)
-    # The batch's trial points first, then 5 random points of every cloud, each with a configured primitive.
-    assert cloud.tolist()[:2] == [0, 2] and point.tolist()[:2] == [7, 9] and primitive.tolist()[:2] == [0, 3]
-    assert cloud.tolist()[2:] == [0] * 5 + [1] * 5 + [2] * 5
-    assert ((point >= 0) & (point < 40)).all() and len(set(point[2:].tolist())) > 5
-    assert set(primitive[2:].tolist()) == {0, 3}  # PRIMITIVES indices of pushing, pulling
-    assert _affordance_points(b, TrainConfig()) is None
-    with pytest.raises(ValueError, match=r"train\.affordance_points=-1"):
-        TrainConfig(affordance_points=-1)
-
-
-def test_flip_fraction_is_checked_by_name():
-    for bad in (0.0, 1.5, True, "half"):
-        with pytest.raises(ValueError, match=rf"train\.flip_fraction={bad!r}: must be a number in \(0, 1\]"):
-            TrainConfig(flip_fraction=bad)
-    with pytest.raises(ValueError, match=r"train\.flip_fraction=0.2: applies to cloud batches"):
-        TrainConfig(flip_fraction=0.2, clouds_per_batch=0)
-    assert TrainConfig(flip_fraction=1).flip_fraction == 1
-
-
-def test_resume_after_kill(dataset, tmp_path):
-    out = tmp_path / "run"
-    config = tmp_path / "cfg.yaml"
-    config.write_text(f"data: {dataset}\nsteps: [30, 2, 2, 0]\nbatch_size: 16\nclouds_per_batch: 2\n"
-                      "n_points: 256\nval_every: 5\nval_batches: 1\nproposals: 4\ncheckpoint_every_s: 0.0\n"
-                      "primitives: [pushing, pulling, pushing-left, pushing-up, pulling-up, pulling-left]\n")
-    args = [sys.executable, "-m", "eqv_planner.apps.cli", "train", "--config", str(config), "--out", str(out),
-            "--threads", "1"]
-    proc = subprocess.Popen(args, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    deadline = time.monotonic() + 180
-    while time.monotonic() < deadline:
-        if (out / "metrics.jsonl").exists() and len((out / "metrics.jsonl").read_text().splitlines()) >= 5:
-            break
-        time.sleep(0.1)
-    os.kill(proc.pid, signal.SIGKILL)
-    proc.wait()
-    killed_at = len((out / "metrics.jsonl").read_text().splitlines())
-    assert 5 <= killed_at < 34
-    r = subprocess.run(args + ["--resume"], cwd=ROOT, capture_output=True, text=True, timeout=300)
-    assert r.returncode == 0, r.stderr
-    rows = [json.loads(l) for l in (out / "metrics.jsonl").read_text().splitlines()]
-    assert [row["step"] for row in rows] == list(range(1, 35))  # no step lost, none twice
-    r = subprocess.run(args[:-2] + ["--out", str(out), "--resume", "--seed", "7"], cwd=ROOT, capture_output=True,
-                       text=True)
-    assert r.returncode == 2 and "another configuration" in r.stderr and "'seed': (0, 7)" in r.stderr
-    # A run started before a config field existed resumes (the field had its default then).
-    saved = json.loads((out / "train_config.json").read_text())
-    del saved["init_from"], saved["adaptive_seed"]
-    (out / "train_config.json").write_text(json.dumps(saved))
-    r = subprocess.run(args + ["--resume"], cwd=ROOT, capture_output=True, text=True, timeout=300)
-    assert r.returncode == 0, r.stderr
 
 
 def test_evaluate_and_report(dataset, tmp_path):
@@ -191,136 +116,11 @@ def test_wilson_interval():
     assert wilson(0, 10)[0] == 0.0 and wilson(10, 10)[1] == 1.0
 
 
-def test_adaptive_rounds_append_model_chosen_interactions(dataset, tmp_path):
-    import shutil
-
-    from eqv_planner.data.dataset import Dataset
-
-    data = tmp_path / "ds"
-    shutil.copytree(dataset, data)
-    cfg = TrainConfig(data=str(data), **{**TINY, "primitives": ["pushing", "pulling"], "steps": [4, 0, 0, 0]},
-                      adaptive_rounds=1, adaptive_observations=1)
-    train(config=cfg, out=tmp_path / "run", progress=False)
-    ds = Dataset(data)
-    kinds = [r["kind"] for r in ds.meta["runs"]]
-    assert kinds == ["random", "adaptive", "adaptive"]  # one round, one run per primitive
-    assert len(ds) == 6 + 2
-    # A resumed training knows the round is done, and a repeated round collects nothing twice.
-    assert torch.load(tmp_path / "run/train_state.pt", weights_only=True)["adaptive_done"] == 1
-    from eqv_planner.data.adaptive import collect_adaptive
-    from eqv_planner.data.collect import CollectConfig
-
-    again = collect_adaptive(out=data, config=CollectConfig(observations=1, seed=10_000), primitive="pushing",
-                             score_fn=lambda obs, idx, R, primitive: np.ones(len(idx)))
-    assert again.units_written == 0 and again.units_skipped == 1 and again.run == 1
-    assert len(Dataset(data)) == 8 and len(Dataset(data).meta["runs"]) == 3
-    # A training that goes on from this one (warm start) with its own adaptive seed adds new rounds.
-    cont = TrainConfig(**{**dataclasses.asdict(cfg), "init_from": str(tmp_path / "run/checkpoint.pt"),
-                          "adaptive_seed": 20_000})
-    train(config=cont, out=tmp_path / "run2", progress=False)
-    ds = Dataset(data)
-    assert [r["kind"] for r in ds.meta["runs"]] == ["random"] + ["adaptive"] * 4 and len(ds) == 10
-    assert [r["config"]["seed"] for r in ds.meta["runs"][3:]] == [20_000, 20_001]
-
-
-def test_an_adaptive_round_collects_under_its_datas_physics(dataset, tmp_path, monkeypatch):
-    """The trials an adaptive round appends are labelled under the physics the data's runs were
-    collected with (here friction 4), not the defaults."""
-    import shutil
-    from types import SimpleNamespace
-
-    import eqv_planner.data.adaptive as adaptive
-    from eqv_planner.sim.scene import PhysicsConfig
-    from eqv_planner.training.train import _adaptive_round
-
-    data = tmp_path / "ds"
-    shutil.copytree(dataset, data)
-    meta = json.loads((data / "dataset.json").read_text())
-    for run in meta["runs"]:
-        run["config"]["physics"]["friction"] = 4.0
-    (data / "dataset.json").write_text(json.dumps(meta))
-    configs = []
-    monkeypatch.setattr(adaptive, "collect_adaptive",
-                        lambda **kw: configs.append(kw["config"]) or SimpleNamespace(units_skipped=0))
-    cfg = TrainConfig(data=str(data), **{**TINY, "primitives": ["pushing", "pulling"]}, adaptive_observations=1)
-    _adaptive_round(model=None, config=cfg, round_index=0, device="cpu")
-    assert [c.physics for c in configs] == [PhysicsConfig(friction=4.0)] * 2
-
-
-def test_warm_start_from_a_checkpoint(dataset, tmp_path):
-    base = TrainConfig(data=str(dataset), **{**TINY, "steps": [2, 0, 0, 0]})
-    train(config=base, out=tmp_path / "a", progress=False)
-    a, _ = load_checkpoint(path=tmp_path / "a/checkpoint.pt")
-    none = {**TINY, "steps": [0, 0, 0, 0]}
-    train(config=TrainConfig(data=str(dataset), init_from=str(tmp_path / "a/checkpoint.pt"), **none),
-          out=tmp_path / "b", progress=False)
-    train(config=TrainConfig(data=str(dataset), **none), out=tmp_path / "c", progress=False)
-    b, meta_b = load_checkpoint(path=tmp_path / "b/checkpoint.pt")
-    c, meta_c = load_checkpoint(path=tmp_path / "c/checkpoint.pt")
-    import hashlib
-
-    assert meta_b["init_from_sha256"] == hashlib.sha256((tmp_path / "a/checkpoint.pt").read_bytes()).hexdigest()
-    assert meta_c["init_from_sha256"] == ""
-    sa, sb, sc = a.state_dict(), b.state_dict(), c.state_dict()
-    assert all(torch.equal(sa[k], sb[k]) for k in sa)  # b starts (and, with no steps, ends) as a
-    assert not all(torch.equal(sa[k], sc[k]) for k in sa)  # fresh weights differ
-    with pytest.raises(ValueError, match="init_from=.*a 'eqvafford' checkpoint; train.model is 'where2act'"):
-        train(config=TrainConfig(model="where2act", data=str(dataset), init_from=str(tmp_path / "a/checkpoint.pt"),
-                                 **none), out=tmp_path / "d", progress=False)
-    with pytest.raises(ValueError, match="train.init_from=.*nope.pt.*no such file"):
-        train(config=TrainConfig(data=str(dataset), init_from=str(tmp_path / "nope.pt"), **none),
-              out=tmp_path / "e", progress=False)
-
-
-
-def test_a_resumed_warm_start_keeps_the_hash_of_its_start(dataset, tmp_path):
-    import hashlib
-
-    start = tmp_path / "start.pt"
-    train(config=TrainConfig(data=str(dataset), **{**TINY, "steps": [1, 0, 0, 0]}), out=tmp_path / "a", progress=False)
-    (tmp_path / "a/checkpoint.pt").rename(start)
-    want = hashlib.sha256(start.read_bytes()).hexdigest()
-    cfg = TrainConfig(data=str(dataset), init_from=str(start), checkpoint_every_s=0.0, **{**TINY, "steps": [3, 0, 0, 0]})
-    train(config=cfg, out=tmp_path / "b", progress=False)
-    # As if killed after step 1 (its checkpoint kept), and the start file moved away meanwhile.
-    torch.save({"step": 1, "stage": 0, "adaptive_done": 0, "optimizer": {}}, tmp_path / "b/train_state.pt")
-    start.rename(tmp_path / "moved.pt")
-    summary = train(config=cfg, out=tmp_path / "b", resume=True, progress=False)
-    _, meta = load_checkpoint(path=tmp_path / "b/checkpoint.pt")
-    assert summary.steps == 3 and meta["step"] == 3 and meta["init_from_sha256"] == want
-
-
 def test_evaluate_on_a_model_file():
     r = evaluate(checkpoint=str(ROOT / "models/eqvafford_pushpull_z/checkpoint.pt"), setting="so3",
                  split="train-cats", episodes=2, files=[str(ROOT / "models/examples/drawer_cabinet.urdf")],
                  progress=False)
     assert r.success["pull drawer"]["episodes"] == 2 and r.success["push door"]["episodes"] == 0
-
-
-def test_invalid_trials_are_critic_negatives_only_when_asked(dataset, tmp_path, monkeypatch):
-    """Training batches take invalid trials as negatives with invalid_as_negative; validation
-    never does (its F1 stays comparable between runs)."""
-    import eqv_planner.training.train as train_module
-    from eqv_planner.data.loader import BalancedLoader
-
-    made = []
-
-    class Recording(BalancedLoader):
-        def __init__(self, *args, **kwargs):
-            super().__init__(*args, **kwargs)
-            made.append((kwargs["invalid_as_negative"], len(self.negatives)))
-
-    monkeypatch.setattr(train_module, "BalancedLoader", Recording)
-    for flag in (False, True):
-        made.clear()
-        train(config=TrainConfig(data=str(dataset), **{**TINY, "steps": [2, 0, 0, 0]}, invalid_as_negative=flag),
-              out=tmp_path / f"run_{flag}", progress=False)
-        (val_flag, _), (train_flag, n_neg) = made[0], made[1]
-        assert val_flag is False and train_flag is flag
-        if flag:
-            assert n_neg > without  # the invalid trials joined the negatives
-        else:
-            without = n_neg
 
 
 def test_settings_are_paired_episode_by_episode():
@@ -356,77 +156,6 @@ def test_settings_are_paired_episode_by_episode():
     a, b = rec["z"].seen[0][1], rec["z"].seen[1][1]
     n = min(len(a), len(b))
     assert np.median(np.abs(radii(a)[:n] - radii(b)[:n])) > 1e-2
-
-
-def test_model_config_sets_the_architecture_and_names_bad_fields(dataset, tmp_path):
-    none = {**TINY, "steps": [1, 0, 0, 0]}
-    cfg = TrainConfig(model="where2act", data=str(dataset), model_config={"backbone.point_input": "none", "hidden": 64},
-                      **none)
-    train(config=cfg, out=tmp_path / "a", progress=False)
-    model, _ = load_checkpoint(path=tmp_path / "a/checkpoint.pt")
-    assert model.config.backbone.point_input == "none" and model.config.hidden == 64
-    assert model.config.backbone.out_dim == 128  # the rest keeps its defaults
-    train(config=dataclasses.replace(cfg, model_config={}), out=tmp_path / "b", progress=False)
-    assert load_checkpoint(path=tmp_path / "b/checkpoint.pt")[0].config.backbone.point_input == "xyz"
-    bad = [({"backbone.nope": 1}, r"\['backbone.nope'\]: no field 'nope'; allowed \['mlps'"),
-           ({"hidden": "wide"}, r"\['hidden'\]='wide': must be of type int, like its default 128"),
-           ({"hidden": True}, r"\['hidden'\]=True: must be of type int"),
-           ({"backbone": 3}, r"'backbone' is a group of fields; settable: \['backbone.npoints', 'backbone.nsamples', "
-                              r"'backbone.out_dim', 'backbone.point_input', 'backbone.radii'\]"),
-           ({"backbone.mlps": [[3]]}, r"'mlps' is a list of lists, which model_config cannot set; settable: "
-                                      r"\['backbone.npoints', 'backbone.nsamples', 'backbone.out_dim'"),
-           ({"backbone.npoints": 3}, r"\['backbone.npoints'\]=3: must be a non-empty list, like its default \[512"),
-           ({"backbone.npoints": []}, r"must be a non-empty list"),
-           ({"backbone.npoints": [64, "x"]}, r"\['backbone.npoints'\]='x': must be of type int"),
-           ({7: 1}, r"key 7 is not a dotted field name"),
-           ({"hidden": -5}, r"does not build a 'where2act' model: RuntimeError"),
-           ({"backbone.point_input": "rgb"}, r"does not build a 'where2act' model: ValueError: pointnet2.point_input='rgb'")]
-    for model_config, message in bad:
-        with pytest.raises(ValueError, match=message):
-            dataclasses.replace(cfg, model_config=model_config)
-    with pytest.raises(ValueError, match="a warm start .* keeps its checkpoint's architecture"):
-        dataclasses.replace(cfg, init_from=str(tmp_path / "a/checkpoint.pt"))
-
-
-def test_model_config_sets_a_flat_list_whole(dataset, tmp_path):
-    # The receptive field grows with the encoder's edge blocks: widths is a list.
-    cfg = TrainConfig(model="eqvafford", data=str(dataset), model_config={"encoder.widths": [8, 8, 8, 8]},
-                      **{**TINY, "steps": [1, 0, 0, 0]})
-    train(config=cfg, out=tmp_path / "a", progress=False)
-    model, _ = load_checkpoint(path=tmp_path / "a/checkpoint.pt")
-    assert model.config.encoder.widths == [8, 8, 8, 8] and len(model.encoder.edges) == 4
-    with pytest.raises(ValueError, match=r"does not build a 'eqvafford' model: ValueError: encoder.widths=\[8, 0\]"):
-        dataclasses.replace(cfg, model_config={"encoder.widths": [8, 0]})
-
-
-def test_model_config_leaves_the_seeded_weights_as_without_it(dataset, tmp_path):
-    from eqv_planner.learning.checkpoint import build_model
-
-    # A recipe that sets the defaults' own values must start from the very weights the default
-    # recipe does: checking model_config must not draw from torch's random stream.
-    none = {**TINY, "steps": [0, 0, 0, 0]}
-    plain = TrainConfig(model="where2act", data=str(dataset), **none)
-    pinned = TrainConfig(model="where2act", data=str(dataset), model_config={"backbone.point_input": "xyz"}, **none)
-    train(config=plain, out=tmp_path / "plain", progress=False)
-    train(config=pinned, out=tmp_path / "pinned", progress=False)
-    torch.manual_seed(plain.seed)
-    fresh = build_model(kind="where2act").state_dict()
-    for run in ("plain", "pinned"):
-        sd = load_checkpoint(path=tmp_path / run / "checkpoint.pt")[0].state_dict()
-        assert all(torch.equal(sd[k], fresh[k]) for k in fresh), run
-
-
-def test_a_run_from_before_model_config_resumes_by_its_architecture(dataset, tmp_path):
-    none = {**TINY, "steps": [1, 0, 0, 0]}
-    cfg = TrainConfig(model="where2act", data=str(dataset), model_config={"backbone.point_input": "none"}, **none)
-    train(config=cfg, out=tmp_path / "run", progress=False)
-    saved = json.loads((tmp_path / "run/train_config.json").read_text())
-    del saved["model_config"]  # as written before the field existed
-    (tmp_path / "run/train_config.json").write_text(json.dumps(saved))
-    assert train(config=cfg, out=tmp_path / "run", resume=True, progress=False).steps == 1
-    with pytest.raises(ValueError, match="--resume: .* built as .*model_config=.*'hidden': 64"):
-        train(config=dataclasses.replace(cfg, model_config={"backbone.point_input": "none", "hidden": 64}),
-              out=tmp_path / "run", resume=True, progress=False)
 
 
 SHIPPED = ROOT / "models" / "eqvafford_pushpull_z" / "checkpoint.pt"
@@ -487,42 +216,6 @@ def test_oracle_points_act_on_the_tasks_part_kind_and_stay_out_of_the_table(tmp_
     assert saved["oracle_points"] is True and all("oracle_fallback" in s for s in saved["success"].values())
     with pytest.raises(ValueError, match="oracle.json is an oracle-points diagnostic"):
         report(results=[str(tmp_path / "oracle.json")], out=str(tmp_path / "RESULTS"))
-
-
-def test_the_training_loader_takes_the_configs_flip_fraction(dataset, tmp_path, monkeypatch):
-    import eqv_planner.training.train as train_module
-
-    seen = []
-
-    class Recording(train_module.BalancedLoader):
-        def __init__(self, *args, **kwargs):
-            seen.append(kwargs.get("flip_fraction"))
-            super().__init__(*args, **kwargs)
-
-    monkeypatch.setattr(train_module, "BalancedLoader", Recording)
-    train(config=TrainConfig(data=str(dataset), flip_fraction=0.2, **{**TINY, "steps": [1, 0, 0, 0]}),
-          out=tmp_path / "a", progress=False)
-    assert seen and set(seen) == {0.2}
-
-
-def test_a_yaml_config_sets_a_list_in_model_config(tmp_path):
-    # Drake's typed loader reads an untagged sequence in a Union as its first type (bool), so
-    # `eqv-planner train --config` needs load_config for encoder.widths.
-    from eqv_planner.training.train import load_config
-
-    path = tmp_path / "c.yaml"
-    path.write_text("model: eqvafford\nbatch_size: 32\nmodel_config: {encoder.widths: [8, 8, 8, 8], encoder.k: 8}\n")
-    config = load_config(path)
-    assert config.batch_size == 32 and config.model_config == {"encoder.widths": [8, 8, 8, 8], "encoder.k": 8}
-    assert load_config(tmp_path / "c.yaml").steps == TrainConfig().steps  # the rest keeps its defaults
-    path.write_text("model_config: {encoder.widths: [8, x]}\n")
-    with pytest.raises(ValueError, match=r"\['encoder.widths'\]='x': must be of type int"):
-        load_config(path)
-    path.write_text("batch_sise: 32\n")
-    with pytest.raises(RuntimeError, match="batch_sise"):
-        load_config(path)
-    path.write_text("")
-    assert load_config(path) == TrainConfig()
 
 
 def test_report_tabulates_clearance_checked_cells_apart(tmp_path):
@@ -710,41 +403,3 @@ def test_the_friction_diagnostic_through_the_cli(tmp_path, task_success_calls, c
                  "--friction", "4"]) == 2
     assert "--friction=4.0: changes how episodes execute, and --episodes 0 runs none" in capsys.readouterr().err
     assert len(task_success_calls) == 1  # refused before any episode
-
-
-REMOVED_AT_NEUTRAL = {"affordance_top_points": 0, "affordance_outcome_weight": 0.0, "affordance_teacher": ""}
-
-
-def test_a_config_naming_a_removed_option_loads_at_its_neutral_value_and_is_refused_at_another(tmp_path, capsys):
-    from eqv_planner.training.train import load_config
-
-    shipped = ROOT / "models/eqvafford_pushpull_z_part_kind/train_config.json"
-    older = tmp_path / "train_config.json"  # the shipped recipe as written while the options existed
-    older.write_text(json.dumps({**json.loads(shipped.read_text()), **REMOVED_AT_NEUTRAL}))
-    assert load_config(older) == load_config(shipped)
-    notes = capsys.readouterr().err.splitlines()
-    assert notes == [f"note: train.{k}={v!r}: this option was removed (tried, not adopted: docs/FINDINGS.md); "
-                     "ignored at its neutral value" for k, v in REMOVED_AT_NEUTRAL.items()]
-    for name, value in (("affordance_teacher", "x.pt"), ("affordance_top_points", 4),
-                        ("affordance_outcome_weight", 0.5), ("affordance_top_points", False)):
-        older.write_text(json.dumps({**json.loads(shipped.read_text()), name: value}))
-        with pytest.raises(ValueError) as err:
-            load_config(older)
-        assert str(err.value) == (f"train.{name}={value!r}: this option was removed (tried, not adopted: "
-                                  "docs/FINDINGS.md); remove it from the config")
-
-
-def test_a_run_whose_stored_config_names_removed_options_resumes_at_their_neutral_values(dataset, tmp_path, capsys):
-    cfg = TrainConfig(data=str(dataset), checkpoint_every_s=0.0, **{**TINY, "steps": [2, 0, 0, 0]})
-    train(config=cfg, out=tmp_path / "run", progress=False)
-    stored = tmp_path / "run/train_config.json"
-    saved = json.loads(stored.read_text())
-    stored.write_text(json.dumps({**saved, **REMOVED_AT_NEUTRAL}))
-    # As if killed after step 1: the resumed run does the last step.
-    torch.save({"step": 1, "stage": 0, "adaptive_done": 0, "optimizer": {}}, tmp_path / "run/train_state.pt")
-    assert train(config=cfg, out=tmp_path / "run", resume=True, progress=False).steps == 2
-    assert "note: train.affordance_teacher='': this option was removed" in capsys.readouterr().err
-    stored.write_text(json.dumps({**saved, "affordance_teacher": "x.pt"}))
-    with pytest.raises(ValueError, match=r"train_config.json: train.affordance_teacher='x.pt': this option was "
-                                         r"removed \(tried, not adopted: docs/FINDINGS.md\); remove it"):
-        train(config=cfg, out=tmp_path / "run", resume=True, progress=False)

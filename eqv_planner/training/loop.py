@@ -1,0 +1,220 @@
+"""`eqv-planner train`: the paper's staged training on collected interactions.
+
+Stage 1 critic (BCE on balanced batches, encoder trained with it), stage 2 actor (min over K
+proposals of the geodesic distance on positives), stage 3 affordance (L2 to the mean or top-k
+critic score of K proposals), optional joint fine-tuning; encoder frozen after stage 1 so the
+critic the later stages learn from stays fixed. Online adaptive collection can be interleaved
+in stage 1 (the current critic picks new rollouts). One encoded cloud serves many interactions.
+Optional last stages train a part-kind head (learning/part_kind.py) on the clouds' labels, then
+its handle output on their handle points (training/stages.py runs each stage).
+
+This module is the loop: a run directory opened fresh or resumed, one optimizer step at a time,
+metrics.jsonl, PNG curves, checkpoints every few minutes, fixed seeds; the GPU when present.
+"""
+
+import dataclasses
+import json
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import torch
+from tqdm import tqdm
+
+from eqv_planner.data.dataset import Dataset
+from eqv_planner.jsonio import file_sha256, write_bytes_atomic
+from eqv_planner.learning.checkpoint import build_model, load_checkpoint, save_checkpoint
+from eqv_planner.training.config import STAGES, TrainConfig, check_stored_config, model_config_dict, stage_lr
+from eqv_planner.training.stages import CLOUD_STAGES, CloudStage, PolicyStages, adaptive_round, is_validation
+
+
+@dataclass
+class TrainSummary:
+    out: str
+    steps: int
+    final_val_f1: float
+    wall_time: float
+    part_kind_recall: dict | None = None  # the part-kind head's last validation recall per kind
+    handle: dict | None = None  # the handle output's last validation precision and recall
+
+
+def train(*, config: TrainConfig, out: str | Path, resume: bool = False, progress: bool = True) -> TrainSummary:
+    """Train config's stages into the run directory `out` (a new one, or with resume the run it
+    holds, continued from its last checkpoint)."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    device = torch.device("cuda" if torch.cuda.is_available() else "cpu")
+    torch.manual_seed(config.seed)
+    # Gradients decay into subnormal floats after a few hundred steps; on the CPU those made the
+    # baseline's backward pass 4-6x slower (2 s instead of 0.4-0.6 s a step). Flushing them to
+    # zero changes nothing a float32 model can resolve.
+    torch.set_flush_denormal(True)
+    model, state, init_sha = (_resumed if resume else _started)(config=config, out=out)
+    if config.handle_steps and not (model.has_part_kind() or config.part_kind_steps):
+        raise ValueError(f"train.handle_steps={config.handle_steps}: the handle output reads a part-kind head's "
+                         "features, and there is none: set train.part_kind_steps > 0 or init_from a checkpoint "
+                         "with one")
+    model.to(device).train()
+    return _Run(config=config, out=out, device=device, model=model, state=state, init_sha=init_sha).run(progress)
+
+
+def _started(*, config: TrainConfig, out: Path) -> tuple:
+    """A fresh run's model (seeded, or init_from's weights), no state, and the hash of init_from."""
+    # Which weights a warm start began from, recorded in every checkpoint (its path may not travel).
+    init_sha = file_sha256(config.init_from) if config.init_from and Path(config.init_from).is_file() else ""
+    architecture = model_config_dict(config) if config.model_config else None  # None: the model's defaults
+    if (out / "checkpoint.pt").exists():
+        raise ValueError(f"{out} already holds a run: resume it, or train into another directory")
+    model = build_model(kind=config.model, config=architecture)
+    if config.init_from:
+        try:
+            model, _ = load_checkpoint(path=config.init_from)
+        except ValueError as err:
+            raise ValueError(f"train.init_from={config.init_from!r}: {err}") from None
+        if model.kind != config.model:
+            raise ValueError(f"train.init_from={config.init_from!r}: a {model.kind!r} checkpoint; "
+                             f"train.model is {config.model!r}")
+    (out / "train_config.json").write_text(json.dumps(dataclasses.asdict(config), indent=1))
+    return model, None, init_sha
+
+
+def _resumed(*, config: TrainConfig, out: Path) -> tuple:
+    """The run in `out`, if it was trained with `config`: its last checkpoint's model, its train
+    state, and the hash of the weights it began from."""
+    state_path, ckpt_path = out / "train_state.pt", out / "checkpoint.pt"
+    if not (state_path.is_file() and ckpt_path.is_file()):
+        raise ValueError(f"resume: {out} has no train_state.pt/checkpoint.pt to resume from")
+    check_stored_config(path=out / "train_config.json", config=config)
+    architecture = model_config_dict(config) if config.model_config else None  # None: the model's defaults
+    model, meta = load_checkpoint(path=ckpt_path)
+    # The part-kind stage adds its head to the architecture it began with.
+    built = lambda d: {k: v for k, v in d.items() if k not in ("part_kind", "part_kind_handle")}  # noqa: E731
+    if architecture is not None and built(model.config.to_dict()) != built(architecture):
+        raise ValueError(f"resume: {out} holds a {model.kind!r} model built as {model.config.to_dict()}; "
+                         f"train.model_config={config.model_config!r} builds {architecture}")
+    state = torch.load(state_path, weights_only=True)
+    # The weights the run began from, not whatever the path holds now (moved, or overwritten).
+    init_sha = file_sha256(config.init_from) if config.init_from and Path(config.init_from).is_file() else ""
+    return model, state, meta.get("init_from_sha256", init_sha)
+
+
+class _Run:
+    """One training run's state between steps: the step and stage reached, the optimizer of the
+    current stage, the metrics rows, and the last validation figures."""
+
+    def __init__(self, *, config: TrainConfig, out: Path, device, model, state: dict | None, init_sha: str) -> None:
+        self.config, self.out, self.device, self.model, self.init_sha = config, out, device, model, init_sha
+        self.state = state  # the resumed run's saved state (None: a fresh run)
+        self.step, self.stage_index = (int(state["step"]), int(state["stage"])) if state else (0, 0)
+        self.adaptive_done = int(state.get("adaptive_done", 0)) if state else 0
+        self.stage_steps = list(config.steps) + [config.part_kind_steps, config.handle_steps]
+        self.optimizer = None
+        self.f1, self.kind_recall, self.handle_pr = float("nan"), None, None
+        self.metrics_path = out / "metrics.jsonl"
+        self.rows = [json.loads(line) for line in self.metrics_path.read_text().splitlines()] \
+            if self.metrics_path.exists() else []
+        if len(self.rows) > self.step:  # steps logged after the last checkpoint of a killed run are redone
+            self.rows = [r for r in self.rows if r["step"] <= self.step]
+            write_bytes_atomic(self.metrics_path, "".join(json.dumps(r) + "\n" for r in self.rows).encode())
+
+    def run(self, progress: bool) -> TrainSummary:
+        config = self.config
+        dataset = Dataset(config.data)
+        train_set, val_set = dataset.select(lambda e: not is_validation(e)), dataset.select(is_validation)
+        policy = PolicyStages(config=config, train_set=train_set, val_set=val_set, step=self.step, device=self.device)
+        cloud = None  # the part-kind or handle stage's runner, made when the stage starts
+        self.t_start = self.t_ckpt = time.perf_counter()
+        bar = tqdm(total=sum(self.stage_steps), initial=self.step, disable=not progress, unit="step",
+                   dynamic_ncols=True)
+        while self.stage_index < len(STAGES):
+            stage = STAGES[self.stage_index]
+            stage_end = sum(self.stage_steps[: self.stage_index + 1])
+            if self.step >= stage_end:
+                self.stage_index += 1
+                self.optimizer = None
+                continue
+            if stage in CLOUD_STAGES and (cloud is None or cloud.stage != stage):
+                cloud = CloudStage(stage=stage, model=self.model, config=config, train_set=train_set, val_set=val_set,
+                                   step=self.step, device=self.device)
+            objective = self._step(stage, stage_end, policy, cloud if stage in CLOUD_STAGES else policy)
+            bar.set_postfix(stage=stage, loss=f"{float(objective.detach()):.3f}", **self._shown(stage, policy),
+                            refresh=False)
+            bar.update(1)
+            if stage == "critic" and self.adaptive_done < config.adaptive_rounds and \
+                    self.step >= (self.adaptive_done + 1) * config.steps[0] // (config.adaptive_rounds + 1):
+                adaptive_round(model=self.model, config=config, round_index=self.adaptive_done, device=self.device)
+                self.adaptive_done += 1
+                train_set = Dataset(config.data).select(lambda e: not is_validation(e))
+                policy.resample(train_set=train_set, step=self.step)
+            if time.perf_counter() - self.t_ckpt > config.checkpoint_every_s or self.step == stage_end:
+                self._save("periodic" if self.step != stage_end else f"end of {stage}")
+                self.t_ckpt = time.perf_counter()
+        bar.close()
+        if self.optimizer is None and self.step == 0:
+            self._save("empty")
+        return TrainSummary(out=str(self.out), steps=self.step, final_val_f1=self.f1,
+                            wall_time=time.perf_counter() - self.t_start, part_kind_recall=self.kind_recall,
+                            handle=self.handle_pr)
+
+    def _step(self, stage: str, stage_end: int, policy: PolicyStages, runner) -> torch.Tensor:
+        """One optimizer step of `stage` by its runner, its metrics row logged; the objective."""
+        config = self.config
+        if self.optimizer is None:
+            self.optimizer = torch.optim.Adam(self.model.stage_parameters(stage), lr=config.lr,
+                                              weight_decay=config.weight_decay)
+            if self.state and self.state.get("stage") == self.stage_index and self.state.get("optimizer"):
+                self.optimizer.load_state_dict(self.state["optimizer"])
+        loss, objective = runner.losses(self.model, stage)
+        n = self.stage_steps[self.stage_index]
+        lr = stage_lr(config, self.step - (stage_end - n), n)
+        for group in self.optimizer.param_groups:
+            group["lr"] = lr
+        self.optimizer.zero_grad()
+        objective.backward()
+        self.optimizer.step()
+        self.step += 1
+        row = {"step": self.step, "stage": stage, **{k: float(v.detach()) for k, v in loss.items()},
+               "time": round(time.perf_counter() - self.t_start, 2),
+               **({"lr": lr} if config.lr_schedule != "constant" else {})}
+        if self.step % config.val_every == 0 or self.step == stage_end:
+            row.update(self._validate(stage, policy, runner))
+        self.rows.append(row)
+        with open(self.metrics_path, "a") as fh:
+            fh.write(json.dumps(row) + "\n")
+        return objective
+
+    def _validate(self, stage: str, policy: PolicyStages, runner) -> dict:
+        """The validation figures of this step's row: the critic's, then the stage's own head's."""
+        fields = policy.validate(self.model, self.step)
+        if fields:
+            self.f1 = fields["val_f1"]
+        if stage == "part_kind":
+            self.kind_recall = runner.validate(self.model)
+            fields.update({f"val_recall_{k}": v for k, v in self.kind_recall.items()})
+        elif stage == "handle":
+            self.handle_pr = runner.validate(self.model)
+            fields.update({f"val_handle_{k}": v for k, v in self.handle_pr.items()})
+        return fields
+
+    def _shown(self, stage: str, policy: PolicyStages) -> dict:
+        """The progress bar's figure: the critic's F1, or the head's drawer recall in a part-kind
+        stage (the critic does not change), or the handle output's recall."""
+        if stage == "part_kind" and self.kind_recall:
+            return {"drawer": f"{self.kind_recall['drawer']:.3f}"}
+        if stage == "handle" and self.handle_pr:
+            return {"handle_recall": f"{self.handle_pr['recall']:.3f}"}
+        return {"f1": f"{self.f1:.3f}"} if policy.val_batches else {}
+
+    def _save(self, tag: str) -> None:
+        """The checkpoint, then the train state that points at it, then the curves."""
+        from eqv_planner.plots import training_curves
+
+        meta = {"step": self.step, "stage": STAGES[min(self.stage_index, len(STAGES) - 1)], "val_f1": self.f1,
+                "train_config": dataclasses.asdict(self.config), "tag": tag, "init_from_sha256": self.init_sha}
+        save_checkpoint(path=self.out / "checkpoint.pt", model=self.model, meta=meta)
+        state_path = self.out / "train_state.pt"
+        tmp = state_path.with_suffix(".tmp")
+        torch.save({"step": self.step, "stage": self.stage_index, "adaptive_done": self.adaptive_done,
+                    "optimizer": self.optimizer.state_dict() if self.optimizer else {}}, tmp)
+        tmp.replace(state_path)
+        training_curves(rows=self.rows, path=self.out / "curves.png")
