@@ -6,11 +6,12 @@ Scene tree (each folder can be shown or hidden; a folder coloured by a scale nam
   /drake/scene/<model>/...              the object, animated
   /drake/scene/eqv_gripper/...          the gripper, moving through each step's motion
   /eqv/step_NN/observation/cloud (affordance 0 purple to 1 yellow)   observed points
-  /eqv/step_NN/observation/camera       the camera pose X_WC (triad: x red, y green, z blue)
+  /eqv/step_NN/observation/camera (x red, y green, z blue)   the camera pose X_WC
   /eqv/step_NN/proposals (critic score 0 red to 1 green)/top/KKK_score_S   best-ranked, not tried
   /eqv/step_NN/proposals (critic score 0 red to 1 green)/rejected/KKK_score_S_<reason>
-  /eqv/step_NN/chosen/{gripper,point,frame G,path}   the executed action: the gripper at contact,
-                                        the contact point, G's axes, the waypoints start -> stroke end
+  /eqv/step_NN/chosen/{gripper, point, frame G (x red, y green, z blue), path}   the executed
+                                        action: the gripper and the point at contact, G's axes,
+                                        the waypoints from the start pose to the stroke's end
 
 The exported page also lays the scales over its bottom-left corner (legend.overlay_html). The
 opening camera frames the object (camera.framing_view).
@@ -141,9 +142,9 @@ class RunViz:
             draw_gripper_marker(self.meshcat, name, X_WG=X_WG, color=color)
             self._scale(SCORE)
         if plan.action is not None:
-            self.show_action(step=step, action=plan.action, score=plan.score)
+            self.show_action(step=step, action=plan.action)
 
-    def show_action(self, *, step: int, action, score: float | None = None) -> None:
+    def show_action(self, *, step: int, action) -> None:
         """The executed action: gripper marker and point at contact, G's axes, the waypoints from
         the start pose through contact to the stroke's end."""
         base = f"{step_path(step)}/chosen"
