@@ -25,12 +25,13 @@ def rng():
 
 @pytest.fixture
 def task_success_calls():
-    """evaluate.task_success with 4 proposals (fast), each call's keyword arguments recorded: what
-    the CLI's flags reached. Its own patch, so a test's monkeypatch.undo() leaves it in place."""
-    import eqv_planner.evaluation.evaluate as evaluate_module
+    """evaluation.protocol.task_success with 4 proposals (fast), each call's keyword arguments
+    recorded (config: the EvalConfig the CLI's flags filled). Its own patch, so a test's
+    monkeypatch.undo() leaves it in place."""
+    import eqv_planner.evaluation.protocol as protocol
 
     calls = []
-    real = evaluate_module.task_success
+    real = protocol.task_success
     with pytest.MonkeyPatch.context() as patch:
-        patch.setattr(evaluate_module, "task_success", lambda **kw: calls.append(kw) or real(**{**kw, "proposals": 4}))
+        patch.setattr(protocol, "task_success", lambda **kw: calls.append(kw) or real(**{**kw, "proposals": 4}))
         yield calls

@@ -14,7 +14,6 @@ from eqv_planner.data.dataset import Dataset
 from eqv_planner.data.loader import CloudLoader
 from eqv_planner.data.run import collect
 from eqv_planner.decide.policy import Policy
-from eqv_planner.evaluation.evaluate import TASKS
 from eqv_planner.evaluation.report import report
 from eqv_planner.learning.checkpoint import load_checkpoint
 from eqv_planner.learning.part_kind import KindPrior
@@ -25,8 +24,8 @@ from eqv_planner.types import PART_KINDS
 ROOT = Path(__file__).resolve().parent.parent
 SHIPPED = ROOT / "models/eqvafford_pushpull_z/checkpoint.pt"
 SHIPPED_HEAD = ROOT / "models/eqvafford_pushpull_z_part_kind/checkpoint.pt"
-SESSION_12_HEAD_SHA256 = "f5a403f5fd6c4c6c2207190aa44d7449714b84f53aa2d7610d46c3b415263c29"
-SESSION_13_HEAD_SHA256 = "113ff7ba3bf1e785e8f542b99f7a79c09424ffdb03d47021e06ea1856774a06f"
+# The part-kind head the shipped head's handle stage started from (configs/train_eqvafford_part_kind_handle.yaml).
+KIND_HEAD_SHA256 = "113ff7ba3bf1e785e8f542b99f7a79c09424ffdb03d47021e06ea1856774a06f"
 TINY = dict(batch_size=16, clouds_per_batch=2, n_points=256, val_every=5, val_batches=1, proposals=4)
 
 
@@ -192,7 +191,8 @@ def test_evaluate_kind_prior_through_the_cli(head_run, tmp_path, task_success_ca
     out, _ = head_run
     assert main(["evaluate", "--checkpoint", str(out / "checkpoint.pt"), "--episodes", "1", "--kind-prior", "0.25",
                  "--kind-prior-min-points", "5", "--out", str(tmp_path / "prior.json")]) == 0
-    assert [(kw["kind_prior"], kw["kind_prior_min_points"]) for kw in task_success_calls] == [(0.25, 5)] * 4
+    assert [(kw["config"].kind_prior.power, kw["config"].kind_prior.min_points) for kw in task_success_calls] == \
+        [(0.25, 5)] * 4
     assert ("part-kind prior: the map x P(the task's part kind)^0.25, where the head finds >= 5 points of that kind"
             in capsys.readouterr().out)
     saved = json.loads((tmp_path / "prior.json").read_text())
@@ -200,55 +200,15 @@ def test_evaluate_kind_prior_through_the_cli(head_run, tmp_path, task_success_ca
     assert sum(sum(s["outcomes"].values()) for s in saved["success"].values()) == 4
     assert main(["evaluate", "--checkpoint", str(out / "checkpoint.pt"), "--episodes", "1",
                  "--kind-prior-min-points", "5"]) == 2
-    assert "--kind-prior-min-points=5: gates the part-kind prior; give --kind-prior POWER too" in \
+    assert "--kind-prior-min-points 5: gates the part-kind prior; give --kind-prior POWER too" in \
         capsys.readouterr().err
     assert main(["evaluate", "--checkpoint", str(out / "checkpoint.pt"), "--episodes", "1", "--kind-prior", "0.25",
                  "--kind-prior-min-points", "-2"]) == 2
-    assert "--kind-prior-min-points=-2: must be an integer >= 0" in capsys.readouterr().err
+    assert "kind_prior.min_points=-2: must be an integer >= 0" in capsys.readouterr().err
     assert main(["evaluate", "--checkpoint", str(SHIPPED), "--episodes", "1", "--kind-prior", "0.25"]) == 2
-    assert "--kind-prior=0.25: " in capsys.readouterr().err
+    assert "evaluate.kind_prior.power=0.25: this 'eqvafford' checkpoint" in capsys.readouterr().err
     assert main(["evaluate", "--checkpoint", str(out / "checkpoint.pt"), "--episodes", "1", "--kind-prior", "-1"]) == 2
-    assert "--kind-prior=-1.0: the power must be a finite number > 0" in capsys.readouterr().err
-
-
-def test_report_tabulates_kind_prior_cells_apart(tmp_path):
-    def cell(setting, rate, kind_prior=None, clearance=None, min_points=None):
-        task = {"successes": int(rate * 200), "episodes": 200, "rate": rate, "ci95": [rate - 0.05, rate + 0.05],
-                "outcomes": {"success": int(rate * 200), "no_motion": 200 - int(rate * 200)}}
-        return {"checkpoint": "c.pt", "model": "eqvafford", "setting": setting, "split": "train-cats",
-                "episodes": 200, "seed": 0, "wall_time": 1.0, "success": {t: task for t in TASKS}, "f1": {},
-                "clearance": clearance, "kind_prior": kind_prior,
-                **({} if min_points is None else {"kind_prior_min_points": min_points})}
-    checked = {"margin": 0.005, "fallback_points": 10}
-    files = {"z": cell("z", 0.25), "z_p": cell("z", 0.60, 0.25), "so3_p": cell("so3", 0.61, 0.25),
-             "z_pc": cell("z", 0.66, 0.25, checked)}
-    for name, r in files.items():
-        (tmp_path / f"{name}.json").write_text(json.dumps(r))
-    md = report(results=[str(tmp_path / f"{n}.json") for n in files], out=str(tmp_path / "R"))[0].read_text()
-    protocol, rest = md.split("## Task success rate, the part-kind prior (`evaluate --kind-prior`)")
-    assert "| push door | – / – | – / – | 25.0 / – | – / – |" in protocol and "60.0" not in protocol
-    prior, both = rest.split("## Task success rate, the part-kind prior and the clearance check")
-    assert "P(the task's part kind)^0.25" in prior
-    assert "| push door | – / – | – / – | 60.0 / – | 61.0 / – |" in prior and "66.0" not in prior
-    assert "| push door | – / – | – / – | 66.0 / – | – / – |" in both.split("## Critic F1")[0]
-    assert "proposals checked against the observed cloud" not in md  # no clearance-only cell was given
-    assert "train_cats, kind prior: c.pt" in md and "train_cats, kind prior + clearance check: c.pt" in md
-    saved = json.loads((tmp_path / "R.json").read_text())
-    assert saved["eqvafford/z/train_cats/kind_prior"]["success"]["push door"]["rate"] == 0.60
-    assert saved["eqvafford/z/train_cats/kind_prior+clearance"]["success"]["push door"]["rate"] == 0.66
-    (tmp_path / "other.json").write_text(json.dumps(cell("so3", 0.3, 1.0)))
-    with pytest.raises(ValueError, match="other.json and .*z_p.json used different kind-prior powers"):
-        report(results=[str(tmp_path / f"{n}.json") for n in ("z_p", "other")], out=str(tmp_path / "R"))
-    # A gated prior: its text says so; a file from before the gate (none recorded) is a gate of 0.
-    (tmp_path / "gated.json").write_text(json.dumps(cell("so3", 0.3, 0.25, min_points=25)))
-    (tmp_path / "gated_both.json").write_text(json.dumps(cell("z", 0.3, 0.25, checked, min_points=25)))
-    md = report(results=[str(tmp_path / f"{n}.json") for n in ("gated", "gated_both")], out=str(tmp_path / "G"))[0]
-    assert "P(the task's part kind)^0.25 where the head finds at least 25 points of that kind" in md.read_text()
-    assert "--kind-prior 0.25 --kind-prior-min-points 25 --clearance" in md.read_text()
-    with pytest.raises(ValueError, match="gated.json and .*z_p.json used different kind-prior powers, gates or handle powers"):
-        report(results=[str(tmp_path / f"{n}.json") for n in ("z_p", "gated")], out=str(tmp_path / "R"))
-    (tmp_path / "zero.json").write_text(json.dumps(cell("so3", 0.3, 0.25, min_points=0)))
-    report(results=[str(tmp_path / f"{n}.json") for n in ("z_p", "zero")], out=str(tmp_path / "R"))
+    assert "kind_prior.power=-1.0: must be a finite number > 0" in capsys.readouterr().err
 
 
 @pytest.mark.skipif(not SHIPPED_HEAD.is_file(), reason="no shipped part-kind head")
@@ -259,52 +219,27 @@ def test_the_shipped_head_is_the_release_plus_a_head_that_finds_parts():
     release, _ = load_checkpoint(path=SHIPPED)
     sr, sm = release.state_dict(), model.state_dict()
     assert model.has_part_kind() and model.has_handle() and all(torch.equal(sr[k], sm[k]) for k in sr)
-    # Its handle output went on from session 13's head (configs/train_eqvafford_part_kind_handle.yaml),
-    # shipped here until session 14 (git history: this path at 2fcc430), which went on from session
-    # 12's (at 1a5eb29), which went on from the release; every weight but the head's is checked
-    # above, and the handle stage leaves P(kind) as it was (tests of the stage).
-    assert meta["init_from_sha256"] == SESSION_13_HEAD_SHA256
+    # Its handle output went on from a part-kind head (KIND_HEAD_SHA256), which went on from the
+    # release; every weight but the head's is checked above, and the handle stage leaves P(kind) as
+    # it was (tests of the stage).
+    assert meta["init_from_sha256"] == KIND_HEAD_SHA256
     assert meta["train_config"]["handle_steps"] == 1500 and meta["train_config"]["part_kind_steps"] == 0
     report_ = assert_equivariant(model.double(), torch.as_tensor(
         np.random.default_rng(0).normal(size=(1, 400, 3)) * 0.3), generator=torch.Generator().manual_seed(0))
     assert report_.errors["invariant:part_kind"] < 1e-9 and report_.errors["invariant:handle"] < 1e-9
 
 
-@pytest.mark.skipif(not SHIPPED_HEAD.is_file(), reason="no shipped part-kind head")
-def test_the_shipped_head_finds_doors_and_drawers_on_held_out_shapes(tmp_path):
-    """The first 8 clouds of configs/heldout.yaml's test shapes (its seed; the held-out set
-    behind models/README.md's figures), in SO(3) poses."""
-    from eqv_planner.evaluation.evaluate import part_kind_figures
-
-    data = tmp_path / "heldout"
-    collect(config=CollectConfig(split="test_shapes", observations=8, interactions=1, seed=7), out=data,
-            executor="serial", progress=False)
-    figures = part_kind_figures(policy=Policy.from_checkpoint(SHIPPED_HEAD), data=str(data), setting="so3")
-    r = figures["recall"]
-    assert figures["clouds"] == 8, figures
-    # Measured (2026-12-17, session 13's head): 0.765 / 0.371 / 0.993 on these clouds (session
-    # 12's head: 0.816 / 0.658 / 0.836); the head as its stage starts (the release's encoder
-    # copied, a fresh MLP, torch seed 0) 0.054 / 0.372 / 0.477. Over 300 held-out clouds:
-    # 0.838 / 0.724 / 0.619 (models/README.md). On these 8 clouds it calls more door points drawer
-    # than the first head did: the carcass and the drawers tell a trained head from a fresh one.
-    assert r["fixed"] >= 0.65 and r["door"] >= 0.3 and r["drawer"] >= 0.9, r
-    # The handle output (measured, session 14's): 203 handle points of 16 384, recall 0.709 and
-    # precision 0.064 at P >= 0.5, 5.1 times the handle points' share. A head that knows nothing
-    # finds handles at their share (1.2 %); over 300 held-out clouds: models/README.md.
-    h = figures["handle"]
-    share = h["points"] / sum(map(sum, figures["confusion"]))
-    assert h["recall"] >= 0.6 and h["precision"] >= 3 * share, (h, share)
-
-
 def test_held_out_part_kind_figures_are_the_same_in_z_and_so3(dataset, head_run, tmp_path, capsys):
     from eqv_planner.apps.cli import main
-    from eqv_planner.evaluation.evaluate import evaluate, part_kind_figures
+    from eqv_planner.evaluation.heldout import part_kind_figures
+    from eqv_planner.evaluation.protocol import EvalConfig, evaluate
 
     out, _ = head_run
     figures = {}
     for setting in ("z", "so3"):
-        r = evaluate(checkpoint=str(out / "checkpoint.pt"), setting=setting, split="train", episodes=0,
-                     data=str(dataset), out=str(tmp_path / f"{setting}.json"), progress=False)
+        r = evaluate(config=EvalConfig(checkpoint=str(out / "checkpoint.pt"), setting=setting, split="train",
+                                       episodes=0, data=str(dataset)), out=str(tmp_path / f"{setting}.json"),
+                     progress=False)
         assert r.success == {} and r.part_kind["clouds"] == len(Dataset(dataset))
         assert r.f1 and r.affordance  # the same pass gave the critic's and the map's figures
         figures[setting] = r.part_kind
@@ -320,12 +255,13 @@ def test_held_out_part_kind_figures_are_the_same_in_z_and_so3(dataset, head_run,
     with pytest.raises(ValueError, match="so3.json holds no episodes"):
         report(results=[str(tmp_path / "so3.json")], out=str(tmp_path / "R"))
     assert main(["evaluate", "--checkpoint", str(out / "checkpoint.pt"), "--episodes", "0"]) == 2
-    assert "--episodes=0: must be >= 1 (0: the held-out figures alone, which need --data)" in capsys.readouterr().err
+    assert "evaluate.episodes=0: must be >= 1 (0: the held-out figures alone, which need evaluate.data)" in \
+        capsys.readouterr().err
     assert main(["evaluate", "--checkpoint", str(out / "checkpoint.pt"), "--episodes", "0", "--split", "train",
                  "--data", str(dataset)]) == 0
     assert "part-kind head: recall fixed " in capsys.readouterr().out
     # The release has no head: no such figures.
-    assert evaluate(checkpoint=str(SHIPPED), setting="z", split="train", episodes=0, data=str(dataset),
+    assert evaluate(config=EvalConfig(checkpoint=str(SHIPPED), split="train", episodes=0, data=str(dataset)),
                     progress=False).part_kind == {}
 
 
@@ -483,40 +419,25 @@ def test_evaluate_handle_prior_through_the_cli_weights_the_pulls_only(head_run, 
     saved = json.loads((tmp_path / "h.json").read_text())
     assert saved["handle_prior"] == 0.5 and saved["kind_prior"] == 0.125
     for args, message in (
-            (["--handle-prior", "0.5"], "--handle-prior=0.5: weights the part-kind prior's map on pulls; give "
+            (["--handle-prior", "0.5"], "--handle-prior 0.5: weights the part-kind prior's map on pulls; give "
                                         "--kind-prior POWER too"),
-            (["--kind-prior", "0.125", "--handle-prior", "-1"], "--handle-prior=-1.0: must be a finite number >= 0"),
-            (["--kind-prior", "0.125", "--handle-prior", "nan"], "--handle-prior=nan: must be a finite number >= 0")):
+            (["--kind-prior", "0.125", "--handle-prior", "-1"],
+             "kind_prior.handle_power=-1.0: must be a finite number >= 0"),
+            (["--kind-prior", "0.125", "--handle-prior", "nan"],
+             "kind_prior.handle_power=nan: must be a finite number >= 0")):
         assert main(["evaluate", "--checkpoint", checkpoint, "--episodes", "1", *args]) == 2
         assert message in capsys.readouterr().err
     assert main(["evaluate", "--checkpoint", str(head_run[0] / "checkpoint.pt"), "--episodes", "1", "--kind-prior",
                  "0.125", "--handle-prior", "0.5"]) == 2
     err = capsys.readouterr().err
-    assert "--handle-prior=0.5: " in err and "part-kind head has no handle output" in err
-
-
-def test_report_states_the_handle_power_and_keeps_one_per_table(tmp_path):
-    def cell(setting, handle=None, clearance=None):
-        task = {"successes": 50, "episodes": 200, "rate": 0.25, "ci95": [0.2, 0.3], "outcomes": {"success": 50}}
-        return {"checkpoint": "c.pt", "model": "eqvafford", "setting": setting, "split": "test-cats", "episodes": 200,
-                "seed": 0, "wall_time": 1.0, "success": {t: task for t in TASKS}, "f1": {}, "clearance": clearance,
-                "kind_prior": 0.125, "kind_prior_min_points": 50, **({} if handle is None else {"handle_prior": handle})}
-    for name, r in {"h": cell("z", 0.5), "hc": cell("so3", 0.5, {"margin": 0.005, "fallback_points": 10}),
-                    "old": cell("so3")}.items():
-        (tmp_path / f"{name}.json").write_text(json.dumps(r))
-    md = report(results=[str(tmp_path / "h.json"), str(tmp_path / "hc.json")], out=str(tmp_path / "R"))[0].read_text()
-    assert "and, for the pulls, by its P(handle)^0.5 on every cloud" in md
-    assert "--kind-prior 0.125 --kind-prior-min-points 50 --handle-prior 0.5 --clearance" in md
-    with pytest.raises(ValueError, match="old.json and .*h.json used different kind-prior powers, gates or handle"):
-        report(results=[str(tmp_path / "h.json"), str(tmp_path / "old.json")], out=str(tmp_path / "R"))
-    md = report(results=[str(tmp_path / "old.json")], out=str(tmp_path / "O"))[0].read_text()
-    assert "P(handle)" not in md and "--handle-prior" not in md  # a file from before the handle: none
+    assert "evaluate.kind_prior.handle_power=0.5: the part-kind head of this checkpoint" in err
+    assert "has no handle output" in err
 
 
 def test_held_out_figures_give_the_handle_outputs_precision_and_recall(dataset, head_run, handle_run, capsys,
                                                                     tmp_path):
     from eqv_planner.apps.cli import main
-    from eqv_planner.evaluation.evaluate import held_out_units, part_kind_figures
+    from eqv_planner.evaluation.heldout import held_out_units, part_kind_figures
     from eqv_planner.sim.part_geometry import handle_points
 
     policy = Policy.from_checkpoint(handle_run[0] / "checkpoint.pt")

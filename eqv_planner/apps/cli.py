@@ -164,19 +164,36 @@ def _number_or_off(flag: str, text: str, expected: str) -> float | None:
         raise ValueError(f"{flag} {text}: expected {expected} or 'off'") from None
 
 
+def _kind_prior(args):
+    """evaluate's KindPrior from --kind-prior, --kind-prior-min-points and --handle-prior (None:
+    no prior); KindPrior checks the values and names its fields."""
+    from eqv_planner.learning.part_kind import KindPrior
+    from eqv_planner.types import PART_KINDS
+
+    if args.kind_prior is None:
+        for flag, value, what in (("--kind-prior-min-points", args.kind_prior_min_points, "gates the part-kind prior"),
+                                  ("--handle-prior", args.handle_prior, "weights the part-kind prior's map on pulls")):
+            if value:
+                raise ValueError(f"{flag} {value}: {what}; give --kind-prior POWER too")
+        return None
+    # Each task applies the prior to its own part kind (EvalConfig.kind_prior): this one is replaced.
+    return KindPrior(part_kind=PART_KINDS[1], power=args.kind_prior, min_points=args.kind_prior_min_points,
+                     handle_power=args.handle_prior)
+
+
 def _tasks(text: str | None) -> list | None:
-    """--tasks "pull door,pull drawer" -> a list (None: all four; evaluate checks the names)."""
+    """--tasks "pull door,pull drawer" -> a list (None: all four; EvalConfig checks the names)."""
     return None if text is None else [t.strip() for t in text.split(",")]
 
 
 def _cmd_evaluate(args) -> int:
-    from eqv_planner.evaluation.evaluate import evaluate
+    from eqv_planner.evaluation.protocol import EvalConfig, evaluate
 
-    r = evaluate(checkpoint=args.checkpoint, setting=args.setting, split=args.split, episodes=args.episodes,
-                 seed=args.seed, data=args.data, out=args.out, files=args.files, oracle_points=args.oracle_points,
-                 clearance=_clearance(args), kind_prior=args.kind_prior,
-                 kind_prior_min_points=args.kind_prior_min_points, handle_prior=args.handle_prior,
-                 tasks=_tasks(args.tasks), friction=args.friction)
+    given = {name: getattr(args, name) for name in ("setting", "split", "episodes", "seed")}
+    config = EvalConfig(checkpoint=args.checkpoint, **{k: v for k, v in given.items() if v is not None},
+                        tasks=_tasks(args.tasks), data=args.data, files=args.files, clearance=_clearance(args),
+                        kind_prior=_kind_prior(args), oracle_points=args.oracle_points, friction=args.friction)
+    r = evaluate(config=config, out=args.out)
     if r.friction is not None:
         print(f"friction diagnostic: every gripper and object surface at Coulomb friction {r.friction} "
               "(not the benchmark's physics; not tabulated)")
@@ -214,8 +231,8 @@ def _cmd_evaluate(args) -> int:
 def _cmd_report(args) -> int:
     from eqv_planner.evaluation.report import report
 
-    paths = report(results=args.results, out=args.out)
-    print("wrote " + ", ".join(map(str, paths)))
+    files = report(results=args.results, out=args.out)
+    print(f"wrote {files.markdown}, {files.json}, {files.png}")
     return 0
 
 
@@ -314,14 +331,14 @@ def _add_train(sub) -> None:
 def _add_evaluate(sub) -> None:
     p = sub.add_parser("evaluate", help="task success rate in Drake (and critic F1 with --data)")
     p.add_argument("--checkpoint", required=True)
-    p.add_argument("--setting", default="z", help="z | so3")
-    p.add_argument("--split", default="train-cats", help="train-cats (test shapes) | test-cats")
-    p.add_argument("--episodes", type=int, default=200,
-                   help="episodes per task (0 with --data: the held-out figures alone)")
+    p.add_argument("--setting", help="z | so3 (default z)")
+    p.add_argument("--split", help="train-cats (test shapes) | test-cats (default train-cats)")
+    p.add_argument("--episodes", type=int,
+                   help="episodes per task (default 200; 0 with --data: the held-out figures alone)")
     p.add_argument("--data", help="held-out dataset for the critic's F1 and the map statistics (collected in "
                    "either setting: each cloud is moved to a pose drawn for --setting)")
     p.add_argument("--files", nargs="+", help="evaluate on these URDF/SDFormat/MJCF files instead of the split")
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--seed", type=int, help="the episodes' and the held-out poses' draws (default 0)")
     p.add_argument("--out", help="write the result JSON here")
     p.add_argument("--oracle-points", action="store_true",
                    help="diagnostic, not the protocol: take the top point among the ground-truth points of the "

@@ -10,7 +10,7 @@ import json
 from dataclasses import dataclass
 from pathlib import Path
 
-from eqv_planner.evaluation.evaluate import TASKS
+from eqv_planner.evaluation.episodes import TASKS
 from eqv_planner.jsonio import write_bytes_atomic, write_json_atomic
 from eqv_planner.plots import results_bars
 
@@ -128,11 +128,11 @@ def _variant(r: dict) -> str:
     return "+".join(parts)
 
 
-def report(*, results: list[str], out: str) -> list[Path]:
-    """The protocol's cells, and apart from them the cells of each stated change of it (VARIANTS:
-    `evaluate --clearance`, `--kind-prior`, both); one setting of each change in all files."""
+def _read_cells(results: list[str]) -> tuple[dict, dict]:
+    """The evaluation files' cells by table (variant key -> (model, setting, split) -> result)
+    and each change's settings (name -> setting as JSON -> the first file that used it)."""
     tables: dict = {"": {}, **{v.key: {} for v in VARIANTS}}
-    settings: dict = {"clearance": {}, "kind_prior": {}}  # a change's settings -> the first file that used them
+    settings: dict = {"clearance": {}, "kind_prior": {}}
     for path in results:
         r = json.loads(Path(path).read_text())
         if r.get("oracle_points"):
@@ -155,36 +155,41 @@ def report(*, results: list[str], out: str) -> list[Path]:
                     raise ValueError(f"report: {path} and {next(iter(seen.values()))} {what} "
                                      f"({' vs '.join(seen)}); one table holds one setting")
         tables[_variant(r)][(r["model"], r["setting"], split)] = r
-    cells = tables[""]
     if not any(tables.values()):
         raise ValueError("report: no evaluation results given")
+    return tables, settings
 
-    def success_rows(table: dict) -> list[str]:
-        return [f"| {task} | " + " | ".join(cell(m, s, task, "success", table) for m, s in COLUMNS) + " |"
-                for task in TASKS]
 
-    def cell(model, setting, task, what, table=cells):
-        parts = []
-        for split in ("train_cats", "test_cats"):
-            r = table.get((model, setting, split))
-            if r is None or (what == "success" and task not in r["success"]):
-                parts.append("–")  # not evaluated (evaluate --tasks)
-            elif what == "success":
-                s = r["success"][task]
-                parts.append(f"{100 * s['rate']:.1f}")
-            elif what == "auc":
-                a = r.get("f1", {}).get(task, {}).get("auc")
-                parts.append("–" if a is None else f"{100 * a:.1f}")
-            else:
-                f = r.get("f1", {}).get(task, {})
-                old = f.get("f1") is not None and "positives" not in f
-                parts.append("–" if f.get("f1") is None else f"{100 * f['f1']:.1f}" + ("*" if old else ""))
-        return " / ".join(parts)
+def _cell(table: dict, model: str, setting: str, task: str, what: str) -> str:
+    """One table cell: train-category test shapes / test categories, of `what` (success, f1 or
+    auc) in percent; – where not evaluated; F1 from before the balanced held-out figures with a *."""
+    parts = []
+    for split in ("train_cats", "test_cats"):
+        r = table.get((model, setting, split))
+        if r is None or (what == "success" and task not in r["success"]):
+            parts.append("–")  # not evaluated (evaluate --tasks)
+        elif what == "success":
+            parts.append(f"{100 * r['success'][task]['rate']:.1f}")
+        elif what == "auc":
+            a = r.get("f1", {}).get(task, {}).get("auc")
+            parts.append("–" if a is None else f"{100 * a:.1f}")
+        else:
+            f = r.get("f1", {}).get(task, {})
+            old = f.get("f1") is not None and "positives" not in f
+            parts.append("–" if f.get("f1") is None else f"{100 * f['f1']:.1f}" + ("*" if old else ""))
+    return " / ".join(parts)
 
-    header = "| task | " + " | ".join(f"{NAMES[m]} {NAMES[s]}" for m, s in COLUMNS) + " |"
-    lines = ["# Results", "", "Cells: train-category test shapes / test categories (%). "
-             "Episodes per cell and 95 % intervals in the JSON.", "", "## Task success rate", "", header,
-             "|" + "---|" * (len(COLUMNS) + 1)] + success_rows(cells)
+
+HEADER = ["| task | " + " | ".join(f"{NAMES[m]} {NAMES[s]}" for m, s in COLUMNS) + " |",
+          "|" + "---|" * (len(COLUMNS) + 1)]
+
+
+def _rows(table: dict, what: str) -> list[str]:
+    return [f"| {task} | " + " | ".join(_cell(table, m, s, task, what) for m, s in COLUMNS) + " |" for task in TASKS]
+
+
+def _variant_fill(settings: dict) -> dict:
+    """The variants' texts' fields: the settings each change was tabulated with."""
     fill = {name: next(iter(seen), "") for name, seen in settings.items()}
     prior = json.loads(fill["kind_prior"] or '{"power": "", "min_points": 0, "handle_power": 0}')
     gate, handle = prior["min_points"], prior["handle_power"]
@@ -194,53 +199,83 @@ def report(*, results: list[str], out: str) -> list[Path]:
                 kind_prior_gate=f" where the head finds at least {gate} points of that kind (P >= 0.5), the map "
                 "alone elsewhere," if gate else "",
                 kind_prior_handle=f" and, for the pulls, by its P(handle)^{handle} on every cloud" if handle else "")
+    return fill
+
+
+def _success_lines(tables: dict, settings: dict) -> list[str]:
+    lines = ["# Results", "", "Cells: train-category test shapes / test categories (%). "
+             "Episodes per cell and 95 % intervals in the JSON.", "", "## Task success rate", "", *HEADER,
+             *_rows(tables[""], "success")]
+    fill = _variant_fill(settings)
     for v in VARIANTS:
         if tables[v.key]:
             lines += ["", f"## Task success rate, {v.title}", "", v.text.format(**fill) + " The critic, and so its "
-                      "F1 and AUC, are unchanged.", "", header, "|" + "---|" * (len(COLUMNS) + 1)] + \
-                success_rows(tables[v.key])
-    lines += ["", "## Critic F1 (threshold 0.5, held-out trials, negatives weighted to a 1:1 balance)", "",
-              "Both settings score the same trials (each cloud moved to the setting's pose); 95 % intervals "
-              "(resampling clouds) in the JSON.", "", header, "|" + "---|" * (len(COLUMNS) + 1)]
-    for task in TASKS:
-        lines.append(f"| {task} | " + " | ".join(cell(m, s, task, "f1") for m, s in COLUMNS) + " |")
-    if any("*" in line for line in lines[-len(TASKS):]):
-        lines += ["", "\\* measured before 2026-12-16's held-out protocol (a separate 60-cloud set per setting, "
-                      "negatives subsampled): not comparable across settings; evaluate again with `--data`."]
-    lines += ["", "## Critic AUC (the same held-out trials, no threshold)", "",
-              "The chance that the critic scores a successful trial above a failed one (50: it ranks "
-              "nothing). Best-of-K selection needs this ranking, not the calibration at 0.5 that F1 reads: "
-              "a critic that calls every trial a success has an F1 of 66.7 and an AUC of 50.", "", header,
-              "|" + "---|" * (len(COLUMNS) + 1)]
-    for task in TASKS:
-        lines.append(f"| {task} | " + " | ".join(cell(m, s, task, "auc") for m, s in COLUMNS) + " |")
-    lines += _f1_count_lines(cells)
-    lines += _outcome_lines(cells)
-    for v in VARIANTS:
-        lines += _outcome_lines(tables[v.key], f"Episode outcomes with {v.name} (counts)")
-    lines += _affordance_lines(cells)
-    lines += ["", "## Runs", ""]
+                      "F1 and AUC, are unchanged.", "", *HEADER, *_rows(tables[v.key], "success")]
+    return lines
+
+
+def _critic_lines(cells: dict) -> list[str]:
+    f1 = _rows(cells, "f1")
+    lines = ["", "## Critic F1 (threshold 0.5, held-out trials, negatives weighted to a 1:1 balance)", "",
+             "Both settings score the same trials (each cloud moved to the setting's pose); 95 % intervals "
+             "(resampling clouds) in the JSON.", "", *HEADER, *f1]
+    if any("*" in line for line in f1):
+        lines += ["", "\\* F1 without held-out counts: measured on a separate set per setting with the negatives "
+                      "subsampled, not comparable across settings; evaluate again with `--data`."]
+    return lines + ["", "## Critic AUC (the same held-out trials, no threshold)", "",
+                    "The chance that the critic scores a successful trial above a failed one (50: it ranks "
+                    "nothing). Best-of-K selection needs this ranking, not the calibration at 0.5 that F1 reads: "
+                    "a critic that calls every trial a success has an F1 of 66.7 and an AUC of 50.", "", *HEADER,
+                    *_rows(cells, "auc")]
+
+
+def _run_lines(tables: dict) -> list[str]:
+    lines = ["", "## Runs", ""]
     notes = {"": "", **{v.key: v.note for v in VARIANTS}}
     for key, table in tables.items():
         for (model, setting, split), r in sorted(table.items()):
             n = sum(s["episodes"] for s in r["success"].values())
             lines.append(f"- {NAMES[model]} {NAMES[setting]} {split}{notes[key]}: {r['checkpoint']}, "
                          f"{r['episodes']} episodes per task ({n} in all), seed {r['seed']}, {r['wall_time']:.0f} s")
-    out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    md, js, png = out.with_suffix(".md"), out.with_suffix(".json"), out.with_suffix(".png")
-    write_bytes_atomic(md, ("\n".join(lines) + "\n").encode())
-    write_json_atomic(js, {f"{m}/{s}/{sp}" + (f"/{key}" if key else ""): r
-                           for key, table in tables.items() for (m, s, sp), r in table.items()})
+    return lines
+
+
+def _bars(tables: dict) -> dict:
+    """task -> bar label -> (rate, 95 % interval low, high), for plots.results_bars."""
+    notes = {"": "", **{v.key: v.bar for v in VARIANTS}}
     table = {}
     for task in TASKS:
         table[task] = {}
-        for key, cells_ in tables.items():
-            note = {"": "", **{v.key: v.bar for v in VARIANTS}}[key]
-            for (model, setting, split), r in cells_.items():
-                if task not in r["success"]:
-                    continue
-                s = r["success"][task]
-                table[task][f"{NAMES[model]} {NAMES[setting]} {split}{note}"] = (s["rate"], *s["ci95"])
-    results_bars(table=table, path=png, title="task success rate (95 % Wilson intervals)")
-    return [md, js, png]
+        for key, cells in tables.items():
+            for (model, setting, split), r in cells.items():
+                if task in r["success"]:
+                    s = r["success"][task]
+                    table[task][f"{NAMES[model]} {NAMES[setting]} {split}{notes[key]}"] = (s["rate"], *s["ci95"])
+    return table
+
+
+@dataclass(frozen=True)
+class ReportFiles:
+    markdown: Path
+    json: Path
+    png: Path
+
+
+def report(*, results: list[str], out: str) -> ReportFiles:
+    """The protocol's cells, and apart from them the cells of each stated change of it (VARIANTS:
+    `evaluate --clearance`, `--kind-prior`, both); one setting of each change in all files.
+    Writes out's .md (the tables), .json (the cells) and .png (the success rates' bar chart)."""
+    tables, settings = _read_cells(results)
+    cells = tables[""]
+    lines = _success_lines(tables, settings) + _critic_lines(cells) + _f1_count_lines(cells) + _outcome_lines(cells)
+    for v in VARIANTS:
+        lines += _outcome_lines(tables[v.key], f"Episode outcomes with {v.name} (counts)")
+    lines += _affordance_lines(cells) + _run_lines(tables)
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    files = ReportFiles(markdown=out.with_suffix(".md"), json=out.with_suffix(".json"), png=out.with_suffix(".png"))
+    write_bytes_atomic(files.markdown, ("\n".join(lines) + "\n").encode())
+    write_json_atomic(files.json, {f"{m}/{s}/{sp}" + (f"/{key}" if key else ""): r
+                                   for key, table in tables.items() for (m, s, sp), r in table.items()})
+    results_bars(table=_bars(tables), path=files.png, title="task success rate (95 % Wilson intervals)")
+    return files

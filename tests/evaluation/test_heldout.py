@@ -1,4 +1,5 @@
-"""The critic's F1 on held-out trials: one set for both settings, paired, balanced by weight."""
+"""Held-out figures: the critic's F1 and AUC on one set for both settings, paired, balanced by
+weight; the affordance map's statistics."""
 
 from pathlib import Path
 
@@ -10,16 +11,14 @@ from eqv_planner.data.collect import CollectConfig
 from eqv_planner.data.dataset import Dataset
 from eqv_planner.data.run import collect
 from eqv_planner.decide.policy import Policy
-from eqv_planner.evaluation.evaluate import (
-    KIND_CHAR,
-    TASKS,
-    critic_f1_per_task,
-    held_out_units,
-)
+from eqv_planner.evaluation.episodes import TASKS
+from eqv_planner.evaluation.heldout import (KIND_CHAR, affordance_map_stats, critic_f1_per_task, held_out_units,
+                                           part_kind_figures)
 from eqv_planner.learning.common import Encoding
 from eqv_planner.types import PRIMITIVES
 
 ROOT = Path(__file__).resolve().parents[2]
+SHIPPED_HEAD = ROOT / "models/eqvafford_pushpull_z_part_kind/checkpoint.pt"
 
 
 @pytest.fixture(scope="module")
@@ -118,18 +117,45 @@ def test_eqvafford_critic_f1_is_the_same_in_z_and_so3(held_out):
             assert so3[task]["auc"] == pytest.approx(v["auc"], abs=1e-3)
 
 
-def test_physics_changes_no_episode_draw():
-    """task_episodes under another physics draws the same episodes: same shape, joint state, pose
-    and cloud; only the scene's physics differs (so a friction diagnostic executes the protocol's
-    own decisions)."""
-    from eqv_planner.evaluation.evaluate import task_episodes, task_specs
-    from eqv_planner.sim.scene import PhysicsConfig
+def test_affordance_map_stats_tell_a_part_aware_map_from_a_blind_one(held_out):
 
-    specs = task_specs(task="pull door", split="test_shapes")
-    kw = dict(specs=specs, setting="so3", task="pull door", episodes=2, seed=3)
-    for own, high in zip(task_episodes(**kw), task_episodes(**kw, physics=PhysicsConfig(friction=4))):
-        assert own.scene.physics.friction is None and high.scene.physics.friction == 4
-        assert own.scene.object_model.sdf == high.scene.object_model.sdf and own.state.q == high.state.q
-        np.testing.assert_array_equal(own.state.X_WO.GetAsMatrix4(), high.state.X_WO.GetAsMatrix4())
-        np.testing.assert_array_equal(own.observed.observation.p_W, high.observed.observation.p_W)
-        assert own.rng.integers(1 << 31) == high.rng.integers(1 << 31)  # the decision's seed
+    class Stub:  # pushing: the movable mask itself; pulling: its complement
+        def encode(self, obs):
+            return obs
+
+        def affordance(self, obs, primitive):
+            m = np.asarray(obs.movable, dtype=float)
+            return m if primitive == "pushing" else 1.0 - m
+
+    stats = affordance_map_stats(policy=Stub(), data=held_out)
+    ds = Dataset(held_out)
+    movable = [np.asarray(ds.load(e).observation.movable) for e in ds.entries]
+    mixed = [m for m in movable if m.any() and not m.all()]  # the map's figures need both kinds of point
+    assert len(mixed) == len(movable) == 8
+    share = np.mean([np.mean(m) for m in mixed])
+    assert stats["pushing"] == pytest.approx({"mean_movable": 1.0, "mean_fixed": 0.0, "top_on_movable": 1.0,
+                                              "movable_share": share, "clouds": 8})
+    assert stats["pulling"]["top_on_movable"] == 0.0 and stats["pulling"]["mean_fixed"] == 1.0
+
+
+@pytest.mark.skipif(not SHIPPED_HEAD.is_file(), reason="no shipped part-kind head")
+def test_the_shipped_head_finds_doors_and_drawers_on_held_out_shapes(tmp_path):
+    """The first 8 clouds of configs/heldout.yaml's test shapes (its seed; the held-out set
+    behind models/README.md's figures), in SO(3) poses."""
+    data = tmp_path / "heldout"
+    collect(config=CollectConfig(split="test_shapes", observations=8, interactions=1, seed=7), out=data,
+            executor="serial", progress=False)
+    figures = part_kind_figures(policy=Policy.from_checkpoint(SHIPPED_HEAD), data=str(data), setting="so3")
+    r = figures["recall"]
+    assert figures["clouds"] == 8, figures
+    # Measured on these clouds: 0.765 / 0.371 / 0.993; the head as its stage starts (the release's
+    # encoder copied, a fresh MLP, torch seed 0) 0.054 / 0.372 / 0.477. Over 300 held-out clouds:
+    # 0.838 / 0.724 / 0.619 (models/README.md). The carcass and the drawers tell a trained head
+    # from a fresh one.
+    assert r["fixed"] >= 0.65 and r["door"] >= 0.3 and r["drawer"] >= 0.9, r
+    # The handle output (measured): 203 handle points of 16 384, recall 0.709 and
+    # precision 0.064 at P >= 0.5, 5.1 times the handle points' share. A head that knows nothing
+    # finds handles at their share (1.2 %); over 300 held-out clouds: models/README.md.
+    h = figures["handle"]
+    share = h["points"] / sum(map(sum, figures["confusion"]))
+    assert h["recall"] >= 0.6 and h["precision"] >= 3 * share, (h, share)

@@ -1,0 +1,244 @@
+"""`eqv-planner evaluate`: task success rate in Drake (episodes.py) and, given a held-out set,
+the critic's F1 and the map's and part-kind head's figures on it (heldout.py).
+
+EvalConfig says what to measure, validated once; evaluate runs it and returns an EvalResult,
+whose fields are the result JSON's.
+"""
+
+import dataclasses
+import time
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+from eqv_planner.data.dataset import Dataset
+from eqv_planner.data.split import SETTINGS
+from eqv_planner.decide.clearance import ClearanceConfig
+from eqv_planner.decide.policy import Policy
+from eqv_planner.evaluation.episodes import TASKS, decided_episodes, episode_outcome, task_specs
+from eqv_planner.evaluation.heldout import held_out_figures
+from eqv_planner.jsonio import write_json_atomic
+from eqv_planner.learning.part_kind import KindPrior
+from eqv_planner.sim.rollout import execute
+from eqv_planner.sim.scene import FRICTION_RANGE, PhysicsConfig
+
+SPLITS = {"train-cats": "test_shapes", "test-cats": "test_cats"}  # EvalConfig.split -> split.SPLITS names
+# split.SPLITS names taken as they are: the benchmark's two, and the training shapes.
+SPLIT_NAMES = ("test_shapes", "test_cats", "train")
+
+
+def wilson(successes: int, n: int, z: float = 1.96) -> tuple[float, float]:
+    """95 % Wilson score interval of a rate."""
+    if n == 0:
+        return (0.0, 1.0)
+    p = successes / n
+    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
+    half = z * np.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
+    return (max(0.0, centre - half), min(1.0, centre + half))
+
+
+@dataclass(frozen=True)
+class EvalConfig:
+    """What `eqv-planner evaluate` measures.
+
+    checkpoint: the model's checkpoint. setting: the objects' poses, z or so3. split: train-cats
+    (the training categories' test shapes) or test-cats (split.SPLITS names are taken too).
+    episodes: per task (0: the held-out figures alone, which need `data`). seed: the episodes'
+    and the held-out poses' draws. tasks: a subset of TASKS, in this order (None: all four, the
+    protocol's table). data: a held-out dataset of this split for the critic's F1, the map's
+    statistics and the part-kind head's recall (collected in either setting: each cloud is moved
+    to a pose drawn for the setting). files: model files (URDF/SDFormat/MJCF) to draw shapes
+    from instead of the split.
+
+    Stated changes of the protocol, tabulated apart: clearance, the proposals are checked
+    against the observed cloud first (`eqv_planner.decide.clearance`) and the best clear one is
+    executed, the best of all where none is clear (counted as `no_clear_proposal` when it
+    fails); kind_prior, the map is weighted by the checkpoint's part-kind head before the top
+    point is taken: its power, min_points and handle_power, applied by each task to its own part
+    kind (the given part_kind is replaced) and with the handle power on pulls only (pushes do
+    not grasp; task_kind_prior).
+
+    Diagnostics, never the protocol (report refuses them): oracle_points, the top point is taken
+    among the observed points of the task's part kind (ground-truth labels), which tells the
+    affordance map's cost apart from the proposals' and the critic's (episodes where no such
+    point is seen use all points); friction, every gripper and object surface's Coulomb
+    friction (PhysicsConfig.friction): the episodes and the decisions stay the same, only their
+    execution changes."""
+
+    checkpoint: str
+    setting: str = "z"
+    split: str = "train-cats"
+    episodes: int = 200
+    seed: int = 0
+    tasks: tuple[str, ...] | None = None
+    data: str | None = None
+    files: tuple[str, ...] | None = None
+    clearance: ClearanceConfig | None = None
+    kind_prior: KindPrior | None = None
+    oracle_points: bool = False
+    friction: float | None = None
+
+    def __post_init__(self) -> None:
+        set_ = lambda name, value: object.__setattr__(self, name, value)  # noqa: E731 (frozen)
+        set_("checkpoint", str(self.checkpoint))
+        if self.setting not in SETTINGS:
+            raise ValueError(f"evaluate.setting={self.setting!r}: allowed {list(SETTINGS)}")
+        if self.split_name not in SPLIT_NAMES:
+            raise ValueError(f"evaluate.split={self.split!r}: allowed {list(SPLITS)}")
+        for name in ("episodes", "seed"):
+            value = getattr(self, name)
+            if not (type(value) is int and value >= 0):
+                raise ValueError(f"evaluate.{name}={value!r}: must be an integer >= 0")
+        if self.episodes == 0 and not self.data:
+            raise ValueError("evaluate.episodes=0: must be >= 1 (0: the held-out figures alone, which need "
+                             "evaluate.data)")
+        if self.tasks is not None:
+            tasks = list(self.tasks) if isinstance(self.tasks, (list, tuple)) else self.tasks
+            if not (isinstance(tasks, list) and tasks and all(t in TASKS for t in tasks)
+                    and len(set(tasks)) == len(tasks)):
+                raise ValueError(f"evaluate.tasks={tasks!r}: expected distinct names from {list(TASKS)}")
+            set_("tasks", tuple(tasks))
+        if self.files is not None:
+            if isinstance(self.files, str) or not self.files:
+                raise ValueError(f"evaluate.files={self.files!r}: expected a non-empty list of model files")
+            set_("files", tuple(str(f) for f in self.files))
+        for name, kind in (("clearance", ClearanceConfig), ("kind_prior", KindPrior)):
+            value = getattr(self, name)
+            if value is not None and not isinstance(value, kind):
+                raise ValueError(f"evaluate.{name}={value!r}: expected a {kind.__name__} or None")
+        if not isinstance(self.oracle_points, bool):
+            raise ValueError(f"evaluate.oracle_points={self.oracle_points!r}: must be true or false")
+        self._check_friction()
+
+    def _check_friction(self) -> None:
+        if self.friction is None:
+            return
+        if not self.episodes:
+            raise ValueError(f"evaluate.friction={self.friction}: changes how episodes execute, and "
+                             "evaluate.episodes=0 runs none")
+        try:
+            PhysicsConfig(friction=self.friction)
+        except ValueError:
+            raise ValueError(f"evaluate.friction={self.friction!r}: must be a number in [{FRICTION_RANGE[0]}, "
+                             f"{FRICTION_RANGE[1]}] (every gripper and object surface's Coulomb friction)") from None
+
+    @property
+    def split_name(self) -> str:
+        """The split's split.SPLITS name."""
+        return SPLITS.get(self.split, self.split)
+
+    @property
+    def physics(self) -> PhysicsConfig | None:
+        """The episodes' scenes' physics (None: the benchmark's)."""
+        return None if self.friction is None else PhysicsConfig(friction=self.friction)
+
+
+@dataclass
+class EvalResult:
+    checkpoint: str
+    model: str
+    setting: str
+    split: str
+    episodes: int
+    seed: int
+    success: dict = field(default_factory=dict)  # task -> {"successes", "episodes", "rate", "ci95", "outcomes"}
+    f1: dict = field(default_factory=dict)  # task -> {"f1", "ci95", "positives", "negatives", "units", "auc", ...}
+    data: str | None = None  # the held-out set behind f1 and affordance
+    affordance: dict = field(default_factory=dict)  # primitive -> affordance_map_stats' figures
+    wall_time: float = 0.0
+    oracle_points: bool = False  # a diagnostic run (task_success), not the protocol
+    clearance: dict | None = None  # ClearanceConfig's fields when proposals were checked against the cloud
+    kind_prior: float | None = None  # the part-kind prior's power where the map was weighted by it
+    kind_prior_min_points: int = 0  # ... applied where the head found this many points of the kind
+    handle_prior: float = 0.0  # ... and the pulls' map also weighted by P(handle)^this (0: not)
+    part_kind: dict = field(default_factory=dict)  # part_kind_figures on the held-out set (a head's checkpoint)
+    friction: float | None = None  # a diagnostic run's PhysicsConfig.friction (None: the benchmark's physics)
+
+    @classmethod
+    def of(cls, *, config: EvalConfig, model: str) -> "EvalResult":
+        """An empty result of `config` for a model of kind `model`: the settings, no figures yet."""
+        prior = config.kind_prior
+        return cls(checkpoint=config.checkpoint, model=model, setting=config.setting, split=config.split,
+                   episodes=config.episodes, seed=config.seed, oracle_points=config.oracle_points, data=config.data,
+                   clearance=None if config.clearance is None else asdict(config.clearance),
+                   kind_prior=None if prior is None else prior.power,
+                   kind_prior_min_points=0 if prior is None else prior.min_points,
+                   handle_prior=0.0 if prior is None else prior.handle_power, friction=config.friction)
+
+
+def task_kind_prior(prior: KindPrior | None, *, task: str) -> KindPrior | None:
+    """The evaluation's part-kind prior as `task` applies it: on the task's part kind, with its
+    handle power on pulls only (pushes do not grasp). None: no prior."""
+    if prior is None:
+        return None
+    primitive, kind = TASKS[task]
+    return dataclasses.replace(prior, part_kind=kind, handle_power=prior.handle_power if primitive == "pulling" else 0.0)
+
+
+def task_success(*, policy: Policy, config: EvalConfig, task: str, proposals: int = 100,
+                 progress: bool = False) -> dict:
+    """One task's episodes under `config` (its split or files, setting, episodes, seed and stated
+    changes), each decided by `policy` (proposals per point) and executed: {"successes",
+    "episodes", "rate", "ci95" (Wilson), "outcomes" (episode_outcome's reasons, counted), and
+    with config.oracle_points "oracle_fallback" (episodes with no point of the task's part kind
+    in view)}."""
+    primitive, kind = TASKS[task]
+    specs = task_specs(task=task, split=config.split_name, files=list(config.files) if config.files else None)
+    if not specs:
+        return {"successes": 0, "episodes": 0, "rate": 0.0, "ci95": [0.0, 1.0]}
+    successes, outcomes = 0, {}  # outcomes: why episodes end as they do (diagnostics)
+    fallback = 0
+
+    def count(reason: str) -> None:
+        outcomes[reason] = outcomes.get(reason, 0) + 1
+
+    episodes = config.episodes
+    for d in decided_episodes(policy=policy, specs=specs, setting=config.setting, task=task, episodes=episodes,
+                              seed=config.seed, proposals=proposals, clearance=config.clearance,
+                              kind_prior=task_kind_prior(config.kind_prior, task=task),
+                              oracle_points=config.oracle_points, physics=config.physics, progress=progress):
+        ep = d.episode
+        if d.ranked is None:
+            count(f"observation_{ep.observed.status}")
+            continue  # counted as a failure: the policy had nothing to act on
+        fallback += int(d.oracle_fallback)
+        best = d.ranked[0]
+        outcome = execute(scene=ep.scene, action=best.action, state=ep.state)
+        reason = episode_outcome(best=best, outcome=outcome, kind=kind)
+        successes += int(reason == "success")
+        count(reason)
+    low, high = wilson(successes, episodes)
+    return {"successes": successes, "episodes": episodes, "rate": successes / max(episodes, 1), "ci95": [low, high],
+            "outcomes": dict(sorted(outcomes.items())),
+            **({"oracle_fallback": fallback} if config.oracle_points else {})}
+
+
+def _check_data_split(config: EvalConfig) -> None:
+    """The held-out set holds clouds of config's split only (read before the episodes, which take
+    minutes)."""
+    splits = {e.split for e in Dataset(config.data).entries}
+    if splits != {config.split_name}:
+        raise ValueError(f"evaluate.data={config.data}: holds clouds of split {sorted(splits)}, not of "
+                         f"evaluate.split={config.split} ({config.split_name!r}); collect one held-out set per split "
+                         "(configs/heldout.yaml)")
+
+
+def evaluate(*, config: EvalConfig, out: str | None = None, progress: bool = True) -> EvalResult:
+    """Run `config`: each task's episodes (task_success), then the held-out figures where
+    config.data is given (held_out_figures); the result is also written to `out` as JSON."""
+    if config.data:
+        _check_data_split(config)
+    t0 = time.perf_counter()
+    policy = Policy.from_checkpoint(config.checkpoint)
+    policy.check_kind_prior(config.kind_prior, field="evaluate.kind_prior")
+    result = EvalResult.of(config=config, model=policy.model.kind)
+    for task in (config.tasks or TASKS) if config.episodes else ():
+        result.success[task] = task_success(policy=policy, config=config, task=task, progress=progress)
+    if config.data:
+        result.f1, result.affordance, result.part_kind = held_out_figures(
+            policy=policy, data=config.data, setting=config.setting, seed=config.seed, part_kind=True,
+            progress=progress)
+    result.wall_time = time.perf_counter() - t0
+    if out:
+        write_json_atomic(out, asdict(result))
+    return result
