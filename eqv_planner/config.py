@@ -1,12 +1,21 @@
 """Reading config dataclasses from YAML: the one typed loader of scenarios, collection and training.
 
+`load_config` reads a file with Drake's `yaml_load_typed` (so values take their fields' types),
+merges overrides such as command-line flags over it the way Drake's `defaults=` does, names any
+unknown key by its dotted path with the keys allowed there, and runs every nested config's own
+`__post_init__` check once on the merged values.
+
 Fields of a config that have been removed are named in a `removed` table: a file that still sets
 one at its neutral value (where it did nothing) loads with a one-line note; any other value is
 refused, since the file asks for behaviour the code no longer has.
 """
 
+import dataclasses
 import sys
+import types
+import typing
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Mapping
 
 
@@ -35,3 +44,93 @@ def drop_removed(raw: dict, *, removed: Mapping[str, Removed], prefix: str) -> d
         print(f"note: {prefix}{name}={value!r}: this option was removed ({gone.why}); ignored at its neutral "
               "value", file=sys.stderr)
     return kept
+
+
+def load_config(*, schema: type, path: str | Path | None = None, child_name: str | None = None,
+                overrides: Mapping | None = None, prefix: str = "", removed: Mapping[str, Removed] | None = None):
+    """A `schema` dataclass: its defaults, the YAML mapping in `path` (or its `child_name` entry)
+    merged over them, then `overrides` (field -> value, nested mappings for nested configs) merged
+    over that, each layer by Drake's `yaml_load_typed(defaults=...)` (mappings update, sequences
+    and values replace). Then every nested config's `__post_init__` runs once, bottom up: the
+    typed loader sets fields on default-built objects, which skips their checks.
+
+    Raises ValueError for bad input (the caller names the file): a missing file, a key the schema does not have (named by its dotted path
+    under `prefix`, with the allowed keys), a value of the wrong type, or a config's own check.
+    """
+    import yaml
+    from pydrake.common.yaml import yaml_load, yaml_load_typed
+
+    layers = []
+    if path is not None:
+        if not Path(path).is_file():
+            raise ValueError("no such file")
+        try:
+            raw = yaml_load(filename=str(path))
+        except yaml.YAMLError as err:
+            raise ValueError(f"not valid YAML: {err}") from None
+        raw = raw.get(child_name) if child_name is not None and isinstance(raw, dict) else raw
+        if raw is not None and not isinstance(raw, dict):
+            raise ValueError(f"expected a mapping of {schema.__name__} fields, got {type(raw).__name__}")
+        layers.append(drop_removed(raw or {}, removed=removed or {}, prefix=prefix))
+    layers.append(dict(overrides or {}))
+    config = schema()
+    for layer in layers:
+        _check_keys(layer, schema, prefix)
+        if layer:
+            try:
+                config = yaml_load_typed(schema=schema, data=_dumped(layer), defaults=config)
+            except (RuntimeError, TypeError) as err:  # Drake's type errors name the field and value
+                raise ValueError(str(err)) from None
+    return rechecked(config)
+
+
+def _dumped(layer: dict) -> str:
+    """`layer` (as Drake's yaml_load reads a file) as YAML text again: keys in their order (a
+    mapping's order can matter downstream, e.g. an object's params), Drake's `_tag` items as tags."""
+    import yaml
+
+    class Dumper(yaml.SafeDumper):
+        pass
+
+    def mapping(dumper, data):
+        if "_tag" in data:
+            return dumper.represent_mapping(data["_tag"], {k: v for k, v in data.items() if k != "_tag"})
+        return dumper.represent_dict(data)
+
+    Dumper.add_representer(dict, mapping)
+    return yaml.dump(layer, Dumper=Dumper, sort_keys=False)
+
+
+def _check_keys(raw, schema, where: str) -> None:
+    """ValueError for the first key of `raw` that `schema` has no field for, at any depth of
+    nested configs; types other than dataclasses (Drake's schema types) check their own keys."""
+    schema = _dataclass_in(schema)
+    if schema is None or not isinstance(raw, Mapping):
+        return
+    hints = typing.get_type_hints(schema)
+    names = sorted(f.name for f in dataclasses.fields(schema))
+    for key, value in raw.items():
+        if key not in hints:
+            raise ValueError(f"{where}{key}: unknown field; allowed {names}")
+        _check_keys(value, hints[key], f"{where}{key}.")
+
+
+def _dataclass_in(schema):
+    """The dataclass `schema` is, or holds as Optional[...]; None otherwise."""
+    if typing.get_origin(schema) in (typing.Union, types.UnionType):
+        args = [a for a in typing.get_args(schema) if a is not type(None)]
+        schema = args[0] if len(args) == 1 else None
+    return schema if isinstance(schema, type) and dataclasses.is_dataclass(schema) else None
+
+
+def rechecked(config):
+    """`config` rebuilt bottom up, so that each nested dataclass's `__post_init__` runs on the
+    values it holds (lists and mappings of configs included)."""
+    if isinstance(config, list):
+        return [rechecked(v) for v in config]
+    if isinstance(config, dict):
+        return {k: rechecked(v) for k, v in config.items()}
+    if dataclasses.is_dataclass(config) and not isinstance(config, type):
+        return dataclasses.replace(config, **{f.name: rechecked(getattr(config, f.name))
+                                              for f in dataclasses.fields(config) if f.init})
+    return config

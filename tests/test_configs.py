@@ -1,12 +1,16 @@
-"""The shipped configs load with their schemas, and the two-leg release recipe hangs together."""
+"""The one typed config loader (eqv_planner.config), the shipped configs loading with their schemas,
+and the two-leg release recipe hanging together."""
 
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import ClassVar, List, Optional
 
 import pytest
 from pydrake.common.yaml import yaml_load_typed
 
+from eqv_planner.config import load_config
 from eqv_planner.data.collect import CollectConfig, load_collect_config
-from eqv_planner.training.config import load_config
+from eqv_planner.training.config import load_train_config
 
 CONFIGS = Path(__file__).resolve().parent.parent / "configs"
 SHIPPED = CONFIGS.parent / "models" / "eqvafford_pushpull_z" / "checkpoint.pt"
@@ -15,7 +19,7 @@ SHIPPED = CONFIGS.parent / "models" / "eqvafford_pushpull_z" / "checkpoint.pt"
 @pytest.mark.parametrize("path", sorted(CONFIGS.glob("*.yaml")), ids=lambda p: p.name)
 def test_config_loads(path):
     if path.name.startswith("train_"):
-        config = load_config(path)  # as `eqv-planner train --config` reads it, checks included
+        config = load_train_config(path=path)  # as `eqv-planner train --config` reads it, checks included
         assert config.data.startswith("data/") and (config.steps[0] > 0 or config.part_kind_steps > 0
                                                     or config.handle_steps > 0)
     else:
@@ -28,7 +32,7 @@ def test_config_loads(path):
 
 def test_the_onpolicy_leg_is_chosen_by_the_model_it_goes_on_from():
     collect = yaml_load_typed(schema=CollectConfig, filename=str(CONFIGS / "collect_onpolicy_z.yaml"))
-    train = load_config(CONFIGS / "train_eqvafford_pushpull_z_op.yaml")
+    train = load_train_config(path=CONFIGS / "train_eqvafford_pushpull_z_op.yaml")
     seeds = {yaml_load_typed(schema=CollectConfig, filename=str(CONFIGS / f"collect_{n}.yaml")).seed
              for n in ("pushpull_z", "pull_z_extra")}
     # scripts/release.sh trains the first leg into runs/eqvafford_z; its own choices are the leg's trials.
@@ -42,8 +46,8 @@ def test_the_first_baseline_leg_builds_the_architecture_it_was_trained_with():
     from eqv_planner.learning.checkpoint import load_checkpoint
     from eqv_planner.training.config import model_config_dict
 
-    leg1 = load_config(CONFIGS / "train_where2act_pushpull_z.yaml")
-    v2 = load_config(CONFIGS / "train_where2act_pushpull_z_v2.yaml")
+    leg1 = load_train_config(path=CONFIGS / "train_where2act_pushpull_z.yaml")
+    v2 = load_train_config(path=CONFIGS / "train_where2act_pushpull_z_v2.yaml")
     shipped, _ = load_checkpoint(path=CONFIGS.parent / "models" / "where2act_pushpull_z" / "checkpoint.pt")
     # The shipped baseline is v2's; the first leg ran before point_input existed (built as "none")
     # and is otherwise the same architecture.
@@ -54,8 +58,8 @@ def test_the_first_baseline_leg_builds_the_architecture_it_was_trained_with():
 
 @pytest.mark.parametrize("model", ["eqvafford", "where2act"])
 def test_second_leg_goes_on_from_the_first(model):
-    leg1 = load_config(CONFIGS / f"train_{model}_pushpull_z.yaml")
-    leg2 = load_config(CONFIGS / f"train_{model}_pushpull_z_r3.yaml")
+    leg1 = load_train_config(path=CONFIGS / f"train_{model}_pushpull_z.yaml")
+    leg2 = load_train_config(path=CONFIGS / f"train_{model}_pushpull_z_r3.yaml")
     assert leg1.model == leg2.model == model and not leg1.init_from
     # scripts/release.sh trains leg 1 into runs/<model>_z; scripts/pull_leg.sh starts leg 2 from it.
     assert leg2.init_from == f"runs/{model}_z/checkpoint.pt"
@@ -72,7 +76,7 @@ def test_the_extra_pulls_are_new_units():
 
 
 def test_the_part_kind_recipe_trains_only_the_head_of_the_shipped_policy_on_its_own_clouds():
-    train = load_config(CONFIGS / "train_eqvafford_part_kind.yaml")
+    train = load_train_config(path=CONFIGS / "train_eqvafford_part_kind.yaml")
     collect = yaml_load_typed(schema=CollectConfig, filename=str(CONFIGS / "collect_part_kind_z.yaml"))
     assert train.init_from == "models/eqvafford_pushpull_z/checkpoint.pt" and (CONFIGS.parent / train.init_from).is_file()
     assert train.steps == [0, 0, 0, 0] and train.part_kind_steps > 0 and train.data == "data/part_kind_z"
@@ -83,8 +87,8 @@ def test_the_part_kind_recipe_trains_only_the_head_of_the_shipped_policy_on_its_
 
 
 def test_the_balanced_head_goes_on_from_the_first_heads_run_which_part_kind_sh_makes_first():
-    first = load_config(CONFIGS / "train_eqvafford_part_kind.yaml")
-    second = load_config(CONFIGS / "train_eqvafford_part_kind_balanced.yaml")
+    first = load_train_config(path=CONFIGS / "train_eqvafford_part_kind.yaml")
+    second = load_train_config(path=CONFIGS / "train_eqvafford_part_kind_balanced.yaml")
     assert second.init_from == "runs/eqvafford_z_part_kind/checkpoint.pt"
     assert second.steps == [0, 0, 0, 0] and second.part_kind_steps > 0 and second.data == first.data
     assert second.part_kind_balance > 0 and second.lr_schedule == "cosine"
@@ -96,8 +100,8 @@ def test_the_balanced_head_goes_on_from_the_first_heads_run_which_part_kind_sh_m
 
 
 def test_the_handle_output_goes_on_from_the_balanced_heads_run_on_whole_clouds():
-    second = load_config(CONFIGS / "train_eqvafford_part_kind_balanced.yaml")
-    third = load_config(CONFIGS / "train_eqvafford_part_kind_handle.yaml")
+    second = load_train_config(path=CONFIGS / "train_eqvafford_part_kind_balanced.yaml")
+    third = load_train_config(path=CONFIGS / "train_eqvafford_part_kind_handle.yaml")
     assert third.init_from == "runs/eqvafford_z_part_kind_balanced/checkpoint.pt"
     assert third.steps == [0, 0, 0, 0] and third.part_kind_steps == 0 and third.handle_steps > 0
     assert third.data == second.data and third.n_points == 0  # the 2048 points the head sees in episodes
@@ -105,3 +109,51 @@ def test_the_handle_output_goes_on_from_the_balanced_heads_run_on_whole_clouds()
     i = script.index("train_head configs/train_eqvafford_part_kind_balanced.yaml _part_kind_balanced\n")
     assert i < script.index("train_head configs/train_eqvafford_part_kind_handle.yaml _part_kind_handle\n")
     assert "run=runs/eqvafford_z_part_kind_handle\n" in script  # the run the cells and models/ come from
+
+
+@dataclass
+class Inner:
+    n: int = 1
+    checked: ClassVar[list] = []  # the n of every Inner whose __post_init__ ran
+
+    def __post_init__(self) -> None:
+        Inner.checked.append(self.n)
+        if self.n < 0:
+            raise ValueError(f"inner.n={self.n}: must be >= 0")
+
+
+@dataclass
+class Outer:
+    inner: Inner = field(default_factory=Inner)
+    names: List[str] = field(default_factory=lambda: ["a"])
+    maybe: Optional[Inner] = None
+
+
+def test_the_loader_merges_file_then_overrides_and_checks_the_merged_configs_once(tmp_path):
+    path = tmp_path / "c.yaml"
+    path.write_text("inner: {n: 3}\nnames: [b, c]\nmaybe: {n: 4}\n")
+    Inner.checked.clear()
+    config = load_config(schema=Outer, path=path, overrides={"inner": {"n": 5}}, prefix="outer.")
+    # Drake's loader fills default-built objects (n=1), skipping the checks of the values it sets:
+    # each config is checked once on its merged values, the file's inner n=3 never on its own.
+    assert [n for n in Inner.checked if n != 1] == [5, 4]
+    assert config == Outer(inner=Inner(n=5), names=["b", "c"], maybe=Inner(n=4))
+    with pytest.raises(ValueError, match="inner.n=-1: must be >= 0"):
+        load_config(schema=Outer, path=path, overrides={"inner": {"n": -1}})
+
+
+def test_the_loader_names_an_unknown_key_by_its_dotted_path_and_the_allowed_keys(tmp_path):
+    path = tmp_path / "c.yaml"
+    for text, message in (("inner: {m: 1}", "outer.inner.m: unknown field; allowed ['n']"),
+                          ("maybe: {m: 1}", "outer.maybe.m: unknown field; allowed ['n']"),
+                          ("nmaes: [x]", "outer.nmaes: unknown field; allowed ['inner', 'maybe', 'names']"),
+                          ("[1, 2]", "expected a mapping of Outer fields, got list"),
+                          ("inner: {n: [1]}", "Expected a <class 'int'> value for 'n'")):
+        path.write_text(text + "\n")
+        with pytest.raises(ValueError) as err:
+            load_config(schema=Outer, path=path, prefix="outer.")
+        assert message in str(err.value)
+    # A collection config's nested keys, through its own loader, which names the file.
+    path.write_text("camera: {widht: 320}\n")
+    with pytest.raises(ValueError, match=rf"{path}: collect.camera.widht: unknown field; allowed \[.*'width'"):
+        load_collect_config(path=str(path))

@@ -96,23 +96,18 @@ def _cmd_collect(args) -> int:
 
 
 def _cmd_train(args) -> int:
-    import dataclasses
-
-    from eqv_planner.training.config import TrainConfig, load_config
+    from eqv_planner.training.config import load_train_config
     from eqv_planner.training.loop import train
 
-    config = TrainConfig()
-    if args.config:
-        try:
-            config = load_config(args.config)
-        except (RuntimeError, ValueError, TypeError) as err:
-            raise ValueError(f"{args.config}: {err}") from None
     overrides = {k: v for k, v in (("data", args.data), ("model", args.model), ("seed", args.seed)) if v is not None}
+    try:
+        config = load_train_config(path=args.config, overrides=overrides)
+    except ValueError as err:
+        raise ValueError(f"{args.config}: {err}" if args.config else err) from None
     if args.threads:
         import torch
 
         torch.set_num_threads(args.threads)
-    config = dataclasses.replace(config, **overrides)
     summary = train(config=config, out=args.out, resume=args.resume)
     kinds = "" if summary.part_kind_recall is None else ", part-kind recall " + " / ".join(
         f"{k} {v:.3f}" for k, v in summary.part_kind_recall.items())

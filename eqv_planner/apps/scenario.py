@@ -14,8 +14,8 @@ from typing import TYPE_CHECKING, Dict, List, Mapping, Optional, Union
 import numpy as np
 import yaml
 from pydrake.common.schema import Transform
-from pydrake.common.yaml import yaml_load_typed
 
+from eqv_planner.config import load_config
 from eqv_planner.decide.planner import PlannerConfig
 from eqv_planner.perception.observation import CameraConfig
 from eqv_planner.sim.objects.types import ObjectSpec
@@ -243,8 +243,8 @@ def load_scenario(*, filename: str | Path, name: str | None = None) -> tuple[str
         raise ScenarioError(f"{filename}: no scenario {name!r}; valid names are {names}")
     refuse_flat_prior_in_file(filename=filename, name=name)
     try:
-        scenario = yaml_load_typed(schema=Scenario, filename=str(filename), child_name=name)
-    except (RuntimeError, ValueError, TypeError) as err:
+        scenario = load_config(schema=Scenario, path=filename, child_name=name)
+    except ValueError as err:
         raise ScenarioError(f"{filename}: scenario {name!r}: {err}") from None
     if scenario.checkpoint and not Path(scenario.checkpoint).is_absolute():
         scenario.checkpoint = str((Path(filename).resolve().parent / scenario.checkpoint).resolve())

@@ -240,26 +240,11 @@ def part_kind_chars(spec: ObjectSpec) -> str:
 
 
 def load_collect_config(*, path: str | None, overrides: dict | None = None) -> CollectConfig:
-    """A CollectConfig from YAML (or the defaults), with `overrides` (field -> value) applied;
-    every nested config is re-checked (YAML loading sets fields without their checks)."""
-    import dataclasses
-    from pathlib import Path
+    """A CollectConfig from YAML (or the defaults where `path` is None), with `overrides` (field ->
+    value) merged over it; every nested config checked once, on the merged values."""
+    from eqv_planner.config import load_config
 
-    from pydrake.common.yaml import yaml_load_typed
-
-    config = CollectConfig()
-    if path:
-        if not Path(path).is_file():
-            raise ValueError(f"--config {path!r} does not exist")
-        try:
-            config = yaml_load_typed(schema=CollectConfig, filename=str(path))
-        except (RuntimeError, ValueError, TypeError) as err:
-            raise ValueError(f"{path}: {err}") from None
-    primitive = config.rollout.primitive
-    rollout = dataclasses.replace(
-        config.rollout, primitive=dataclasses.replace(primitive, limits=dataclasses.replace(primitive.limits))
-    )
-    return dataclasses.replace(
-        config, camera=dataclasses.replace(config.camera), pose=dataclasses.replace(config.pose),
-        physics=dataclasses.replace(config.physics), rollout=rollout, **(overrides or {}),
-    )
+    try:
+        return load_config(schema=CollectConfig, path=path, overrides=overrides, prefix="collect.")
+    except ValueError as err:
+        raise ValueError(f"{path}: {err}" if path else str(err)) from None

@@ -35,7 +35,9 @@ FRICTION_RANGE = (0.05, 10.0)
 
 @dataclass
 class PhysicsConfig:
-    """Simulation settings. Defaults are the data-collection settings (see drake-notes.md)."""
+    """Simulation settings; the defaults are the data collection's. time_step, contact_model and
+    discrete_contact_approximation are Drake's MultibodyPlantConfig fields of the same names and
+    values, which the Scene passes through."""
 
     time_step: float = 0.005  # [s] discrete plant step; validation uses 0.001
     contact_model: str = "point"  # point contact: boxes only, ~2x faster than hydroelastic

@@ -10,7 +10,7 @@ from typing import Dict, List, Union
 
 import torch
 
-from eqv_planner.config import Removed, drop_removed
+from eqv_planner.config import Removed, drop_removed, load_config
 from eqv_planner.data.loader import check_flip_fraction
 from eqv_planner.learning.checkpoint import MODELS, build_model
 from eqv_planner.types import PRIMITIVES
@@ -79,7 +79,9 @@ class TrainConfig:
     # checkpoint's config (e.g. {backbone.point_input: none}), so a recipe keeps building the
     # architecture it was made with when a default changes. Empty with init_from: a warm start
     # keeps its own.
-    model_config: Dict[str, Union[bool, int, float, str, List[Union[bool, int, float, str]]]] = field(default_factory=dict)
+    # (The list comes first in the Union: Drake's typed loader reads an untagged sequence as the
+    # Union's first type, and every scalar as its own type.)
+    model_config: Dict[str, Union[List[Union[bool, int, float, str]], bool, int, float, str]] = field(default_factory=dict)
     # Steps of the last stage: a part-kind head (P(fixed, door, drawer) per point, with an encoder
     # of its own copied from the model's when the stage starts) learns the observations' labels,
     # clouds_per_batch whole clouds of n_points a step, drawn uniformly; nothing else changes.
@@ -135,19 +137,11 @@ class TrainConfig:
             raise ValueError(f"train.batch_size={self.batch_size}, proposals={self.proposals}: must be >= 2 and >= 1")
 
 
-def load_config(filename) -> TrainConfig:
-    """A TrainConfig from a YAML file. Drake's typed loader cannot read a list inside the
-    model_config mapping's Union (it takes an untagged sequence for the Union's first type), so
-    that mapping is read untyped and checked by TrainConfig itself (_overlay: each field's type)."""
-    from pydrake.common.yaml import yaml_dump, yaml_load, yaml_load_typed
-
-    raw = yaml_load(filename=str(filename)) or {}
-    if not isinstance(raw, dict):
-        raise ValueError(f"{filename}: a train config is a mapping of TrainConfig fields, not {type(raw).__name__}")
-    raw = drop_removed(raw, removed=REMOVED_FIELDS, prefix="train.")
-    model_config = raw.pop("model_config", {})
-    config = yaml_load_typed(schema=TrainConfig, data=yaml_dump(raw)) if raw else TrainConfig()
-    return dataclasses.replace(config, model_config=model_config if model_config is not None else {})
+def load_train_config(*, path: str | Path | None, overrides: dict | None = None) -> TrainConfig:
+    """A TrainConfig from a YAML file (or the defaults where `path` is None), with `overrides`
+    (field -> value) merged over it; checked once, whole. A file from before an option was removed
+    loads at the option's neutral value and is refused at any other (REMOVED_FIELDS)."""
+    return load_config(schema=TrainConfig, path=path, overrides=overrides, prefix="train.", removed=REMOVED_FIELDS)
 
 
 def _nested(v) -> bool:

@@ -54,3 +54,22 @@ def test_resume_after_kill(dataset, tmp_path):
     (out / "train_config.json").write_text(json.dumps(saved))
     r = subprocess.run(args + ["--resume"], cwd=ROOT, capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
+
+
+def test_bad_train_configs_exit_2_naming_the_file_and_the_field(tmp_path, capsys):
+    from eqv_planner.apps.cli import main
+
+    config = tmp_path / "c.yaml"
+    for text, message in (("batch_sise: 32\n", f"{config}: train.batch_sise: unknown field; allowed ["),
+                          ("affordance_teacher: x.pt\n", f"{config}: train.affordance_teacher='x.pt': this option "
+                                                         "was removed"),
+                          ("steps: [1, 2]\n", f"{config}: train.steps=[1, 2]: 4 non-negative counts")):
+        config.write_text(text)
+        assert main(["train", "--config", str(config), "--out", str(tmp_path / "run")]) == 2
+        assert message in capsys.readouterr().err
+    assert main(["train", "--config", str(tmp_path / "nope.yaml"), "--out", str(tmp_path / "run")]) == 2
+    assert f"{tmp_path / 'nope.yaml'}: no such file" in capsys.readouterr().err
+    # A flag is checked with the rest of the config, naming the field it sets.
+    assert main(["train", "--model", "pointnet", "--out", str(tmp_path / "run")]) == 2
+    assert "train.model='pointnet': allowed ['eqvafford', 'where2act']" in capsys.readouterr().err
+    assert not (tmp_path / "run").exists()  # refused before a run directory is made

@@ -37,7 +37,7 @@ def test_named_scenarios_and_anchors(tmp_path):
 @pytest.mark.parametrize(
     "body, match",
     [
-        ("s: {actoin: {}}", r"\['actoin'\] were unknown"),
+        ("s: {actoin: {}}", r"actoin: unknown field; allowed \['action', 'camera', "),
         ("s: {action: {primitive: poke, part: d}}", r"action.primitive='poke'.*allowed"),
         ("s: {action: {part: d}, physics: {time_step: 0.5}}", r"physics.time_step=0.5"),
         ("s: {action: {part: d}, physics: {contact_model: tamsi}}", r"physics.contact_model='tamsi'"),

@@ -58,7 +58,7 @@ def test_config_errors_name_the_field(tmp_path):
     cfg = load_collect_config(path=str(path), overrides={"seed": 9})
     assert cfg.observations == 3 and cfg.camera.width == 320 and cfg.rollout.primitive.stroke == 0.04 and cfg.seed == 9
     path.write_text("observatons: 3\n")
-    with pytest.raises(ValueError, match=r"\['observatons'\] were unknown"):
+    with pytest.raises(ValueError, match=r"collect.observatons: unknown field; allowed \[.*'observations'"):
         load_collect_config(path=str(path))
     path.write_text("camera: {width: 3}\n")
     with pytest.raises(ValueError, match="camera.width=3"):

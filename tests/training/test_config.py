@@ -9,7 +9,7 @@ import pytest
 import torch
 
 from eqv_planner.learning.checkpoint import load_checkpoint
-from eqv_planner.training.config import TrainConfig, load_config
+from eqv_planner.training.config import TrainConfig, load_train_config
 from eqv_planner.training.loop import train
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -83,21 +83,41 @@ def test_model_config_leaves_the_seeded_weights_as_without_it(dataset, tmp_path,
 
 
 def test_a_yaml_config_sets_a_list_in_model_config(tmp_path):
-    # Drake's typed loader reads an untagged sequence in a Union as its first type (bool), so
-    # `eqv-planner train --config` needs load_config for encoder.widths.
+    # model_config's Union lists the list type first: Drake's typed loader reads an untagged
+    # sequence as a Union's first type, so encoder.widths is read as a list of ints.
     path = tmp_path / "c.yaml"
     path.write_text("model: eqvafford\nbatch_size: 32\nmodel_config: {encoder.widths: [8, 8, 8, 8], encoder.k: 8}\n")
-    config = load_config(path)
+    config = load_train_config(path=path)
     assert config.batch_size == 32 and config.model_config == {"encoder.widths": [8, 8, 8, 8], "encoder.k": 8}
-    assert load_config(tmp_path / "c.yaml").steps == TrainConfig().steps  # the rest keeps its defaults
+    assert config.steps == TrainConfig().steps  # the rest keeps its defaults
     path.write_text("model_config: {encoder.widths: [8, x]}\n")
     with pytest.raises(ValueError, match=r"\['encoder.widths'\]='x': must be of type int"):
-        load_config(path)
-    path.write_text("batch_sise: 32\n")
-    with pytest.raises(RuntimeError, match="batch_sise"):
-        load_config(path)
+        load_train_config(path=path)
     path.write_text("")
-    assert load_config(path) == TrainConfig()
+    assert load_train_config(path=path) == TrainConfig() == load_train_config(path=None)
+
+
+def test_a_train_config_file_names_unknown_keys_and_takes_overrides_checked_whole(tmp_path):
+    path = tmp_path / "c.yaml"
+    path.write_text("batch_sise: 32\n")
+    with pytest.raises(ValueError) as err:
+        load_train_config(path=path)
+    allowed = sorted(f.name for f in dataclasses.fields(TrainConfig))
+    assert str(err.value) == f"train.batch_sise: unknown field; allowed {allowed}"
+    # Overrides (the CLI's --data, --model, --seed) go over the file's values; the rest is the file's.
+    path.write_text("seed: 3\nmodel: where2act\nmodel_config: {backbone.point_input: none}\nsteps: [5, 0, 0, 0]\n")
+    config = load_train_config(path=path, overrides={"seed": 7, "data": "d"})
+    assert (config.seed, config.data, config.model, config.model_config, config.steps) == \
+        (7, "d", "where2act", {"backbone.point_input": "none"}, [5, 0, 0, 0])
+    # The checks see the merged config: the file's model_config is the baseline's, not EqvAfford's.
+    with pytest.raises(ValueError, match=r"train.model_config\['backbone.point_input'\]: no field 'backbone'"):
+        load_train_config(path=path, overrides={"model": "eqvafford"})
+    with pytest.raises(ValueError, match="train.frozen: unknown field"):
+        load_train_config(path=path, overrides={"frozen": True})
+    with pytest.raises(ValueError, match="Expected a <class 'int'> value for 'seed'"):
+        load_train_config(path=None, overrides={"seed": [7]})
+    with pytest.raises(ValueError, match="no such file"):
+        load_train_config(path=tmp_path / "nope.yaml")
 
 
 REMOVED_AT_NEUTRAL = {"affordance_top_points": 0, "affordance_outcome_weight": 0.0, "affordance_teacher": ""}
@@ -107,7 +127,7 @@ def test_a_config_naming_a_removed_option_loads_at_its_neutral_value_and_is_refu
     shipped = ROOT / "models/eqvafford_pushpull_z_part_kind/train_config.json"
     older = tmp_path / "train_config.json"  # the shipped recipe as written while the options existed
     older.write_text(json.dumps({**json.loads(shipped.read_text()), **REMOVED_AT_NEUTRAL}))
-    assert load_config(older) == load_config(shipped)
+    assert load_train_config(path=older) == load_train_config(path=shipped)
     notes = capsys.readouterr().err.splitlines()
     assert notes == [f"note: train.{k}={v!r}: this option was removed (tried, not adopted: docs/FINDINGS.md); "
                      "ignored at its neutral value" for k, v in REMOVED_AT_NEUTRAL.items()]
@@ -115,7 +135,7 @@ def test_a_config_naming_a_removed_option_loads_at_its_neutral_value_and_is_refu
                         ("affordance_outcome_weight", 0.5), ("affordance_top_points", False)):
         older.write_text(json.dumps({**json.loads(shipped.read_text()), name: value}))
         with pytest.raises(ValueError) as err:
-            load_config(older)
+            load_train_config(path=older)
         assert str(err.value) == (f"train.{name}={value!r}: this option was removed (tried, not adopted: "
                                   "docs/FINDINGS.md); remove it from the config")
 
