@@ -13,7 +13,8 @@ from tqdm import tqdm
 
 from eqv_planner.data.dataset import Dataset
 from eqv_planner.data.loader import BalancedLoader, CloudBatch, CloudLoader, InteractionBatch
-from eqv_planner.learning.common import losses
+from eqv_planner.learning.common import losses, score_actions
+from eqv_planner.learning.metrics import f1_score
 from eqv_planner.learning.part_kind import (
     confusion,
     handle_loss,
@@ -127,12 +128,6 @@ def _affordance_points(b: dict, config: TrainConfig) -> tuple | None:
     return (torch.cat([b["cloud"], torch.arange(U, device=device).repeat_interleave(A)]),
             torch.cat([b["point"], torch.randint(N, (U * A,), device=device)]),
             torch.cat([b["primitive"], ids[torch.randint(len(ids), (U * A,), device=device)]]))
-
-
-def f1_score(pred: np.ndarray, label: np.ndarray) -> float:
-    tp = float(np.sum(pred & label))
-    fp, fn = float(np.sum(pred & ~label)), float(np.sum(~pred & label))
-    return 2 * tp / max(2 * tp + fp + fn, 1e-9)
 
 
 @torch.no_grad()
@@ -271,13 +266,10 @@ def adaptive_round(*, model, config: TrainConfig, round_index: int, device) -> N
     @torch.no_grad()
     def score_fn(obs, idx, R, primitive):
         model.eval()
-        enc = model.encode_observation(obs, device=device)
-        n = len(idx)
-        s = model.score(enc, torch.zeros(n, dtype=torch.long, device=device), torch.as_tensor(idx, device=device),
-                        torch.as_tensor(R, dtype=torch.float32, device=device),
-                        torch.full((n,), PRIMITIVES.index(primitive), dtype=torch.long, device=device))
+        scores = score_actions(model, model.encode_observation(obs, device=device), point_index=idx, R_WG=R,
+                               primitive=primitive)
         model.train()
-        return s.cpu().numpy()
+        return scores
 
     physics = dataset_physics(config.data)  # the trials it appends are labelled as the data's were
     for k, primitive in enumerate(config.primitives):
