@@ -92,7 +92,7 @@ def test_the_balanced_head_goes_on_from_the_first_heads_run_which_part_kind_sh_m
     assert second.init_from == "runs/eqvafford_z_part_kind/checkpoint.pt"
     assert second.steps == [0, 0, 0, 0] and second.part_kind_steps > 0 and second.data == first.data
     assert second.part_kind_balance > 0 and second.lr_schedule == "cosine"
-    assert (first.part_kind_balance, first.lr_schedule) == (0.0, "constant")  # session 12's head, as it was made
+    assert (first.part_kind_balance, first.lr_schedule) == (0.0, "constant")  # the first head's own recipe
     script = (CONFIGS.parent / "scripts/part_kind.sh").read_text()
     i = script.index("train_head configs/train_eqvafford_part_kind.yaml _part_kind\n")
     assert i < script.index("train_head configs/train_eqvafford_part_kind_balanced.yaml _part_kind_balanced\n")
