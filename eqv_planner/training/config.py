@@ -36,6 +36,9 @@ def stage_lr(config: "TrainConfig", i: int, n: int) -> float:
 
 @dataclass
 class TrainConfig:
+    """`eqv-planner train`'s options (its YAML config, read by load_train_config); each field
+    is documented beside it and checked in __post_init__, errors naming it train.<field>."""
+
     model: str = "eqvafford"  # eqvafford | where2act
     data: str = ""  # dataset directory (adaptive rounds append to it)
     primitives: List[str] = field(default_factory=lambda: ["pushing", "pulling"])
@@ -91,7 +94,7 @@ class TrainConfig:
     # (learning/part_kind.py kind_weights). 0: plain cross-entropy; 1: the kinds weigh alike.
     part_kind_balance: float = 0.0
     # Steps of a stage after it: the part-kind head's handle output, P(handle) per point, learns
-    # handle labels (learning/part_kind.handle_points) from the head's frozen features, handle and
+    # handle labels (sim/part_geometry.handle_points) from the head's frozen features, handle and
     # other points weighing alike; P(kind) stays bit for bit. Needs a part-kind head (this run's
     # or init_from's). 0: no handle output.
     handle_steps: int = 0
