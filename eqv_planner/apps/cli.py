@@ -431,9 +431,8 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("eqv-planner: interrupted; long jobs continue with --resume", file=sys.stderr)
         return 130
-    except (ValueError, KeyError, FileNotFoundError) as err:  # bad input: a message, not a traceback
-        msg = err.args[0] if isinstance(err, KeyError) and err.args else err
-        print(f"eqv-planner: error: {msg}", file=sys.stderr)
+    except (ValueError, FileNotFoundError) as err:  # bad input: a message; any other error is a traceback
+        print(f"eqv-planner: error: {err}", file=sys.stderr)
         return 2
 
 

@@ -162,7 +162,7 @@ def _read_cells(results: list[str]) -> tuple[dict, dict]:
 
 def _cell(table: dict, model: str, setting: str, task: str, what: str) -> str:
     """One table cell: train-category test shapes / test categories, of `what` (success, f1 or
-    auc) in percent; – where not evaluated; F1 from before the balanced held-out figures with a *."""
+    auc) in percent; – where not evaluated; F1 without held-out counts (not the paired, balanced figures) with a *."""
     parts = []
     for split in ("train_cats", "test_cats"):
         r = table.get((model, setting, split))

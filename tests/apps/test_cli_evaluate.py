@@ -88,3 +88,18 @@ def test_the_friction_diagnostic_through_the_cli(tmp_path, task_success_calls, c
                  "--friction", "4"]) == 2
     assert "evaluate.friction=4.0: changes how episodes execute, and evaluate.episodes=0 runs none" in capsys.readouterr().err
     assert len(task_success_calls) == 1  # refused before any episode
+
+
+def test_bad_input_exits_2_naming_the_field_and_a_programming_error_is_a_traceback(tmp_path, monkeypatch, capsys):
+    assert main(["evaluate", "--checkpoint", str(SHIPPED), "--setting", "xy"]) == 2
+    assert "eqv-planner: error: evaluate.setting='xy': allowed ['z', 'so3']" in capsys.readouterr().err
+    assert main(["evaluate", "--checkpoint", str(tmp_path / "none.pt"), "--episodes", "1"]) == 2
+    assert "none.pt" in capsys.readouterr().err
+    import eqv_planner.evaluation.protocol as protocol
+
+    def broken(**kw):
+        return {}["a key the code forgot"]
+
+    monkeypatch.setattr(protocol, "evaluate", broken)
+    with pytest.raises(KeyError, match="a key the code forgot"):
+        main(["evaluate", "--checkpoint", str(SHIPPED), "--episodes", "1"])

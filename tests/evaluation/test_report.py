@@ -33,7 +33,7 @@ def test_report_says_when_cells_scored_different_held_out_sets(tmp_path):
     md = report(results=[str(p) for p in paths], out=str(tmp_path / "R")).markdown.read_text()
     assert "push door 12 / 30 or 14 / 30" in md and "(**the cells scored different held-out sets**)" in md
     assert "F1 without held-out counts" not in md
-    # A result from before the paired held-out sets is marked, not passed off as one of them.
+    # A result without held-out counts (not the paired sets) is marked, not passed off as one of them.
     old = cell("z", 12) | {"model": "where2act", "f1": {t: {"f1": 0.25, "interactions": 8} for t in TASKS}}
     paths.append(tmp_path / "old.json")
     paths[-1].write_text(json.dumps(old))
@@ -67,8 +67,8 @@ def test_report_tabulates_clearance_checked_cells_apart(tmp_path):
     (tmp_path / "other.json").write_text(json.dumps(cell("so3", 0.3, {**checked, "margin": 0.0})))
     with pytest.raises(ValueError, match="other.json and .*z_c.json checked proposals with different clearance"):
         report(results=[str(tmp_path / f"{n}.json") for n in ("z_c", "other")], out=str(tmp_path / "R"))
-    # Files from before the hidden-space check tabulate with new ones that do not use it, not with
-    # those that do.
+    # Files that record no hidden_limit tabulate with those whose hidden_limit is null, not with those
+    # that check the hidden space.
     (tmp_path / "new.json").write_text(json.dumps(cell("so3", 0.3, {**checked, "hidden_limit": None,
                                                                     "hidden_tolerance": 0.01})))
     report(results=[str(tmp_path / f"{n}.json") for n in ("z_c", "new")], out=str(tmp_path / "R"))
@@ -113,7 +113,7 @@ def test_report_tabulates_kind_prior_cells_apart(tmp_path):
     (tmp_path / "other.json").write_text(json.dumps(cell("so3", 0.3, 1.0)))
     with pytest.raises(ValueError, match="other.json and .*z_p.json used different kind-prior powers"):
         report(results=[str(tmp_path / f"{n}.json") for n in ("z_p", "other")], out=str(tmp_path / "R"))
-    # A gated prior: its text says so; a file from before the gate (none recorded) is a gate of 0.
+    # A gated prior: its text says so; a file that records no gate is a gate of 0.
     (tmp_path / "gated.json").write_text(json.dumps(cell("so3", 0.3, 0.25, min_points=25)))
     (tmp_path / "gated_both.json").write_text(json.dumps(cell("z", 0.3, 0.25, checked, min_points=25)))
     md = report(results=[str(tmp_path / f"{n}.json") for n in ("gated", "gated_both")], out=str(tmp_path / "G")).markdown
@@ -140,4 +140,4 @@ def test_report_states_the_handle_power_and_keeps_one_per_table(tmp_path):
     with pytest.raises(ValueError, match="old.json and .*h.json used different kind-prior powers, gates or handle"):
         report(results=[str(tmp_path / "h.json"), str(tmp_path / "old.json")], out=str(tmp_path / "R"))
     md = report(results=[str(tmp_path / "old.json")], out=str(tmp_path / "O")).markdown.read_text()
-    assert "P(handle)" not in md and "--handle-prior" not in md  # a file from before the handle: none
+    assert "P(handle)" not in md and "--handle-prior" not in md  # a file that records no handle power: none

@@ -88,7 +88,7 @@ class ObjectModel:
         for p in self.parts:
             if p.link_name == link_name:
                 return p
-        raise KeyError(
+        raise ValueError(
             f"link_name={link_name!r} is not a part of {self.model_name}; "
             f"valid names are {[p.link_name for p in self.parts]}"
         )
