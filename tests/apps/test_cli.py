@@ -77,7 +77,7 @@ def test_failed_action_still_exits_zero(tmp_path):
 @pytest.mark.parametrize(
     "text, message",
     [
-        ("s:\n  objct: {}\n", "['objct'] were unknown"),
+        ("s:\n  objct: {}\n", "scenario 's': objct: unknown field; allowed ['action', "),
         ("s:\n  action: {primitive: shove, part: drawer_1}\n", "action.primitive='shove'"),
         ("s:\n  object: {family: sofa}\n  action: {part: drawer_1}\n", "sofa"),
         ("s:\n  object: {family: drawer_chest, params: {rows: 99}}\n  action: {part: drawer_1}\n", "rows"),
