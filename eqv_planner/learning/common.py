@@ -143,17 +143,13 @@ class AffordanceModel(nn.Module):
 
 def losses(model: AffordanceModel, enc: Encoding, *, cloud, point, R_WG, primitive, label, proposals: int = 16,
            top_k: int | None = None, terms=("critic", "actor", "affordance"),
-           affordance_at: tuple | None = None, outcome: torch.Tensor | None = None,
-           outcome_weight: float = 0.0, teacher: tuple | None = None) -> dict[str, torch.Tensor]:
+           affordance_at: tuple | None = None) -> dict[str, torch.Tensor]:
     """Where2Act's three losses on one batch (each module trained through its own head):
 
     critic: BCE of score(R_WG) vs label; actor: min over `proposals` samples of the geodesic
     angle to R_WG, on positives; affordance: L2 to the mean (or top-k mean) of the detached
     critic scores of proposals at the same points, or at affordance_at = (cloud (A,), point
-    (A,), primitive (A,)) where given; where `outcome` (A,) (or (M,) without affordance_at) holds
-    a trial's observed label (NaN elsewhere), the target is (1 - outcome_weight) x that + outcome_weight
-    x the label. teacher = (model, its Encoding of the same clouds): the affordance targets are
-    that model's critic scores of its own proposals instead. `terms`: which ones to compute.
+    (A,), primitive (A,)) where given. `terms`: which ones to compute.
     """
     out = {}
     if "critic" in terms:
@@ -162,10 +158,9 @@ def losses(model: AffordanceModel, enc: Encoding, *, cloud, point, R_WG, primiti
     if "actor" not in terms and "affordance" not in terms:
         return out
 
-    def sample(cloud, point, primitive, proposer=model, proposer_enc=enc):  # (M, K, 3, 3) actor proposals at M points
-        z = torch.randn(cloud.shape[0], proposals, proposer.latent_dim, dtype=proposer_enc.per_point[0].dtype,
-                        device=cloud.device)
-        return proposer.propose(proposer_enc, cloud, point, primitive, z)
+    def sample(cloud, point, primitive):  # (M, K, 3, 3) actor proposals at M points
+        z = torch.randn(cloud.shape[0], proposals, model.latent_dim, dtype=enc.per_point[0].dtype, device=cloud.device)
+        return model.propose(enc, cloud, point, primitive, z)
 
     if "actor" in terms:
         R_prop = sample(cloud, point, primitive)
@@ -177,18 +172,13 @@ def losses(model: AffordanceModel, enc: Encoding, *, cloud, point, R_WG, primiti
             out["actor"] = R_prop.sum() * 0.0
     if "affordance" in terms:
         a_cloud, a_point, a_prim = affordance_at if affordance_at is not None else (cloud, point, primitive)
-        scorer, scorer_enc = teacher if teacher is not None else (model, enc)
         with torch.no_grad():
-            # The actor's proposals at the batch's points serve again, unless the scorer or the points differ.
-            if teacher is not None or affordance_at is not None or "actor" not in terms:
-                R_prop = sample(a_cloud, a_point, a_prim, scorer, scorer_enc)
+            # The actor's proposals at the batch's points serve again, unless the points differ.
+            if affordance_at is not None or "actor" not in terms:
+                R_prop = sample(a_cloud, a_point, a_prim)
             rep = lambda t: t.unsqueeze(1).expand(-1, proposals).reshape(-1)  # noqa: E731
-            s = scorer.score(scorer_enc, rep(a_cloud), rep(a_point), R_prop.detach().reshape(-1, 3, 3), rep(a_prim))
+            s = model.score(enc, rep(a_cloud), rep(a_point), R_prop.detach().reshape(-1, 3, 3), rep(a_prim))
             s = s.reshape(a_cloud.shape[0], proposals)
             target = s.topk(min(top_k, proposals), dim=1).values.mean(1) if top_k else s.mean(1)
-            if outcome is not None and outcome_weight > 0:
-                seen = ~torch.isnan(outcome)
-                target = torch.where(seen, (1 - outcome_weight) * target + outcome_weight * outcome.nan_to_num(0.0),
-                                     target)
         out["affordance"] = ((model.affordance_at(enc, a_cloud, a_point, a_prim) - target) ** 2).mean()
     return out

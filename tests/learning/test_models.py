@@ -188,35 +188,6 @@ def test_affordance_loss_at_other_points():
     torch.testing.assert_close(same, default, rtol=0, atol=0)
 
 
-def test_affordance_target_mixes_trial_outcomes():
-    """outcome_weight w: at points with an observed outcome y the target is (1 - w) x the
-    critic's mean + w x y; at NaN points it stays the critic's mean."""
-    model = _model("eqvafford", torch.float64)
-    enc = model.encode(random_cloud(n=300, batch=2, seed=9))
-    M = 6
-    cloud, point, prim = torch.tensor([0, 0, 0, 1, 1, 1]), torch.arange(M) * 11, torch.tensor([0, 3, 0, 3, 0, 3])
-    R, label = torch.eye(3, dtype=torch.float64).expand(M, 3, 3), torch.zeros(M, dtype=torch.float64)
-    y = torch.tensor([1.0, 0.0, float("nan"), 1.0, float("nan"), 0.0], dtype=torch.float64)
-
-    def loss(**kw):
-        torch.manual_seed(3)
-        return losses(model, enc, cloud=cloud, point=point, R_WG=R, primitive=prim, label=label, proposals=4,
-                      terms=("affordance",), **kw)["affordance"]
-
-    torch.manual_seed(3)
-    z = torch.randn(M, 4, model.latent_dim, dtype=torch.float64)
-    R_prop = model.propose(enc, cloud, point, prim, z)
-    critic = model.score(enc, cloud.repeat_interleave(4), point.repeat_interleave(4), R_prop.reshape(-1, 3, 3),
-                         prim.repeat_interleave(4)).reshape(M, 4).mean(1)
-    aff = model.affordance_at(enc, cloud, point, prim)
-    for w in (0.25, 1.0):
-        target = torch.where(torch.isnan(y), critic, (1 - w) * critic + w * y.nan_to_num(0.0))
-        torch.testing.assert_close(loss(outcome=y, outcome_weight=w), ((aff - target) ** 2).mean())
-    torch.testing.assert_close(loss(outcome=y, outcome_weight=0.0), loss())
-    torch.testing.assert_close(loss(outcome=torch.full((M,), float("nan"), dtype=torch.float64), outcome_weight=1.0),
-                               loss())
-
-
 def test_feature_spread_tells_a_collapsed_encoder():
     from eqv_planner.training.stages import COLLAPSED, feature_spread
 
