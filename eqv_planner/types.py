@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from eqv_planner.validation import check_rotation
+from eqv_planner.validation import check_rotation, is_real
 
 PRIMITIVES = ("pushing", "pushing-up", "pushing-left", "pulling", "pulling-up", "pulling-left")
 
@@ -70,3 +70,33 @@ class ObjectState:
 
     X_WO: "RigidTransform" = field(default_factory=_identity_pose)  # noqa: F821 (pydrake.math)
     q: dict = field(default_factory=dict)  # joint name -> value; missing joints are closed (lower limit)
+
+
+@dataclass
+class KindPriorConfig:
+    """The part-kind prior's settings, without the part kind (a goal or an evaluated task gives it:
+    `on(part_kind)`). The schema of a scenario's task.kind_prior and of evaluate's kind prior;
+    learning.part_kind.KindPrior says what each field does; the shipped head's chosen prior is
+    {power: 0.125, min_points: 50, handle_power: 1}. Checked here, once, for both."""
+
+    power: float = 0.125
+    min_points: int = 0
+    handle_power: float = 0.0
+
+    def __post_init__(self) -> None:
+        p = self.power
+        if not (is_real(p) and p > 0):
+            raise ValueError(f"kind_prior.power={p!r}: must be a finite number > 0")
+        if not (type(self.min_points) is int and self.min_points >= 0):
+            raise ValueError(f"kind_prior.min_points={self.min_points!r}: must be an integer >= 0")
+        h = self.handle_power
+        if not (is_real(h) and h >= 0):
+            raise ValueError(f"kind_prior.handle_power={h!r}: must be a finite number >= 0 (0: off)")
+
+    def on(self, part_kind: str, *, handle: bool = True):
+        """The learning.part_kind.KindPrior on `part_kind`; handle=False leaves P(handle) out (pushes
+        do not grasp). Imported here: this module stays free of torch."""
+        from eqv_planner.learning.part_kind import KindPrior
+
+        return KindPrior(part_kind=part_kind, power=self.power, min_points=self.min_points,
+                         handle_power=self.handle_power if handle else 0.0)

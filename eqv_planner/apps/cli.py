@@ -160,10 +160,9 @@ def _number_or_off(flag: str, text: str, expected: str) -> float | None:
 
 
 def _kind_prior(args):
-    """evaluate's KindPrior from --kind-prior, --kind-prior-min-points and --handle-prior (None:
-    no prior); KindPrior checks the values and names its fields."""
-    from eqv_planner.learning.part_kind import KindPrior
-    from eqv_planner.types import PART_KINDS
+    """evaluate's KindPriorConfig from --kind-prior, --kind-prior-min-points and --handle-prior
+    (None: no prior); KindPriorConfig checks the values and names its fields."""
+    from eqv_planner.types import KindPriorConfig
 
     if args.kind_prior is None:
         for flag, value, what in (("--kind-prior-min-points", args.kind_prior_min_points, "gates the part-kind prior"),
@@ -171,9 +170,9 @@ def _kind_prior(args):
             if value:
                 raise ValueError(f"{flag} {value}: {what}; give --kind-prior POWER too")
         return None
-    # Each task applies the prior to its own part kind (EvalConfig.kind_prior): this one is replaced.
-    return KindPrior(part_kind=PART_KINDS[1], power=args.kind_prior, min_points=args.kind_prior_min_points,
-                     handle_power=args.handle_prior)
+    # Each task applies the prior to its own part kind (evaluation.protocol.task_kind_prior).
+    return KindPriorConfig(power=args.kind_prior, min_points=args.kind_prior_min_points,
+                           handle_power=args.handle_prior)
 
 
 def _tasks(text: str | None) -> list | None:

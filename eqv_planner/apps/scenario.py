@@ -21,7 +21,7 @@ from eqv_planner.perception.observation import CameraConfig
 from eqv_planner.sim.objects.types import ObjectSpec
 from eqv_planner.sim.rollout import RolloutConfig
 from eqv_planner.sim.scene import PhysicsConfig
-from eqv_planner.types import PRIMITIVES
+from eqv_planner.types import PRIMITIVES, KindPriorConfig
 
 if TYPE_CHECKING:  # torch loads with it (seconds): only a scenario with a prior needs it
     from eqv_planner.learning.part_kind import KindPrior
@@ -82,21 +82,6 @@ GOALS = {  # goal -> (part kind, primitive, default amount in the part's joint u
     "any": ("any", "", 0.0),  # any part moves by the success rule
 }
 TASK_MODES = ("action", "primitive", "goal")
-
-
-@dataclass
-class KindPriorConfig:
-    """task.kind_prior, the part-kind prior of a goal task: the points are ranked by the map x
-    P(the goal's part kind)^power, from the checkpoint's part-kind head, applied only where the head
-    finds at least min_points points of the kind (P >= 0.5; 0: everywhere), and for a pulling goal
-    (open_door, open_drawer) also x P(handle)^handle_power, from the head's handle output (pulls
-    succeed at handles; 0: off). The shipped head's chosen prior is {power: 0.125, min_points: 50,
-    handle_power: 1} (evaluate's kind prior measures it). learning.part_kind.KindPrior, which the
-    goal's part kind completes, checks the values."""
-
-    power: float = 0.125
-    min_points: int = 0
-    handle_power: float = 0.0
 
 
 # The flat form of the prior: task field -> its KindPriorConfig field.
@@ -167,11 +152,9 @@ class TaskConfig:
         if self.kind_prior.handle_power and GOALS[self.goal][1] != "pulling":
             raise ValueError(f"task.kind_prior.handle_power={self.kind_prior.handle_power}: for a pulling goal only "
                              f"({[g for g, v in GOALS.items() if v[1] == 'pulling']}); got task.goal={self.goal!r}")
-        from eqv_planner.learning.part_kind import KindPrior
-
         try:
-            return KindPrior(part_kind=GOALS[self.goal][0], **dataclasses.asdict(self.kind_prior))
-        except ValueError as err:  # KindPrior names its fields kind_prior.*
+            return self.kind_prior.on(GOALS[self.goal][0])
+        except ValueError as err:  # KindPriorConfig names its fields kind_prior.*
             raise ValueError(f"task.{err}") from None
 
 
@@ -339,7 +322,6 @@ def object_spec(config: ObjectConfig) -> ObjectSpec:
 __all__ = [
     "ActionConfig",
     "InitialStateConfig",
-    "KindPriorConfig",
     "ObjectConfig",
     "Scenario",
     "ScenarioError",

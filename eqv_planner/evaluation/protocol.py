@@ -5,7 +5,6 @@ EvalConfig says what to measure, validated once; evaluate runs it and returns an
 whose fields are the result JSON's.
 """
 
-import dataclasses
 import time
 from dataclasses import asdict, dataclass, field
 
@@ -21,6 +20,7 @@ from eqv_planner.jsonio import write_json_atomic
 from eqv_planner.learning.part_kind import KindPrior
 from eqv_planner.sim.rollout import execute
 from eqv_planner.sim.scene import FRICTION_RANGE, PhysicsConfig
+from eqv_planner.types import KindPriorConfig
 
 SPLITS = {"train-cats": "test_shapes", "test-cats": "test_cats"}  # EvalConfig.split -> split.SPLITS names
 # split.SPLITS names taken as they are: the benchmark's two, and the training shapes.
@@ -55,8 +55,7 @@ class EvalConfig:
     executed, the best of all where none is clear (counted as `no_clear_proposal` when it
     fails); kind_prior, the map is weighted by the checkpoint's part-kind head before the top
     point is taken: its power, min_points and handle_power, applied by each task to its own part
-    kind (the given part_kind is replaced) and with the handle power on pulls only (pushes do
-    not grasp; task_kind_prior).
+    kind and with the handle power on pulls only (pushes do not grasp; task_kind_prior).
 
     Diagnostics, never the protocol (report refuses them): oracle_points, the top point is taken
     among the observed points of the task's part kind (ground-truth labels), which tells the
@@ -74,7 +73,7 @@ class EvalConfig:
     data: str | None = None
     files: tuple[str, ...] | None = None
     clearance: ClearanceConfig | None = None
-    kind_prior: KindPrior | None = None
+    kind_prior: KindPriorConfig | None = None
     oracle_points: bool = False
     friction: float | None = None
 
@@ -102,7 +101,7 @@ class EvalConfig:
             if isinstance(self.files, str) or not self.files:
                 raise ValueError(f"evaluate.files={self.files!r}: expected a non-empty list of model files")
             set_("files", tuple(str(f) for f in self.files))
-        for name, kind in (("clearance", ClearanceConfig), ("kind_prior", KindPrior)):
+        for name, kind in (("clearance", ClearanceConfig), ("kind_prior", KindPriorConfig)):
             value = getattr(self, name)
             if value is not None and not isinstance(value, kind):
                 raise ValueError(f"evaluate.{name}={value!r}: expected a {kind.__name__} or None")
@@ -166,13 +165,13 @@ class EvalResult:
                    handle_prior=0.0 if prior is None else prior.handle_power, friction=config.friction)
 
 
-def task_kind_prior(prior: KindPrior | None, *, task: str) -> KindPrior | None:
+def task_kind_prior(prior: KindPriorConfig | None, *, task: str) -> KindPrior | None:
     """The evaluation's part-kind prior as `task` applies it: on the task's part kind, with its
     handle power on pulls only (pushes do not grasp). None: no prior."""
     if prior is None:
         return None
     primitive, kind = TASKS[task]
-    return dataclasses.replace(prior, part_kind=kind, handle_power=prior.handle_power if primitive == "pulling" else 0.0)
+    return prior.on(kind, handle=primitive == "pulling")
 
 
 def task_success(*, policy: Policy, config: EvalConfig, task: str, proposals: int = 100,

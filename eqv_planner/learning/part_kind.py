@@ -21,8 +21,7 @@ import numpy as np
 import torch
 from torch import nn
 
-from eqv_planner.types import PART_KINDS
-from eqv_planner.validation import is_real
+from eqv_planner.types import PART_KINDS, KindPriorConfig
 
 from .common import mlp
 from .encoder import EncoderConfig, VNDGCNNEncoder
@@ -132,14 +131,8 @@ class KindPrior:
     def __post_init__(self) -> None:
         if self.part_kind not in PART_KINDS[1:]:
             raise ValueError(f"kind_prior.part_kind={self.part_kind!r}: allowed {list(PART_KINDS[1:])}")
-        p = self.power
-        if not (is_real(p) and p > 0):
-            raise ValueError(f"kind_prior.power={p!r}: must be a finite number > 0")
-        if not (type(self.min_points) is int and self.min_points >= 0):
-            raise ValueError(f"kind_prior.min_points={self.min_points!r}: must be an integer >= 0")
-        h = self.handle_power
-        if not (is_real(h) and h >= 0):
-            raise ValueError(f"kind_prior.handle_power={h!r}: must be a finite number >= 0 (0: off)")
+        # The values' checks are the settings' own.
+        KindPriorConfig(power=self.power, min_points=self.min_points, handle_power=self.handle_power)
 
     def applies(self, probs: np.ndarray) -> bool:
         """probs (N, K): does the head find enough of the kind in this cloud for the prior to apply?"""

@@ -16,7 +16,7 @@ from eqv_planner.evaluation.protocol import EvalConfig, EvalResult, evaluate, ta
 from eqv_planner.evaluation.report import report
 from eqv_planner.learning.part_kind import KindPrior
 from eqv_planner.sim.scene import PhysicsConfig
-from eqv_planner.types import PART_KINDS
+from eqv_planner.types import PART_KINDS, KindPriorConfig
 
 ROOT = Path(__file__).resolve().parents[2]
 SHIPPED = ROOT / "models/eqvafford_pushpull_z/checkpoint.pt"
@@ -34,7 +34,7 @@ SHIPPED = ROOT / "models/eqvafford_pushpull_z/checkpoint.pt"
     ({"tasks": []}, r"evaluate.tasks=\[\]: expected distinct names"),
     ({"files": "a.urdf"}, r"evaluate.files='a.urdf': expected a non-empty list of model files"),
     ({"clearance": {"margin": 0.01}}, r"evaluate.clearance=\{'margin': 0.01\}: expected a ClearanceConfig or None"),
-    ({"kind_prior": 0.25}, r"evaluate.kind_prior=0.25: expected a KindPrior or None"),
+    ({"kind_prior": 0.25}, r"evaluate.kind_prior=0.25: expected a KindPriorConfig or None"),
     ({"oracle_points": 1}, r"evaluate.oracle_points=1: must be true or false"),
     ({"friction": 11.0}, r"evaluate.friction=11.0: must be a number in \[0.05, 10.0\]"),
     ({"friction": 4.0, "episodes": 0, "data": "d"},
@@ -57,13 +57,13 @@ def test_eval_config_takes_the_splits_names_and_keeps_one_validated_value():
 
 
 def test_each_task_applies_the_prior_to_its_own_part_kind_and_pulls_alone_weigh_handles():
-    prior = KindPrior(part_kind="door", power=0.125, min_points=50, handle_power=1.0)
+    prior = KindPriorConfig(power=0.125, min_points=50, handle_power=1.0)
     assert task_kind_prior(None, task="pull door") is None
     assert task_kind_prior(prior, task="pull drawer") == KindPrior(part_kind="drawer", power=0.125, min_points=50,
                                                                    handle_power=1.0)
     assert task_kind_prior(prior, task="push drawer") == KindPrior(part_kind="drawer", power=0.125, min_points=50,
                                                                    handle_power=0.0)
-    assert task_kind_prior(prior, task="push door").part_kind == "door"
+    assert task_kind_prior(prior, task="push door") == KindPrior(part_kind="door", power=0.125, min_points=50)
     # The result records the prior as the JSON always has: power, gate and the pulls' handle power.
     r = EvalResult.of(config=EvalConfig(checkpoint="c.pt", kind_prior=prior, clearance=ClearanceConfig()),
                       model="eqvafford")
@@ -74,7 +74,7 @@ def test_each_task_applies_the_prior_to_its_own_part_kind_and_pulls_alone_weigh_
 
 
 def test_a_checkpoint_without_a_part_kind_head_is_refused_before_any_episode(task_success_calls):
-    config = EvalConfig(checkpoint=str(SHIPPED), episodes=1, kind_prior=KindPrior(part_kind="door", power=0.25))
+    config = EvalConfig(checkpoint=str(SHIPPED), episodes=1, kind_prior=KindPriorConfig(power=0.25))
     with pytest.raises(ValueError, match=r"evaluate.kind_prior.power=0.25: this 'eqvafford' checkpoint \(.*\) has "
                                          "no part-kind head"):
         evaluate(config=config, progress=False)
