@@ -55,7 +55,7 @@ class BalancedLoader:
     primitives: restrict to these primitive names (None: all).
     flip_negatives: add each positive's flipped approach as a negative (counted as a negative).
     flip_fraction: with flip_negatives and clouds_per_batch, the share of a cloud's negative draws
-    that are flipped positives (the rest are its real trials); 0.5 as before it could be set.
+    that are flipped positives (the rest are its real trials); default 0.5.
     invalid_as_negative: use invalid trials as negatives too (default: valid trials only).
     """
 

@@ -159,7 +159,7 @@ def test_bad_input_gives_clear_errors(kind):
 
 def test_affordance_loss_at_other_points():
     """affordance_at moves the affordance term (only) to the given points: the L2 to the mean
-    critic score of proposals there; without it the batch's points, as before."""
+    critic score of proposals there; without it, at the batch's own points."""
     model = _model("eqvafford", torch.float64)
     points = random_cloud(n=300, batch=2, seed=7)
     enc = model.encode(points)
