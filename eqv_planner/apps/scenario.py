@@ -260,14 +260,10 @@ def _vector3(value, *, field_name: str, allow_empty: bool = False) -> np.ndarray
 
 
 def check_scenario(scenario: Scenario) -> Scenario:
-    """Re-run every config's own checks (YAML loading sets fields without them) and check the rest."""
-    scenario.physics = dataclasses.replace(scenario.physics)
-    primitive = scenario.rollout.primitive
-    primitive = dataclasses.replace(primitive, limits=dataclasses.replace(primitive.limits))
-    scenario.rollout = dataclasses.replace(scenario.rollout, primitive=primitive)
-    scenario.camera = dataclasses.replace(scenario.camera)
+    """What the configs' own checks cannot see (eqv_planner.config.load_config has run those once):
+    the action's fields together, the object, the checkpoint. The planner plans the rollout's
+    primitive, so it takes the rollout's primitive config."""
     scenario.planner = dataclasses.replace(scenario.planner, primitive=scenario.rollout.primitive)
-    scenario.task = dataclasses.replace(scenario.task)
     if scenario.task.mode != "action":
         if scenario.checkpoint and not Path(scenario.checkpoint).is_file():
             raise ValueError(f"checkpoint={scenario.checkpoint!r}: no such file")
