@@ -123,14 +123,23 @@ def _dataclass_in(schema):
     return schema if isinstance(schema, type) and dataclasses.is_dataclass(schema) else None
 
 
-def rechecked(config):
+def rechecked(config, path: tuple[str, ...] = ()):
     """`config` rebuilt bottom up, so that each nested dataclass's `__post_init__` runs on the
-    values it holds (lists and mappings of configs included)."""
+    values it holds (lists and mappings of configs included). A config names its fields from its
+    own name (`kind_prior.power=...`); nested deeper (at `path`, e.g. task.kind_prior) the message
+    is qualified with the fields above it (`task.kind_prior.power=...`)."""
     if isinstance(config, list):
-        return [rechecked(v) for v in config]
+        return [rechecked(v, path) for v in config]
     if isinstance(config, dict):
-        return {k: rechecked(v) for k, v in config.items()}
-    if dataclasses.is_dataclass(config) and not isinstance(config, type):
-        return dataclasses.replace(config, **{f.name: rechecked(getattr(config, f.name))
-                                              for f in dataclasses.fields(config) if f.init})
-    return config
+        return {k: rechecked(v, path) for k, v in config.items()}
+    if not (dataclasses.is_dataclass(config) and not isinstance(config, type)):
+        return config
+    fields = {f.name: rechecked(getattr(config, f.name), path + (f.name,))
+              for f in dataclasses.fields(config) if f.init}
+    try:
+        return dataclasses.replace(config, **fields)
+    except ValueError as err:
+        message = str(err)
+        if len(path) > 1 and message.startswith((f"{path[-1]}.", f"{path[-1]}=")):
+            raise ValueError(".".join(path[:-1]) + "." + message) from None
+        raise

@@ -112,7 +112,7 @@ def test_bad_learned_scenarios(tmp_path):
          "task.kind_prior.handle_power=-1.0: must be a finite number >= 0"),
         ("task: {mode: goal, goal: close_door, kind_prior: {handle_power: 0.5}}",
          "task.kind_prior.handle_power=0.5: for a pulling goal only .*got task.goal='close_door'"),
-        ("task: {mode: goal, goal: open_door, kind_prior: {power: 0.5, gate: 3}}", r"\['gate'\] were unknown"),
+        ("task: {mode: goal, goal: open_door, kind_prior: {power: 0.5, gate: 3}}", r"task.kind_prior.gate: unknown field; allowed \['handle_power', 'min_points', 'power'\]"),
         # The flat form names the nested one, with the values given.
         ("task: {mode: goal, goal: open_door, kind_prior: 0.25}",
          r"task.kind_prior=0.25: the part-kind prior is one object, task.kind_prior; write "

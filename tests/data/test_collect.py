@@ -66,7 +66,7 @@ def test_config_errors_name_the_field(tmp_path):
 
 
 def test_collect_on_a_model_file(tmp_path):
-    from conftest import ROOT
+    from dataset_helpers import ROOT
 
     from eqv_planner.data.dataset import Dataset
     from eqv_planner.data.run import collect

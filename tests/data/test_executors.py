@@ -6,7 +6,7 @@ import subprocess
 import sys
 import time
 
-from conftest import ROOT, SMALL, assert_same_data
+from dataset_helpers import ROOT, SMALL, assert_same_data
 
 from eqv_planner.data.collect import CollectConfig
 from eqv_planner.data.dataset import Dataset

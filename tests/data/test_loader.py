@@ -4,7 +4,7 @@ import shutil
 
 import numpy as np
 import pytest
-from conftest import SMALL
+from dataset_helpers import SMALL
 
 from eqv_planner.data.adaptive import collect_adaptive, propose_adaptive
 from eqv_planner.data.collect import CollectConfig

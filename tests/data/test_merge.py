@@ -5,7 +5,7 @@ import shutil
 
 import numpy as np
 import pytest
-from conftest import SMALL, cli
+from dataset_helpers import SMALL, cli
 
 from eqv_planner.data.collect import CollectConfig
 from eqv_planner.data.dataset import Dataset

@@ -7,7 +7,7 @@ import shutil
 import numpy as np
 import pytest
 import torch
-from conftest import ROOT, assert_same_data
+from dataset_helpers import ROOT, assert_same_data
 
 from eqv_planner.data.collect import CollectConfig, load_collect_config
 from eqv_planner.data.dataset import Dataset

@@ -8,7 +8,7 @@ import sys
 import time
 
 import pytest
-from conftest import ROOT, SMALL, assert_same_data, cli
+from dataset_helpers import ROOT, SMALL, assert_same_data, cli
 
 from eqv_planner.data.collect import CollectConfig
 from eqv_planner.data.dataset import Dataset
