@@ -75,7 +75,7 @@ class ObjectState:
 @dataclass
 class KindPriorConfig:
     """The part-kind prior's settings, without the part kind (a goal or an evaluated task gives it:
-    `on(part_kind)`). The schema of a scenario's task.kind_prior and of evaluate's kind prior;
+    learning.part_kind.KindPrior.of). The schema of a scenario's task.kind_prior and of evaluate's kind prior;
     learning.part_kind.KindPrior says what each field does; the shipped head's chosen prior is
     {power: 0.125, min_points: 50, handle_power: 1}. Checked here, once, for both."""
 
@@ -92,11 +92,3 @@ class KindPriorConfig:
         h = self.handle_power
         if not (is_real(h) and h >= 0):
             raise ValueError(f"kind_prior.handle_power={h!r}: must be a finite number >= 0 (0: off)")
-
-    def on(self, part_kind: str, *, handle: bool = True):
-        """The learning.part_kind.KindPrior on `part_kind`; handle=False leaves P(handle) out (pushes
-        do not grasp). Imported here: this module stays free of torch."""
-        from eqv_planner.learning.part_kind import KindPrior
-
-        return KindPrior(part_kind=part_kind, power=self.power, min_points=self.min_points,
-                         handle_power=self.handle_power if handle else 0.0)

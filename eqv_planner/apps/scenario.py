@@ -152,8 +152,10 @@ class TaskConfig:
         if self.kind_prior.handle_power and GOALS[self.goal][1] != "pulling":
             raise ValueError(f"task.kind_prior.handle_power={self.kind_prior.handle_power}: for a pulling goal only "
                              f"({[g for g, v in GOALS.items() if v[1] == 'pulling']}); got task.goal={self.goal!r}")
+        from eqv_planner.learning.part_kind import KindPrior  # torch, for learned runs only
+
         try:
-            return self.kind_prior.on(GOALS[self.goal][0])
+            return KindPrior.of(self.kind_prior, part_kind=GOALS[self.goal][0])
         except ValueError as err:  # KindPriorConfig names its fields kind_prior.*
             raise ValueError(f"task.{err}") from None
 

@@ -171,7 +171,7 @@ def task_kind_prior(prior: KindPriorConfig | None, *, task: str) -> KindPrior | 
     if prior is None:
         return None
     primitive, kind = TASKS[task]
-    return prior.on(kind, handle=primitive == "pulling")
+    return KindPrior.of(prior, part_kind=kind, handle=primitive == "pulling")
 
 
 def task_success(*, policy: Policy, config: EvalConfig, task: str, proposals: int = 100,

@@ -134,6 +134,12 @@ class KindPrior:
         # The values' checks are the settings' own.
         KindPriorConfig(power=self.power, min_points=self.min_points, handle_power=self.handle_power)
 
+    @classmethod
+    def of(cls, config: KindPriorConfig, *, part_kind: str, handle: bool = True) -> "KindPrior":
+        """The prior of `config` on `part_kind`; handle=False leaves P(handle) out (pushes do not grasp)."""
+        return cls(part_kind=part_kind, power=config.power, min_points=config.min_points,
+                   handle_power=config.handle_power if handle else 0.0)
+
     def applies(self, probs: np.ndarray) -> bool:
         """probs (N, K): does the head find enough of the kind in this cloud for the prior to apply?"""
         return int((probs[:, PART_KINDS.index(self.part_kind)] >= 0.5).sum()) >= self.min_points
