@@ -12,7 +12,7 @@ PACKAGE = Path(__file__).resolve().parents[1] / "eqv_planner"
 
 # Bottom to top; a module may import from its own layer and the ones before it.
 LAYERS = (
-    ("types", "validation", "jsonio", "assets", "plots", "config"),
+    ("types", "validation", "jsonio", "locking", "assets", "plots", "config"),
     ("sim",),
     ("perception",),
     ("learning",),

@@ -85,30 +85,30 @@ def collect_adaptive(*, out, config: CollectConfig, score_fn: ScoreFn, primitive
     if done is not None:  # a resumed training repeats its round: never collect the same units twice
         return CollectSummary(out=str(out), run=done, units_written=0, units_skipped=config.observations,
                               units_failed=0, interactions=0, positives=0, invalid=0, wall_time=0.0)
-    writer = DatasetWriter(root=out, kind="adaptive", config=stored, resume=False)
-    runner = UnitRunner(config)
-    tasks = unit_tasks(config)
-    t0, n_int, n_pos, n_inv, n_units, n_failed = time.perf_counter(), 0, 0, 0, 0, 0
-    writer.log(f"adaptive start: {len(tasks)} units, primitive {primitive}")
+    with DatasetWriter(root=out, kind="adaptive", config=stored, resume=False) as writer:
+        runner = UnitRunner(config)
+        tasks = unit_tasks(config)
+        t0, n_int, n_pos, n_inv, n_units, n_failed = time.perf_counter(), 0, 0, 0, 0, 0
+        writer.log(f"adaptive start: {len(tasks)} units, primitive {primitive}")
 
-    def propose(task, obs):
-        rng = np.random.default_rng([config.seed, task.index, 1 << 20])
-        return propose_adaptive(observation=obs, score_fn=score_fn, primitive=primitive,
-                                n=config.interactions, rng=rng)
+        def propose(task, obs):
+            rng = np.random.default_rng([config.seed, task.index, 1 << 20])
+            return propose_adaptive(observation=obs, score_fn=score_fn, primitive=primitive,
+                                    n=config.interactions, rng=rng)
 
-    for task in tqdm(tasks, unit="obs", disable=not progress):
-        unit, records = None, []
-        for event in runner.run_unit(task, propose=propose):
-            if event[0] == "observation":
-                unit = event[1]
-            else:
-                records.append(event[2])
-        entry = writer.write_unit(task=task, split=config.split, observation=unit.observation, records=records,
-                                  status=unit.status, part_kinds=part_kind_chars(task.spec))
-        n_units += 1
-        n_failed += unit.status != "ok"
-        n_int, n_pos, n_inv = n_int + entry.n, n_pos + entry.labels.count("p"), n_inv + entry.labels.count("x")
-    wall = time.perf_counter() - t0
-    writer.log(f"adaptive finished: {n_int} interactions ({n_pos} positive) in {wall:.1f} s")
-    return CollectSummary(out=str(out), run=writer.run, units_written=n_units - n_failed, units_skipped=0,
-                          units_failed=n_failed, interactions=n_int, positives=n_pos, invalid=n_inv, wall_time=wall)
+        for task in tqdm(tasks, unit="obs", disable=not progress):
+            unit, records = None, []
+            for event in runner.run_unit(task, propose=propose):
+                if event[0] == "observation":
+                    unit = event[1]
+                else:
+                    records.append(event[2])
+            entry = writer.write_unit(task=task, split=config.split, observation=unit.observation, records=records,
+                                      status=unit.status, part_kinds=part_kind_chars(task.spec))
+            n_units += 1
+            n_failed += unit.status != "ok"
+            n_int, n_pos, n_inv = n_int + entry.n, n_pos + entry.labels.count("p"), n_inv + entry.labels.count("x")
+        wall = time.perf_counter() - t0
+        writer.log(f"adaptive finished: {n_int} interactions ({n_pos} positive) in {wall:.1f} s")
+        return CollectSummary(out=str(out), run=writer.run, units_written=n_units - n_failed, units_skipped=0,
+                              units_failed=n_failed, interactions=n_int, positives=n_pos, invalid=n_inv, wall_time=wall)

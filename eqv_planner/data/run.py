@@ -40,7 +40,14 @@ def collect(*, config: CollectConfig, out: str | Path, workers: int = 1, executo
 
         load_policy(config=config)  # a checkpoint that cannot act for these primitives fails here, not in a worker
     stored = run_config(config)
-    writer = DatasetWriter(root=out, kind="policy" if config.policy else "random", config=stored, resume=resume)
+    with DatasetWriter(root=out, kind="policy" if config.policy else "random", config=stored, resume=resume) as writer:
+        return _collect_into(writer, config=config, stored=stored, workers=workers, executor=executor,
+                             resume=resume, progress=progress, ray_address=ray_address, out=out)
+
+
+def _collect_into(writer: DatasetWriter, *, config: CollectConfig, stored: dict, workers: int, executor: str,
+                  resume: bool, progress: bool, ray_address: str | None, out) -> CollectSummary:
+    """collect's work once `writer` holds the dataset."""
     tasks = unit_tasks(config)
     done = writer.done_units()
     todo = [t for t in tasks if t.index not in done]

@@ -27,6 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from eqv_planner.jsonio import write_bytes_atomic
+from eqv_planner.locking import LOCK_NAME, DirectoryLock
 from eqv_planner.perception.observation import Observation
 
 from . import records as rec
@@ -91,10 +92,36 @@ def append_entry(index_path: Path, entry: UnitEntry) -> None:
 
 
 class DatasetWriter:
-    """Appends units of one run to a dataset directory."""
+    """Appends units of one run to a dataset directory, holding its lock (locking.DirectoryLock)
+    from construction to `close()`: a second writer of the same directory is refused before it
+    reads the dataset's state. Use it as a context manager."""
 
     def __init__(self, *, root: str | Path, kind: str, config: dict, resume: bool) -> None:
         self.root = Path(root)
+        created = not self.root.exists()
+        self.lock = DirectoryLock(self.root, what="dataset").acquire()
+        try:
+            self._open(kind=kind, config=config, resume=resume)
+        except BaseException:
+            self.lock.release()
+            if created and [p.name for p in self.root.iterdir()] == [LOCK_NAME]:  # leave no empty dataset behind
+                self.lock.path.unlink()
+                self.root.rmdir()
+            raise
+        if self.lock.previous:
+            self.log(f"took over the lock of pid {self.lock.previous.get('pid')} on {self.lock.previous.get('host')}, "
+                     "which ended without releasing it")
+
+    def close(self) -> None:
+        self.lock.release()
+
+    def __enter__(self) -> "DatasetWriter":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def _open(self, *, kind: str, config: dict, resume: bool) -> None:
         meta = read_meta(self.root)
         if meta is None:
             if resume:

@@ -24,6 +24,7 @@ from tqdm import tqdm
 from eqv_planner.data.dataset import Dataset
 from eqv_planner.jsonio import file_sha256, write_bytes_atomic
 from eqv_planner.learning.checkpoint import build_model, load_checkpoint, save_checkpoint
+from eqv_planner.locking import DirectoryLock
 from eqv_planner.training.config import STAGES, TrainConfig, check_stored_config, model_config_dict, stage_lr
 from eqv_planner.training.stages import CLOUD_STAGES, CloudStage, PolicyStages, adaptive_round, is_validation
 
@@ -42,7 +43,11 @@ def train(*, config: TrainConfig, out: str | Path, resume: bool = False, progres
     """Train config's stages into the run directory `out` (a new one, or with resume the run it
     holds, continued from its last checkpoint)."""
     out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+    with DirectoryLock(out, what="training run"):  # one training per run directory
+        return _train_locked(config=config, out=out, resume=resume, progress=progress)
+
+
+def _train_locked(*, config: TrainConfig, out: Path, resume: bool, progress: bool) -> TrainSummary:
     device = torch.device("cuda" if torch.cuda.is_available() else "cpu")
     torch.manual_seed(config.seed)
     # Gradients decay into subnormal floats after a few hundred steps; on the CPU those made the
