@@ -26,7 +26,6 @@ from eqv_planner.types import PRIMITIVES, Action, ObjectState
 from . import records as rec
 
 
-
 @dataclass
 class CollectConfig:
     """What to collect. Loaded from YAML (`--config`); every field has a default."""

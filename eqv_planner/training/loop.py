@@ -14,6 +14,7 @@ metrics.jsonl, PNG curves, checkpoints every few minutes, fixed seeds; the GPU w
 
 import dataclasses
 import json
+import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -97,10 +98,41 @@ def _resumed(*, config: TrainConfig, out: Path) -> tuple:
     if architecture is not None and built(model.config.to_dict()) != built(architecture):
         raise ValueError(f"resume: {out} holds a {model.kind!r} model built as {model.config.to_dict()}; "
                          f"train.model_config={config.model_config!r} builds {architecture}")
-    state = torch.load(state_path, weights_only=True)
+    try:
+        state = torch.load(state_path, weights_only=True)
+    except Exception as err:  # a truncated or overwritten file: torch raises several kinds
+        raise ValueError(f"resume: {state_path} is unreadable ({type(err).__name__}: {str(err)[:120]}); the "
+                         f"checkpoint beside it is not enough to go on (the optimizer state and the adaptive "
+                         f"rounds done are in train_state.pt): train into a new directory, with "
+                         f"train.init_from={ckpt_path} to keep the weights") from None
     # The weights the run began from, not whatever the path holds now (moved, or overwritten).
     init_sha = file_sha256(config.init_from) if config.init_from and Path(config.init_from).is_file() else ""
     return model, state, meta.get("init_from_sha256", init_sha)
+
+
+def read_metrics(path: Path, *, repair: bool = False) -> list[dict]:
+    """metrics.jsonl's rows. A torn last line (the run was killed while appending it) is dropped,
+    with a note naming it, and with `repair` cut off the file so that later rows follow whole
+    ones; a bad line before the last is corruption and raises naming the line."""
+    if not path.exists():
+        return []
+    lines = path.read_bytes().split(b"\n")
+    rows, good_bytes = [], 0
+    for k, line in enumerate(lines):
+        try:
+            if line.strip():
+                rows.append(json.loads(line))
+        except (json.JSONDecodeError, UnicodeDecodeError):
+            if any(rest.strip() for rest in lines[k + 1:]):
+                raise ValueError(f"{path}: line {k + 1} is corrupt (not the last line): {line[:80]!r}") from None
+            print(f"note: {path}: dropped its torn last line {k + 1} ({line[:60]!r}): the run was stopped while "
+                  "writing it", file=sys.stderr)
+            if repair:
+                with open(path, "r+b") as f:
+                    f.truncate(good_bytes)
+            break
+        good_bytes += len(line) + 1
+    return rows
 
 
 class _Run:
@@ -116,8 +148,7 @@ class _Run:
         self.optimizer = None
         self.f1, self.kind_recall, self.handle_pr = float("nan"), None, None
         self.metrics_path = out / "metrics.jsonl"
-        self.rows = [json.loads(line) for line in self.metrics_path.read_text().splitlines()] \
-            if self.metrics_path.exists() else []
+        self.rows = read_metrics(self.metrics_path, repair=True)
         if len(self.rows) > self.step:  # steps logged after the last checkpoint of a killed run are redone
             self.rows = [r for r in self.rows if r["step"] <= self.step]
             write_bytes_atomic(self.metrics_path, "".join(json.dumps(r) + "\n" for r in self.rows).encode())

@@ -78,3 +78,32 @@ def test_a_run_from_before_model_config_resumes_by_its_architecture(dataset, tmp
     with pytest.raises(ValueError, match="resume: .* built as .*model_config=.*'hidden': 64"):
         train(config=dataclasses.replace(cfg, model_config={"backbone.point_input": "none", "hidden": 64}),
               out=tmp_path / "run", resume=True, progress=False)
+
+
+def test_a_torn_last_metrics_line_is_dropped_on_resume_and_the_run_goes_on(dataset, tmp_path, tiny, capsys):
+    cfg = TrainConfig(data=str(dataset), checkpoint_every_s=0.0, **{**tiny, "steps": [3, 0, 0, 0]})
+    train(config=cfg, out=tmp_path / "run", progress=False)
+    metrics = tmp_path / "run/metrics.jsonl"
+    whole = metrics.read_text()
+    # As if killed after step 2's checkpoint while appending step 3's row.
+    torch.save({"step": 2, "stage": 0, "adaptive_done": 0, "optimizer": {}}, tmp_path / "run/train_state.pt")
+    kept = [line for line in whole.splitlines() if json.loads(line)["step"] <= 2]
+    metrics.write_text("".join(line + "\n" for line in kept) + '{"step": 3, "loss_cri')
+    assert train(config=cfg, out=tmp_path / "run", resume=True, progress=False).steps == 3
+    assert f"{metrics}: dropped its torn last line {len(kept) + 1}" in capsys.readouterr().err
+    rows = [json.loads(line) for line in metrics.read_text().splitlines()]  # every line whole again
+    assert [r["step"] for r in rows] == [json.loads(line)["step"] for line in whole.splitlines()]
+
+
+def test_corrupt_metrics_before_the_last_line_and_an_unreadable_train_state_are_named(dataset, tmp_path, tiny):
+    cfg = TrainConfig(data=str(dataset), checkpoint_every_s=0.0, **{**tiny, "steps": [2, 0, 0, 0]})
+    train(config=cfg, out=tmp_path / "run", progress=False)
+    metrics, state = tmp_path / "run/metrics.jsonl", tmp_path / "run/train_state.pt"
+    good = metrics.read_text()
+    metrics.write_text("{not json\n" + good)
+    with pytest.raises(ValueError, match=rf"{metrics}: line 1 is corrupt \(not the last line\)"):
+        train(config=cfg, out=tmp_path / "run", resume=True, progress=False)
+    metrics.write_text(good)
+    state.write_bytes(state.read_bytes()[:20])  # truncated
+    with pytest.raises(ValueError, match=rf"resume: {state} is unreadable .*train.init_from={tmp_path / 'run'}"):
+        train(config=cfg, out=tmp_path / "run", resume=True, progress=False)
