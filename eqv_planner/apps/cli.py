@@ -7,6 +7,28 @@ import sys
 from eqv_planner.jsonio import write_json_atomic
 
 
+def _seconds(text: str) -> float:
+    """argparse type: a finite number of seconds >= 0."""
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not (math.isfinite(value) and value >= 0):
+        raise argparse.ArgumentTypeError(f"{text!r}: must be a finite number of seconds >= 0")
+    return value
+
+
+def _count(text: str) -> int:
+    """argparse type: an integer >= 0 (seeds, thread counts)."""
+    try:
+        value = int(text)
+    except ValueError:
+        value = -1
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"{text!r}: must be an integer >= 0")
+    return value
+
+
 def _cmd_run(args) -> int:
     from eqv_planner.apps.pipeline import run
     from eqv_planner.apps.scenario import load_scenario, scenario_names
@@ -244,7 +266,7 @@ def _add_run(sub) -> None:
     p.add_argument("--meshcat", action="store_true",
                    help="live Meshcat view on localhost (the URL is printed); one scenario")
     p.add_argument("--port", type=int, help="with --meshcat: port (default: first free in 7000-7099)")
-    p.add_argument("--hold", type=float,
+    p.add_argument("--hold", type=_seconds,
                    help="with --meshcat: seconds to keep serving after the run (default: until Ctrl+C)")
     p.add_argument("--html", help="write a standalone HTML recording (one file per scenario)")
     p.set_defaults(func=_cmd_run)
@@ -260,12 +282,12 @@ def _add_show(sub) -> None:
     d.add_argument("family", help="family name (eqv_planner.sim.objects.FAMILIES)")
     d.add_argument("--rows", type=int, default=3)
     d.add_argument("--cols", type=int, default=3)
-    d.add_argument("--seed", type=int, default=0, help="shape seeds are seed, seed+1, ...")
+    d.add_argument("--seed", type=_count, default=0, help="shape seeds are seed, seed+1, ...")
     for d in sh.choices.values():
         d.add_argument("--html", help="write a standalone HTML file (then no live view unless --meshcat)")
         d.add_argument("--meshcat", action="store_true", help="serve the live view on localhost (default without --html)")
         d.add_argument("--port", type=int, help="live view port (default: first free in 7000-7099)")
-        d.add_argument("--hold", type=float, help="seconds to keep serving (default: until Ctrl+C)")
+        d.add_argument("--hold", type=_seconds, help="seconds to keep serving (default: until Ctrl+C)")
         d.set_defaults(func=_cmd_show)
 
 
@@ -281,7 +303,7 @@ def _add_dataset(sub) -> None:
     d.add_argument("--split-file", help="split JSON (default: the repo's current version)")
     d.add_argument("--observe", action="store_true", help="render one observation and summarise it")
     d.add_argument("--setting", default="so3", help="z | so3 (with --observe)")
-    d.add_argument("--seed", type=int, default=0, help="pose, joint state and camera seed (with --observe)")
+    d.add_argument("--seed", type=_count, default=0, help="pose, joint state and camera seed (with --observe)")
     d.set_defaults(func=_cmd_dataset)
 
     d = ds.add_parser("stats", help="positives / negatives / invalid per primitive, part kind, family, split")
@@ -305,7 +327,7 @@ def _add_collect(sub) -> None:
     p.add_argument("--ray-address", help="with --executor ray: an existing cluster (default: start one)")
     p.add_argument("--observations", type=int, help="override config.observations")
     p.add_argument("--interactions", type=int, help="override config.interactions")
-    p.add_argument("--seed", type=int, help="override config.seed")
+    p.add_argument("--seed", type=_count, help="override config.seed")
     p.add_argument("--split", help="override config.split")
     p.set_defaults(func=_cmd_collect)
 
@@ -316,8 +338,8 @@ def _add_train(sub) -> None:
     p.add_argument("--out", required=True, help="run directory: checkpoint, metrics.jsonl, curves.png")
     p.add_argument("--data", help="override config.data (dataset directory)")
     p.add_argument("--model", help="override config.model: eqvafford | where2act")
-    p.add_argument("--seed", type=int)
-    p.add_argument("--threads", type=int, default=0, help="torch CPU threads (default: torch's)")
+    p.add_argument("--seed", type=_count)
+    p.add_argument("--threads", type=_count, default=0, help="torch CPU threads (default: torch's)")
     p.add_argument("--resume", action="store_true", help="continue a killed run in --out")
     p.set_defaults(func=_cmd_train)
 
@@ -332,7 +354,7 @@ def _add_evaluate(sub) -> None:
     p.add_argument("--data", help="held-out dataset for the critic's F1 and the map statistics (collected in "
                    "either setting: each cloud is moved to a pose drawn for --setting)")
     p.add_argument("--files", nargs="+", help="evaluate on these URDF/SDFormat/MJCF files instead of the split")
-    p.add_argument("--seed", type=int, help="the episodes' and the held-out poses' draws (default 0)")
+    p.add_argument("--seed", type=_count, help="the episodes' and the held-out poses' draws (default 0)")
     p.add_argument("--out", help="write the result JSON here")
     p.add_argument("--oracle-points", action="store_true",
                    help="diagnostic, not the protocol: take the top point among the ground-truth points of the "
@@ -379,31 +401,31 @@ def _add_bench(sub) -> None:
     bench_sub = p.add_subparsers(dest="bench", required=True)
     b = bench_sub.add_parser("rollout", help="labelled trials per second per core, default vs fine physics")
     b.add_argument("--trials", type=int, default=60, help="trials per configuration")
-    b.add_argument("--seed", type=int, default=0)
+    b.add_argument("--seed", type=_count, default=0)
     b.add_argument("--configs", nargs="+", default=["default", "fine", "slow"],
                    help="default (dt 5 ms), fine (dt 1 ms), slow (Where2Act-like pace)")
     b.set_defaults(func=_cmd_bench)
     b = bench_sub.add_parser("viz", help="rollout cost with the Meshcat view off (collection) and on (recording)")
     b.add_argument("--trials", type=int, default=40)
-    b.add_argument("--seed", type=int, default=0)
+    b.add_argument("--seed", type=_count, default=0)
     b.set_defaults(func=_cmd_bench)
     b = bench_sub.add_parser("collect", help="labelled interactions per hour with 1 and 2 workers")
     b.add_argument("--observations", type=int, default=16, help="units (observations) per measurement")
     b.add_argument("--interactions", type=int, default=32)
-    b.add_argument("--seed", type=int, default=0)
+    b.add_argument("--seed", type=_count, default=0)
     b.set_defaults(func=_cmd_bench)
     b = bench_sub.add_parser("decide", help="decision latency: observe + infer + plan (no execution)")
     b.add_argument("--repeats", type=int, default=10)
-    b.add_argument("--seed", type=int, default=0)
+    b.add_argument("--seed", type=_count, default=0)
     b.add_argument("--checkpoint", help="default: the shipped EqvAfford checkpoint")
     b.set_defaults(func=_cmd_bench)
     b = bench_sub.add_parser("model", help="forward and training-step cost: EqvAfford, baseline, published layout")
     b.add_argument("--repeats", type=int, default=7)
-    b.add_argument("--seed", type=int, default=0)
+    b.add_argument("--seed", type=_count, default=0)
     b.set_defaults(func=_cmd_bench)
     b = bench_sub.add_parser("observe", help="ms per observation (render + back-project + FPS)")
     b.add_argument("--views", type=int, default=40, help="observations per resolution")
-    b.add_argument("--seed", type=int, default=0)
+    b.add_argument("--seed", type=_count, default=0)
     b.add_argument("--n-points", type=int, default=2048)
     b.set_defaults(func=_cmd_bench)
 

@@ -63,7 +63,7 @@ class CollectConfig:
         bad = [p for p in self.primitives if p not in PRIMITIVES]
         if bad or not self.primitives:
             raise ValueError(f"collect.primitives={self.primitives}: each one of {list(PRIMITIVES)}")
-        for name, lo in (("observations", 1), ("interactions", 1)):
+        for name, lo in (("observations", 1), ("interactions", 1), ("seed", 0)):
             v = getattr(self, name)
             if not (isinstance(v, int) and v >= lo):
                 raise ValueError(f"collect.{name}={v!r}: must be an integer >= {lo}")

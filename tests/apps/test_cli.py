@@ -178,3 +178,26 @@ def test_bench_decide_prints_latencies():
     shipped = (ROOT / "models/eqvafford_pushpull_z_part_kind/checkpoint.pt").is_file()
     assert {r["n_points"] for r in prior} == ({1024, 2048} if shipped else set())
     assert len(rows) == len(decision) + len(clearance) + len(prior) and all(r["value"] > 0 for r in clearance + prior)
+
+
+@pytest.mark.parametrize("args, message", [
+    (["train", "--out", "{tmp}/run", "--threads", "-1"], "argument --threads: '-1': must be an integer >= 0"),
+    (["collect", "--out", "{tmp}/ds", "--seed", "-1"], "argument --seed: '-1': must be an integer >= 0"),
+    (["run", "scenarios/pull_door.yaml", "--meshcat", "--hold", "-5"],
+     "argument --hold: '-5': must be a finite number of seconds >= 0"),
+    (["run", "scenarios/pull_door.yaml", "--meshcat", "--hold", "nan"],
+     "argument --hold: 'nan': must be a finite number of seconds >= 0"),
+    (["show", "family", "safe", "--hold", "inf"], "argument --hold: 'inf': must be a finite number of seconds >= 0"),
+])
+def test_bad_flag_values_exit_2_naming_the_flag_and_write_nothing(tmp_path, args, message):
+    proc = cli(*[a.format(tmp=tmp_path) for a in args])
+    assert proc.returncode == 2 and message in proc.stderr and "Traceback" not in proc.stderr, proc.stderr
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_collection_config_with_a_negative_seed_is_refused_before_anything_is_written(tmp_path):
+    config = tmp_path / "c.yaml"
+    config.write_text("seed: -1\n")
+    proc = cli("collect", "--config", config, "--out", tmp_path / "ds")
+    assert proc.returncode == 2 and "collect.seed=-1: must be an integer >= 0" in proc.stderr, proc.stderr
+    assert not (tmp_path / "ds").exists()
