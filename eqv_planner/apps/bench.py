@@ -350,37 +350,29 @@ def bench_viz(*, trials: int, seed: int) -> list[dict]:
             dict(metric="viz_on_over_off", value=round(on_ms / off_ms, 3), unit="ratio", **common)]
 
 
-def main(args) -> int:
+def _lines(args) -> list[dict]:
+    """The figures of the benchmark `args.bench`, its flags checked first."""
+    if args.bench in ("viz", "rollout") and args.trials < 2:
+        raise ValueError(f"--trials={args.trials}: must be >= 2")
     if args.bench == "viz":
-        if args.trials < 2:
-            raise ValueError(f"--trials={args.trials}: must be >= 2")
-        for line in bench_viz(trials=args.trials, seed=args.seed):
-            emit(**line)
-        return 0
+        return bench_viz(trials=args.trials, seed=args.seed)
     if args.bench == "decide":
-        for line in bench_decide(repeats=args.repeats, seed=args.seed, checkpoint=args.checkpoint):
-            emit(**line)
-        return 0
+        return bench_decide(repeats=args.repeats, seed=args.seed, checkpoint=args.checkpoint)
     if args.bench == "model":
-        for line in bench_model(repeats=args.repeats, seed=args.seed):
-            emit(**line)
-        return 0
+        return bench_model(repeats=args.repeats, seed=args.seed)
     if args.bench == "collect":
-        for line in bench_collect(observations=args.observations, interactions=args.interactions, seed=args.seed):
-            emit(**line)
-        return 0
+        return bench_collect(observations=args.observations, interactions=args.interactions, seed=args.seed)
     if args.bench == "observe":
         if args.views < 1:
             raise ValueError(f"--views={args.views}: must be >= 1")
-        for line in bench_observe(views=args.views, seed=args.seed, n_points=args.n_points):
-            emit(**line)
-        return 0
-    if args.bench == "rollout":
-        unknown = [c for c in args.configs if c not in CONFIGS]
-        if unknown or not args.configs or args.configs[0] != "default":
-            raise ValueError(f"--configs={args.configs}: 'default' first, then any of {list(CONFIGS)}")
-        if args.trials < 2:
-            raise ValueError(f"--trials={args.trials}: must be >= 2")
-        for line in bench_rollout(trials=args.trials, seed=args.seed, configs=tuple(args.configs)):
-            emit(**line)
+        return bench_observe(views=args.views, seed=args.seed, n_points=args.n_points)
+    unknown = [c for c in args.configs if c not in CONFIGS]
+    if unknown or not args.configs or args.configs[0] != "default":
+        raise ValueError(f"--configs={args.configs}: 'default' first, then any of {list(CONFIGS)}")
+    return bench_rollout(trials=args.trials, seed=args.seed, configs=tuple(args.configs))
+
+
+def main(args) -> int:
+    for line in _lines(args):
+        emit(**line)
     return 0
