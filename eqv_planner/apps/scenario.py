@@ -138,13 +138,10 @@ class TaskConfig:
                 raise ValueError(f"task.{name}={getattr(self, name)!r}: must be >= {lo}")
         if not (np.isfinite(self.amount) and self.amount >= 0):
             raise ValueError(f"task.amount={self.amount!r}: must be >= 0")
-        self.part_kind_prior()  # checked where the task is made, not when a run reaches it
+        if self.kind_prior is not None:  # its values are KindPriorConfig's to check; here, that it fits the goal
+            self._check_kind_prior_fits_the_goal()
 
-    def part_kind_prior(self) -> "KindPrior | None":
-        """kind_prior as the policy takes it, completed with the goal's part kind (None: no prior);
-        KindPrior checks its values."""
-        if self.kind_prior is None:
-            return None
+    def _check_kind_prior_fits_the_goal(self) -> None:
         if self.mode != "goal" or GOALS[self.goal][0] == "any":
             raise ValueError(f"task.kind_prior={self.kind_prior}: needs a goal's part kind (task.mode goal with "
                              f"task.goal one of {[g for g, v in GOALS.items() if v[0] != 'any']}); got task.mode="
@@ -152,12 +149,14 @@ class TaskConfig:
         if self.kind_prior.handle_power and GOALS[self.goal][1] != "pulling":
             raise ValueError(f"task.kind_prior.handle_power={self.kind_prior.handle_power}: for a pulling goal only "
                              f"({[g for g, v in GOALS.items() if v[1] == 'pulling']}); got task.goal={self.goal!r}")
+
+    def part_kind_prior(self) -> "KindPrior | None":
+        """kind_prior as the policy takes it, completed with the goal's part kind (None: no prior)."""
+        if self.kind_prior is None:
+            return None
         from eqv_planner.learning.part_kind import KindPrior  # torch, for learned runs only
 
-        try:
-            return KindPrior.of(self.kind_prior, part_kind=GOALS[self.goal][0])
-        except ValueError as err:  # KindPriorConfig names its fields kind_prior.*
-            raise ValueError(f"task.{err}") from None
+        return KindPrior.of(self.kind_prior, part_kind=GOALS[self.goal][0])
 
 
 @dataclass
@@ -205,6 +204,16 @@ _TagTolerantLoader.add_multi_constructor("!", _untagged)
 
 
 def scenario_names(*, filename: str | Path) -> list[str]:
+    return _names(_raw_scenarios(filename))
+
+
+def _names(raw: dict) -> list[str]:
+    """The scenarios of a file's top-level map: keys starting with "_" hold YAML anchors only."""
+    return [k for k in raw if not str(k).startswith("_")]
+
+
+def _raw_scenarios(filename: str | Path) -> dict:
+    """The file's top-level map as plain YAML (Drake's tags read as plain values)."""
     path = Path(filename)
     if not path.is_file():
         raise ScenarioError(f"scenario file {str(path)!r} does not exist")
@@ -214,20 +223,23 @@ def scenario_names(*, filename: str | Path) -> list[str]:
         raise ScenarioError(f"{path}: not valid YAML: {err}") from None
     if not isinstance(data, dict) or not data:
         raise ScenarioError(f"{path}: expected a map of scenario names to scenarios, got {type(data).__name__}")
-    return [k for k in data if not str(k).startswith("_")]
+    return data
 
 
 def load_scenario(*, filename: str | Path, name: str | None = None) -> tuple[str, Scenario]:
     """Load and check one scenario; `name` may be omitted when the file holds exactly one."""
-    names = scenario_names(filename=filename)
+    raw = _raw_scenarios(filename)
+    names = _names(raw)
     if name is None:
         if len(names) != 1:
             raise ScenarioError(f"{filename}: holds scenarios {names}; choose one with --scenario NAME")
         name = names[0]
     if name not in names:
         raise ScenarioError(f"{filename}: no scenario {name!r}; valid names are {names}")
-    refuse_flat_prior_in_file(filename=filename, name=name)
+    task = raw[name].get("task") if isinstance(raw[name], Mapping) else None
     try:
+        # Before typed loading: there a number where the prior's object belongs fails without naming the field.
+        refuse_flat_prior(task if isinstance(task, Mapping) else {})
         scenario = load_config(schema=Scenario, path=filename, child_name=name)
     except ValueError as err:
         raise ScenarioError(f"{filename}: scenario {name!r}: {err}") from None
@@ -237,17 +249,6 @@ def load_scenario(*, filename: str | Path, name: str | None = None) -> tuple[str
         scenario.object.file = str((Path(filename).resolve().parent / scenario.object.file).resolve())
     try:
         return name, check_scenario(scenario)
-    except ValueError as err:
-        raise ScenarioError(f"{filename}: scenario {name!r}: {err}") from None
-
-
-def refuse_flat_prior_in_file(*, filename: str | Path, name: str) -> None:
-    """refuse_flat_prior on scenario `name` of the file, before typed loading: there a number
-    where the prior's object belongs fails without naming the field."""
-    raw = yaml.load(Path(filename).read_text(), Loader=_TagTolerantLoader)[name]
-    task = raw.get("task") if isinstance(raw, Mapping) else None
-    try:
-        refuse_flat_prior(task if isinstance(task, Mapping) else {})
     except ValueError as err:
         raise ScenarioError(f"{filename}: scenario {name!r}: {err}") from None
 

@@ -24,6 +24,7 @@ from eqv_planner.sim.scene import PhysicsConfig, Scene
 from eqv_planner.types import PRIMITIVES, Action, ObjectState
 
 from . import records as rec
+from .storage import KIND_CHARS
 
 
 @dataclass
@@ -235,7 +236,7 @@ def random_action(config: CollectConfig, task: UnitTask, obs: Observation, j: in
 
 def part_kind_chars(spec: ObjectSpec) -> str:
     """One char per part id: f fixed, d door, r drawer (for the dataset index)."""
-    return "".join({"fixed": "f", "door": "d", "drawer": "r"}[p.kind] for p in build_object(spec=spec).parts)
+    return "".join(KIND_CHARS[p.kind] for p in build_object(spec=spec).parts)
 
 
 def load_collect_config(*, path: str | None, overrides: dict | None = None) -> CollectConfig:

@@ -10,9 +10,9 @@ import numpy as np
 from eqv_planner.perception.observation import Observation
 from eqv_planner.types import PRIMITIVES
 
-from .storage import UnitEntry, read_index, read_meta
+from .storage import KIND_CHARS, NO_PART_CHAR, UnitEntry, read_index, read_meta
 
-KIND_NAMES = {"f": "fixed", "d": "door", "r": "drawer", "-": "none"}
+KIND_NAMES = {**{c: kind for kind, c in KIND_CHARS.items()}, NO_PART_CHAR: "none"}
 
 
 @dataclass(frozen=True)

@@ -33,7 +33,9 @@ from eqv_planner.perception.observation import Observation
 from . import records as rec
 
 FORMAT = 1
-PART_KIND_CHARS = {-1: "-", 0: "f"}  # filled per object: door -> d, drawer -> r
+# A trial's target part kind as the index's `kinds` holds it, one letter per trial ("-": no part).
+KIND_CHARS = {"fixed": "f", "door": "d", "drawer": "r"}
+NO_PART_CHAR = "-"
 
 
 def shard_bytes(*, observation: Observation, arrays: dict, unit_meta: dict) -> bytes:
@@ -182,7 +184,7 @@ class DatasetWriter:
 
 def _kinds_string(arrays: dict, part_kinds: str) -> str:
     """part_kinds: one char per part id of the object ('f', 'd', 'r')."""
-    return "".join("-" if t < 0 else part_kinds[t] for t in arrays["target_part"])
+    return "".join(NO_PART_CHAR if t < 0 else part_kinds[t] for t in arrays["target_part"])
 
 
 def read_index(path: Path, *, repair: bool = False) -> list[UnitEntry]:

@@ -42,17 +42,14 @@ class Policy:
     """affordance over all points (or the `candidates`) -> top-m points -> K proposals each -> scores,
     one batched pass."""
 
-    def __init__(self, model) -> None:
+    def __init__(self, model, *, checkpoint: str = "(in memory)") -> None:
         self.model = model.eval()
+        self.checkpoint = str(checkpoint)  # where the weights came from, for messages
 
     @classmethod
     def from_checkpoint(cls, path) -> "Policy":
         model, _ = load_checkpoint(path=path)
-        policy = cls(model)
-        policy.checkpoint = str(path)
-        return policy
-
-    checkpoint: str = "(in memory)"  # where the weights came from, for messages
+        return cls(model, checkpoint=path)
 
     def check_kind_prior(self, kind_prior: KindPrior | None, *, field: str = "kind_prior") -> None:
         """The one check that this policy's model can apply `kind_prior` (None: nothing to check): a

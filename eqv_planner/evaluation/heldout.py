@@ -15,6 +15,7 @@ from tqdm import tqdm
 
 from eqv_planner.data.dataset import Dataset
 from eqv_planner.data.split import SETTINGS, sample_object_pose
+from eqv_planner.data.storage import KIND_CHARS
 from eqv_planner.decide.policy import Policy
 from eqv_planner.evaluation.episodes import TASKS
 from eqv_planner.learning.common import score_actions
@@ -23,7 +24,6 @@ from eqv_planner.learning.part_kind import confusion, handle_precision_recall, r
 from eqv_planner.sim.part_geometry import handle_points
 from eqv_planner.types import PART_KINDS, PRIMITIVES
 
-KIND_CHAR = {"door": "d", "drawer": "r"}  # a part kind's letter in a stored unit's `kinds`
 HELD_OUT_STREAM = 2  # a held-out unit's pose stream: [seed, run, unit, 2] is no episode's [seed, task, i, 1]
 
 
@@ -55,7 +55,7 @@ def _task_trials(policy: Policy, enc, entry, inter) -> dict:
     out = {}
     for task, (primitive, kind) in TASKS.items():
         sel = np.flatnonzero(inter["valid"] & (inter["primitive"] == PRIMITIVES.index(primitive))
-                             & np.array([c == KIND_CHAR[kind] for c in entry.kinds]))
+                             & np.array([c == KIND_CHARS[kind] for c in entry.kinds]))
         if sel.size == 0:
             continue
         s = score_actions(policy.model, enc, point_index=inter["point_index"][sel], R_WG=inter["R_WG"][sel],

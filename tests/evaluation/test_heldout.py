@@ -10,10 +10,10 @@ import torch
 from eqv_planner.data.collect import CollectConfig
 from eqv_planner.data.dataset import Dataset
 from eqv_planner.data.run import collect
+from eqv_planner.data.storage import KIND_CHARS
 from eqv_planner.decide.policy import Policy
 from eqv_planner.evaluation.episodes import TASKS
-from eqv_planner.evaluation.heldout import (KIND_CHAR, affordance_map_stats, critic_f1_per_task, held_out_units,
-                                           part_kind_figures)
+from eqv_planner.evaluation.heldout import affordance_map_stats, critic_f1_per_task, held_out_units, part_kind_figures
 from eqv_planner.learning.common import Encoding
 from eqv_planner.types import PRIMITIVES
 
@@ -76,7 +76,7 @@ def test_critic_f1_counts_every_valid_trial_of_each_task(held_out):
         inter = ds.load(entry).interactions
         for task, (primitive, kind) in TASKS.items():
             sel = inter["valid"] & (inter["primitive"] == PRIMITIVES.index(primitive)) & \
-                np.array([c == KIND_CHAR[kind] for c in entry.kinds])
+                np.array([c == KIND_CHARS[kind] for c in entry.kinds])
             expected[task][0] += int(inter["success"][sel].sum())
             expected[task][1] += int((~inter["success"][sel]).sum())
     r = critic_f1_per_task(policy=ALWAYS_YES, data=held_out)
