@@ -10,12 +10,13 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 from pydrake.common import RandomGenerator
+from pydrake.math import RigidTransform
 
 from eqv_planner.apps.scenario import GOALS, ActionConfig, Scenario, check_with_object, object_spec
 from eqv_planner.assets import models_dir
 from eqv_planner.decide.memory import FailedTries
 from eqv_planner.decide.planner import PlanResult, plan
-from eqv_planner.perception.observation import observe_with_retries
+from eqv_planner.perception.observation import observe, observe_with_retries
 from eqv_planner.sim.objects import build_object, sample_initial_q
 from eqv_planner.sim.part_geometry import body_pose, handle_depth, part_target
 from eqv_planner.sim.primitives import GRASP_DEPTH_MAX
@@ -30,10 +31,12 @@ if TYPE_CHECKING:  # torch loads with these (seconds): an explicit-action run ne
 
 @dataclass(frozen=True)
 class ObservationSummary:
-    """What a learned step saw: the cloud's size and the camera pose X_WC (4x4)."""
+    """What a learned step saw: the cloud's size and the camera pose X_WC (4x4), and X_OC, the
+    camera in the object's frame (what a fixed camera keeps)."""
 
     n_points: int
     X_WC: np.ndarray
+    X_OC: RigidTransform
 
 
 @dataclass(frozen=True)
@@ -324,14 +327,20 @@ def load_policy(*, scenario: Scenario) -> tuple[Policy, KindPrior | None]:
     return policy, prior
 
 
-def moved_its_part(outcome: Outcome, *, goal: str, rollout: RolloutConfig) -> bool:
-    """Whether a goal run's stroke moved a part of the goal's kind at all (a quarter of the success
-    rule's success_dq, or by the rule): a try that moved nothing, moved another part or was
-    invalid is one to remember, while one that moved the part too little for the rule may be
-    the way on (the next stroke from where it left the part)."""
+def moved_its_part(outcome: Outcome, *, goal: str, rollout: RolloutConfig, model) -> bool:
+    """Whether a goal run's stroke moved a part of the goal's kind the way the goal asks (opened it
+    for an open goal, closed it for a close goal) at all: by a quarter of the success rule's
+    success_dq, or by the rule. A try that moved nothing, moved another part, moved the part the
+    wrong way or was invalid is one to remember, while one that moved the part too little for
+    the rule may be the way on (the next stroke from where it left the part)."""
     kind = GOALS[goal][0]
-    moved = outcome.success or abs(outcome.dq) >= rollout.success_dq / 4
-    return bool(outcome.valid and moved and (kind == "any" or outcome.target_kind == kind))
+    if not (outcome.valid and outcome.target_link and (kind == "any" or outcome.target_kind == kind)):
+        return False
+    if kind == "any":
+        return bool(outcome.success or abs(outcome.dq) >= rollout.success_dq / 4)
+    sign = 1.0 if goal.startswith("open") else -1.0
+    opened = sign * model.part(link_name=outcome.target_link).opening * outcome.dq
+    return bool(opened >= rollout.success_dq / 4 or (outcome.success and opened > 0))
 
 
 def run_learned(*, scenario: Scenario, model, scene: Scene, state: ObjectState, viz=None) -> LearnedRun:
@@ -345,13 +354,17 @@ def run_learned(*, scenario: Scenario, model, scene: Scene, state: ObjectState, 
     steps, done = [], False
     q0 = {**{p.joint_name: p.closed for p in model.movable_parts}, **state.q}
     failed = FailedTries(task.memory) if task.mode == "goal" and task.memory is not None else None
+    camera = None  # X_OC of the run's fixed camera, once its first step has drawn one
     for k in range(task.max_steps if task.mode == "goal" else 1):
         step = learned_step(step=k, scenario=scenario, policy=policy, prior=prior, primitive=primitive, scene=scene,
-                            state=state, q0=q0, rng=rng, viz=viz, failed=failed)
+                            state=state, q0=q0, rng=rng, viz=viz, failed=failed, X_OC=camera)
         steps.append(step)
+        if task.mode == "goal" and task.camera == "fixed" and step.observation is not None:
+            camera = camera or step.observation.X_OC
         if step.outcome is None:
             break
-        if failed is not None and not moved_its_part(step.outcome, goal=task.goal, rollout=scenario.rollout):
+        if failed is not None and not moved_its_part(step.outcome, goal=task.goal, rollout=scenario.rollout,
+                                                         model=model):
             failed.add(step.plan.action)
         state = ObjectState(X_WO=state.X_WO, q=step.q_after)
         if task.mode == "primitive":
@@ -365,20 +378,26 @@ def run_learned(*, scenario: Scenario, model, scene: Scene, state: ObjectState, 
 
 def learned_step(*, step: int, scenario: Scenario, policy: Policy, prior: KindPrior | None, primitive: str,
                  scene: Scene, state: ObjectState, q0: dict, rng: np.random.Generator, viz=None,
-                 failed: FailedTries | None = None) -> StepResult:
-    """One step from `state`: observe (cameras drawn from rng), decide, plan and, where a plan was
-    found, execute. q0: every joint's value at the start of the run (joints the state leaves out);
-    failed: the run's failed tries, whose neighbours the plan passes over (None: no memory)."""
+                 failed: FailedTries | None = None, X_OC: RigidTransform | None = None) -> StepResult:
+    """One step from `state`: observe (from X_OC, the run's fixed camera in O, else from cameras
+    drawn from rng), decide, plan and, where a plan was found, execute (a goal run's with its
+    follow-through). q0: every joint's value at the start of the run (joints the state leaves
+    out); failed: the run's failed tries, whose neighbours the plan passes over (None: no memory)."""
     task, stage = scenario.task, {}
     t = time.perf_counter()
-    res = observe_with_retries(scene=scene, state=state, config=scenario.camera, rng=rng)
+    if X_OC is None:
+        res = observe_with_retries(scene=scene, state=state, config=scenario.camera, rng=rng)
+    else:
+        res = observe(scene=scene, state=state, X_OC=X_OC, config=scenario.camera, rng=rng)
     stage["observe"] = time.perf_counter() - t
     if viz is not None:
         viz.begin_step(step=step)
     if not res.ok:
         return StepResult(step=step, status=res.status, timings=stage)
     obs = res.observation
-    seen = ObservationSummary(n_points=len(obs.p_W), X_WC=obs.X_WC)
+    if X_OC is None:  # the drawn camera, as the next steps of a fixed-camera run keep it
+        X_OC = state.X_WO.inverse() @ RigidTransform(obs.X_WC)
+    seen = ObservationSummary(n_points=len(obs.p_W), X_WC=obs.X_WC, X_OC=X_OC)
     t = time.perf_counter()
     decision = policy.decide_with_affordance(observation=obs, primitive=primitive, top_points=task.top_points,
                                              proposals=task.proposals, seed=int(rng.integers(1 << 31)),
@@ -396,8 +415,13 @@ def learned_step(*, step: int, scenario: Scenario, policy: Policy, prior: KindPr
     if result.status != "ok":
         return StepResult(step=step, status=result.status, timings=stage, **decided)
     t = time.perf_counter()
+    goal = task.goal if task.mode == "goal" and GOALS[task.goal][0] != "any" else None
     with _recording(viz, step=step) as recorder:
-        outcome = execute(scene=scene, action=result.action, state=state, config=scenario.rollout, recorder=recorder)
+        outcome = execute(
+            scene=scene, action=result.action, state=state, config=scenario.rollout, recorder=recorder,
+            follow_through=task.follow_through if goal else None, follow_kinds=goal and (GOALS[goal][0],),
+            until=goal and (lambda q: goal_reached(goal=goal, amount=task.amount, model=scene.object_model, q=q, q0=q0,
+                                                   outcome=None)))
     stage["execute"] = time.perf_counter() - t
     parts = {p.joint_name: p for p in scene.object_model.movable_parts}
     # The next step starts where this one left the joints, as the simulation left them: a joint

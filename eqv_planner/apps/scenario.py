@@ -20,6 +20,7 @@ from eqv_planner.config import load_config
 from eqv_planner.decide.memory import MemoryConfig
 from eqv_planner.decide.planner import PlannerConfig
 from eqv_planner.perception.observation import CameraConfig
+from eqv_planner.sim.follow_through import FollowThroughConfig
 from eqv_planner.sim.objects.types import LIMIT_TOLERANCE, ObjectModel, ObjectSpec
 from eqv_planner.sim.rollout import RolloutConfig
 from eqv_planner.sim.scene import PhysicsConfig
@@ -92,6 +93,7 @@ GOALS = {  # goal -> (part kind, primitive, default amount in the part's joint u
     "any": ("any", "", 0.0),  # any part moves by the success rule
 }
 TASK_MODES = ("action", "primitive", "goal")
+TASK_CAMERAS = ("fixed", "per_step")
 
 
 # The flat form of the prior: task field -> its KindPriorConfig field.
@@ -138,6 +140,12 @@ class TaskConfig:
     # afresh. Off until goal runs are measured with it: on the planning-integration suite it cost
     # a drawer run whose failed pull, tried again 1 cm away, would have opened it.
     memory: Optional[MemoryConfig] = None
+    # Mode goal: once a stroke has engaged its part, the hand follows the part's motion on until
+    # the goal holds (sim.follow_through); null: Where2Act's single 5 cm stroke per step.
+    follow_through: Optional[FollowThroughConfig] = field(default_factory=FollowThroughConfig)
+    # Mode goal: "fixed", one camera (a robot's head camera) drawn for the run's first step and
+    # kept, or "per_step", a camera drawn anew for each step.
+    camera: str = "fixed"
 
     def __post_init__(self) -> None:
         if self.mode not in TASK_MODES:
@@ -153,6 +161,8 @@ class TaskConfig:
                 raise ValueError(f"task.{name}={getattr(self, name)!r}: must be >= {lo}")
         if not (np.isfinite(self.amount) and self.amount >= 0):
             raise ValueError(f"task.amount={self.amount!r}: must be >= 0")
+        if self.camera not in TASK_CAMERAS:
+            raise ValueError(f"task.camera={self.camera!r}: allowed {list(TASK_CAMERAS)}")
         if self.kind_prior is not None:  # its values are KindPriorConfig's to check; here, that it fits the goal
             self._check_kind_prior_fits_the_goal()
 

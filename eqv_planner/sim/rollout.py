@@ -12,11 +12,13 @@ of its range, and, for directed primitives, the touched point moved with cosine 
 import functools
 import time
 from dataclasses import asdict, dataclass, field
+from typing import Callable
 
 import numpy as np
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.systems.framework import EventStatus
 
+from eqv_planner.sim.follow_through import FollowThroughConfig, FollowThroughSummary, follow
 from eqv_planner.sim.objects.types import PartInfo
 from eqv_planner.sim.primitives import PrimitiveConfig, primitive_waypoints
 from eqv_planner.sim.scene import Scene
@@ -104,6 +106,7 @@ class Outcome:
     contacts: ContactSummary | None
     sim_time: float  # [s] simulated
     wall_time: float  # [s]
+    follow_through: FollowThroughSummary | None = None  # where execute ran one (the stroke engaged its part)
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -117,6 +120,9 @@ class _ContactMonitor:
         self.pairs: set[tuple[int, int]] = set()
         self.first_time: float | None = None
         self.max_force = 0.0
+        # For the follow-through: checks that found a finger on the target, and the largest force
+        # since the follow-through last set window_force to 0.
+        self.target_checks, self.window_force = 0, 0.0
         self.port = scene.plant.get_contact_results_output_port()
 
     def __call__(self, root_context):
@@ -125,6 +131,7 @@ class _ContactMonitor:
             return EventStatus.Succeeded()
         results = self.port.Eval(self.scene.plant_context)
         gripper, parts = self.scene.gripper_bodies, self.scene.part_by_body
+        on_target = False
         for i in range(results.num_point_pair_contacts()):
             info = results.point_pair_contact_info(i)
             a, b = int(info.bodyA_index()), int(info.bodyB_index())
@@ -134,7 +141,10 @@ class _ContactMonitor:
                 self.pairs.add((a, b))
                 if self.first_time is None:
                     self.first_time = root_context.get_time()
-                self.max_force = max(self.max_force, float(np.linalg.norm(info.contact_force())))
+                force = float(np.linalg.norm(info.contact_force()))
+                self.max_force, self.window_force = max(self.max_force, force), max(self.window_force, force)
+                on_target |= parts[b] == self.target_part and gripper[a] != "hand"
+        self.target_checks += on_target
         return EventStatus.Succeeded()
 
     def summary(self) -> ContactSummary:
@@ -193,11 +203,21 @@ def execute(
     state: ObjectState | None = None,
     config: RolloutConfig | None = None,
     recorder=None,
+    follow_through: FollowThroughConfig | None = None,
+    until: Callable[[dict], bool] | None = None,
+    follow_kinds: tuple[str, ...] | None = None,
 ) -> Outcome:
     """Reset the scene to `state`, run `action`, label the result.
 
     recorder: an `eqv_planner.viz.recording.Recorder` sampling body poses for playback (None:
-    nothing is added to the simulation loop)."""
+    nothing is added to the simulation loop). follow_through: where the stroke engaged its part
+    (it moved as the success rule asks), go on along the part's motion (sim.follow_through) until
+    until(q) holds for the object's joint values q, or another of its stops, where the part is of
+    one of follow_kinds (None: of any kind; a goal run does not carry on with a part its goal does
+    not ask for); None (the benchmark's
+    protocol): Where2Act's single stroke, simulated exactly as without the option. The label
+    (dq, motion_cos, contacts) covers the whole trial; the strict-push rule reads the stroke's
+    contacts alone."""
     t_wall = time.perf_counter()
     config = config or RolloutConfig()
     state = state or ObjectState()
@@ -225,24 +245,29 @@ def execute(
     path = time_polyline(waypoints=waypoints.q, limits=config.primitive.limits)
     scene.set_gripper_trajectory(path.to_piecewise_polynomial(dt=scene.physics.time_step,
                                                               row_order=scene.gripper_row_order))
+    stroke = {}  # what the stroke left where a follow-through may run: its contacts and the summary
+    after_stroke = None if follow_through is None else functools.partial(
+        _follow_if_engaged, stroke=stroke, scene=scene, target=target, p_P=p_P, X_WP0=X_WP0, action=action,
+        q_before=q_before, q_cmd=waypoints.q[-1], config=config, follow_through=follow_through, until=until,
+        follow_kinds=follow_kinds)
     monitor, t_end, ok = _simulate(scene=scene, duration=path.duration, target=target, config=config,
-                                   recorder=recorder)
+                                   recorder=recorder, after_stroke=after_stroke)
+    follow_summary = stroke.get("follow_through")
+    label = functools.partial(label, follow_through=follow_summary)
     if not ok:  # solver failure: a label, not a crash
         return label(part=target, valid=False, reason="simulation_failed", contacts=None, sim_time=t_end)
 
     x = scene.plant.GetPositionsAndVelocities(scene.plant_context)
     contacts = monitor.summary()
+    stroke.setdefault("contacts", contacts)
     if not np.all(np.isfinite(x)):
         return label(part=target, valid=False, reason="non_finite_state", contacts=contacts, sim_time=t_end)
 
-    q_after = scene.object_q()
-    dq_all = {k: q_after[k] - q_before[k] for k in q_before}
-    disp = scene.X_WB(target.link_name) @ p_P - action.p_W
-    norm = float(np.linalg.norm(disp))
-    cos = float(disp @ action.stroke_direction_W / norm) if norm > 1e-6 else None
+    dq_all, cos, disp = _motion(scene=scene, target=target, p_P=p_P, action=action, q_before=q_before)
     moved = dict(dq_all=dq_all, cos=cos, disp=disp, contacts=contacts, sim_time=t_end)
 
-    strict_violation = config.strict_push and action.primitive.startswith("pushing") and contacts.unexpected
+    strict_violation = (config.strict_push and action.primitive.startswith("pushing")
+                        and stroke["contacts"].unexpected)
     if strict_violation:
         return label(part=target, valid=False, reason="unexpected_contact", **moved)
     dq = dq_all.get(target.joint_name, 0.0) if target.movable else 0.0
@@ -251,10 +276,40 @@ def execute(
                  dq=dq, **moved)
 
 
+def _follow_if_engaged(monitor: _ContactMonitor, *, stroke: dict, scene: Scene, target: PartInfo, p_P: np.ndarray,
+                       X_WP0: RigidTransform, action: Action, q_before: dict, q_cmd: np.ndarray,
+                       config: RolloutConfig, follow_through: FollowThroughConfig, until, follow_kinds) -> None:
+    """At the stroke's end: keep its contacts in `stroke` and, where the stroke engaged its part (it
+    moved as the success rule asks) and the part is of follow_kinds (None: any), follow through;
+    its summary goes in `stroke` too."""
+    stroke["contacts"] = monitor.summary()
+    dq_all, cos, _ = _motion(scene=scene, target=target, p_P=p_P, action=action, q_before=q_before)
+    dq = dq_all.get(target.joint_name, 0.0) if target.movable else 0.0
+    engaged = _succeeded(target=target, dq=dq, cos=cos, action=action, config=config)
+    if not engaged or (follow_kinds is not None and target.kind not in follow_kinds):
+        return  # the trial goes on as a single stroke
+    stroke["follow_through"] = follow(
+        scene=scene, target=target, p_B=p_P, X_WB_start=X_WP0, q_cmd=q_cmd, monitor=monitor, config=follow_through,
+        limits=config.primitive.limits, until=until, dq_stroke=dq)
+
+
+def _motion(*, scene: Scene, target: PartInfo, p_P: np.ndarray, action: Action,
+            q_before: dict) -> tuple[dict, float | None, np.ndarray]:
+    """What the trial has moved so far: every joint's change, the cosine of the touched point's
+    displacement (p_P on the target part) to the stroke direction (None where it barely moved),
+    and that displacement (3,) in W."""
+    q_after = scene.object_q()
+    disp = scene.X_WB(target.link_name) @ p_P - action.p_W
+    norm = float(np.linalg.norm(disp))
+    cos = float(disp @ action.stroke_direction_W / norm) if norm > 1e-6 else None
+    return {k: q_after[k] - q_before[k] for k in q_before}, cos, disp
+
+
 def _simulate(*, scene: Scene, duration: float, target: PartInfo, config: RolloutConfig,
-              recorder) -> tuple[_ContactMonitor, float, bool]:
-    """Run the scene's gripper trajectory (`duration` s), settle, and keep going in 50 ms chunks
-    while the object moves; (contact monitor, simulated time, whether the solver succeeded)."""
+              recorder, after_stroke: Callable[[_ContactMonitor], None] | None) -> tuple[_ContactMonitor, float, bool]:
+    """Run the scene's gripper trajectory (`duration` s), call after_stroke(monitor) where given
+    (which may simulate on: a follow-through), settle, and keep going in 50 ms chunks while the
+    object moves; (contact monitor, simulated time, whether the solver succeeded)."""
     every = max(1, int(round(config.contact_check_period / scene.physics.time_step)))
     monitor = _ContactMonitor(scene, target.part_id, every)
     sim = scene.simulator
@@ -266,9 +321,13 @@ def _simulate(*, scene: Scene, duration: float, target: PartInfo, config: Rollou
             return monitor(root_context)
 
         sim.set_monitor(record_and_monitor)
-    t_end = duration + config.primitive.settle_time
     try:
         sim.Initialize()
+        t_end = duration + config.primitive.settle_time
+        if after_stroke is not None:  # (an extra stop would shift the monitor's contact checks)
+            sim.AdvanceTo(duration)
+            after_stroke(monitor)
+            t_end = sim.get_context().get_time() + config.primitive.settle_time
         sim.AdvanceTo(t_end)
         t_limit = t_end + config.max_extra_settle
         while t_end < t_limit - 1e-9 and scene.object_speed() > config.rest_speed:
@@ -295,7 +354,7 @@ def _succeeded(*, target: PartInfo, dq: float, cos: float | None, action: Action
 def _outcome(*, action: Action, part: PartInfo | None, distance: float, q_before: dict, t_wall: float, valid: bool,
              reason: str, success: bool = False, dq: float = 0.0, dq_all: dict | None = None,
              cos: float | None = None, disp=None, contacts: ContactSummary | None = None,
-             sim_time: float = 0.0) -> Outcome:
+             sim_time: float = 0.0, follow_through: FollowThroughSummary | None = None) -> Outcome:
     """The Outcome of a trial on `part` (None: the point is on no part)."""
     return Outcome(
         valid=valid,
@@ -314,4 +373,5 @@ def _outcome(*, action: Action, part: PartInfo | None, distance: float, q_before
         contacts=contacts,
         sim_time=sim_time,
         wall_time=time.perf_counter() - t_wall,
+        follow_through=follow_through,
     )

@@ -233,14 +233,19 @@ def test_a_handle_prior_run_ranks_by_p_handle_too_and_moves_with_the_object(tmp_
 
 def test_a_goal_run_does_not_repeat_a_failed_try(tmp_path):
     """A door the policy fails to open: without memory (task.memory: null, the default) a later
-    step pulls where an earlier one failed, the same point and approach again; with it no step
-    chooses an action next to a failed try, and the steps that passed some over say how many."""
+    step pulls where an earlier one failed (it moved the door the wrong way), the same point and
+    approach again; with it no step chooses an action next to a failed try, and the steps that
+    passed some over say how many."""
     from eqv_planner.apps.pipeline import moved_its_part
     from eqv_planner.decide.memory import FailedTries, MemoryConfig
+    from eqv_planner.sim.objects import ObjectSpec, build_object
     from eqv_planner.sim.rollout import RolloutConfig
 
+    model = build_object(spec=ObjectSpec(family="microwave", seed=0, params={"handle": "bar_v"}))
+
     def repeats(result) -> int:
-        tries = [(s.plan.action, moved_its_part(s.outcome, goal="open_door", rollout=RolloutConfig()))
+        tries = [(s.plan.action, moved_its_part(s.outcome, goal="open_door", rollout=RolloutConfig(),
+                                                   model=model))
                  for s in result.steps if s.outcome]
         count = 0
         for i, (action, _) in enumerate(tries):
@@ -256,11 +261,11 @@ def test_a_goal_run_does_not_repeat_a_failed_try(tmp_path):
         path = tmp_path / f"m{len(results)}.yaml"
         path.write_text(textwrap.dedent(f"""
             s:
-              object: {{family: storage_cabinet, seed: 2}}
-              pose: {{translation: [0.3, 0.1, 0.0], rotation: !Rpy {{deg: [0, 0, 30]}}}}
+              object: {{family: microwave, seed: 0, params: {{handle: bar_v}}}}
+              pose: {{translation: [0.2, -0.3, 0.4], rotation: !Rpy {{deg: [0, 0, 45]}}}}
               initial_state: {{mode: closed}}
               task: {{mode: goal, goal: open_door, max_steps: 4, top_points: 4, proposals: 25, memory: {memory}}}
-              seed: 2
+              seed: 4
             """))
         results[memory] = run(scenario=load_scenario(filename=path)[1], name="s")
     assert repeats(results["null"]) >= 1 and all(s.avoided == 0 for s in results["null"].steps)

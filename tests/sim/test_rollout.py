@@ -2,27 +2,13 @@
 
 import numpy as np
 import pytest
+from actions import drawer_link, handle_action
 from pydrake.math import RigidTransform, RotationMatrix
 
 from eqv_planner.apps.pipeline import rotation_from_approach
-from eqv_planner.sim.part_geometry import body_pose, part_target
 from eqv_planner.sim.rollout import execute
 from eqv_planner.sim.sampling import random_rotation
 from eqv_planner.types import Action, ObjectState
-
-
-def handle_action(scene, state, link, primitive, at="handle", approach_O=(-1.0, 0.0, 0.0)):
-    """Action on a part's handle (or front centre), approach in the part's closed frame."""
-    target = part_target(scene=scene, link_name=link, at=at)
-    X_WB = body_pose(scene=scene, state=state, link_name=link)
-    R_WPart = X_WB.rotation().matrix() @ target.X_OB_closed.rotation().matrix().T
-    R = R_WPart @ rotation_from_approach(approach=np.array(approach_O), closing=target.closing_O)
-    return Action(p_W=X_WB @ target.p_B, R_WG=R, primitive=primitive)
-
-
-def drawer_link(model):
-    (part,) = [p for p in model.movable_parts if p.kind == "drawer"][:1]
-    return part
 
 
 def test_pull_drawer_handle_opens_it(drawer_scene):

@@ -11,16 +11,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 import trimesh
+from actions import handle_action, random_pose
 from pydrake.geometry import Role
-from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.math import RigidTransform
 from pydrake.multibody.tree import BodyIndex
 
 from eqv_planner.apps.pipeline import rotation_from_approach
 from eqv_planner.sim.objects import ObjectSpec, build_object, external, sample_initial_q
 from eqv_planner.sim.objects.loading import part_of_body
-from eqv_planner.sim.part_geometry import body_pose, part_target
 from eqv_planner.sim.rollout import execute
-from eqv_planner.sim.sampling import random_rotation
 from eqv_planner.sim.scene import Scene
 from eqv_planner.types import Action, ObjectState
 
@@ -46,20 +45,6 @@ def mjcf(tmp_path) -> Path:
 
 def file_spec(path, **params) -> ObjectSpec:
     return ObjectSpec(family="file", seed=0, params={"path": str(path), **params})
-
-
-def random_pose(seed: int) -> RigidTransform:
-    rng = np.random.default_rng(seed)
-    return RigidTransform(RotationMatrix(random_rotation(rng)), rng.uniform(-1.0, 1.0, 3))
-
-
-def handle_action(scene, state, link, primitive, at="handle", approach_O=(-1.0, 0.0, 0.0)) -> Action:
-    """Action on a part's handle (or front centre), approach in the part's closed frame."""
-    target = part_target(scene=scene, link_name=link, at=at)
-    X_WB = body_pose(scene=scene, state=state, link_name=link)
-    R_WPart = X_WB.rotation().matrix() @ target.X_OB_closed.rotation().matrix().T
-    R = R_WPart @ rotation_from_approach(approach=np.array(approach_O), closing=target.closing_O)
-    return Action(p_W=X_WB @ target.p_B, R_WG=R, primitive=primitive)
 
 
 def check_rollouts(scene: Scene, *, seed: int, min_pull_dq: float) -> None:

@@ -1,0 +1,168 @@
+"""Follow-through: once a stroke has engaged its part, keep moving along the part's own motion.
+
+Where2Act's primitive is one straight 5 cm stroke. A goal ("open the drawer 15 cm", "open the
+door 60°") needs more: after the stroke, the hand goes on in short segments, each re-aimed from
+the part's measured motion, with no model of the part (no joint axis, no range):
+
+- the tracked point is the action's point on the part. Its measured displacement over the last
+  segment (the first: over the stroke) and the part's measured rotation over it are the part's
+  last increment of motion: a drawer's line, a door's arc;
+- the next segment moves the tracked point one `segment` on along that motion, the increment
+  scaled to that length and aimed ahead by the turn it measured (the next chord of an arc turns
+  as far again), and the hand keeps its pose relative to the part: a handle held in the
+  fingers is not twisted out of them, and a pushing fingertip stays square to a door it closes.
+
+The part's motion is what a robot's perception would track (in simulation it is read from the
+plant); the hand is the PD-driven flight joints, compliant (3000 N/m, 400 N at most), so a grasp
+absorbs the lag of one segment's prediction.
+
+Each segment is timed by ruckig (rest to rest, the primitive's limits). The hand stops when the
+caller's goal holds, the part stops (the tracked point moved less than `stall_fraction` of a
+segment), the fingers have not touched the part for `lost_segments` segments, a contact force
+passes `max_force`, the part is at the end of its range, or the travel or turn limits are
+reached. The turn limit keeps the flight joints' Rx·Ry·Rz angles clear of gimbal lock
+(|ry| = 90°), whatever the axis the hand turns about.
+"""
+
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+from pydrake.math import RigidTransform, RotationMatrix
+
+from eqv_planner.sim.gripper import flight_q_from_pose, pose_from_flight_q
+from eqv_planner.sim.objects.types import PartInfo
+from eqv_planner.sim.timing import MotionLimits, time_polyline
+from eqv_planner.validation import is_real
+
+STOPS = ("goal_reached", "part_stopped", "contact_lost", "force_limit", "part_at_limit", "max_travel", "max_turn")
+MIN_TURN = np.deg2rad(0.5)  # [rad] a part that turned less than this over a segment moved straight
+SEGMENT_HOLD = 0.05  # [s] at rest after each segment before the hand measures where it is
+
+
+@dataclass
+class FollowThroughConfig:
+    segment: float = 0.02  # [m] how far each re-aimed move takes the tracked point
+    max_travel: float = 0.6  # [m] of the tracked point's path after the stroke
+    max_turn_deg: float = 80.0  # the hand turns with a door no further than this
+    stall_fraction: float = 0.3  # a segment that moved the tracked point less than this share of `segment`: stopped
+    max_force: float = 300.0  # [N] a contact force above this stops the hand (a jam, a part at its stop)
+    # The fingers may leave the part for this many segments in a row before the hand stops: a
+    # pushed drawer slides on ahead of the hand, which catches up with it.
+    lost_segments: int = 3
+
+    def __post_init__(self) -> None:
+        checks = (("segment", 0.002, 0.1, "m"), ("max_travel", 0.0, 2.0, "m"), ("max_turn_deg", 0.0, 85.0, "degrees"),
+                  ("stall_fraction", 0.0, 1.0, ""), ("max_force", 1.0, 1e4, "N"))
+        for name, lo, hi, unit in checks:
+            value = getattr(self, name)
+            if not (is_real(value) and lo < value <= hi):
+                raise ValueError(f"follow_through.{name}={value!r}: must be a number in ({lo}, {hi}] {unit}".rstrip())
+        if not (isinstance(self.lost_segments, int) and 1 <= self.lost_segments <= 20):
+            raise ValueError(f"follow_through.lost_segments={self.lost_segments!r}: must be an integer in [1, 20]")
+
+
+@dataclass(frozen=True)
+class FollowThroughSummary:
+    """What the follow-through did: segments run, the tracked point's path length [m] and the
+    part's turn [deg] after the stroke, the target joint's change during the stroke alone
+    (dq_stroke, [m] or [rad]), and why it stopped (one of STOPS)."""
+
+    segments: int
+    travel: float
+    turn_deg: float
+    dq_stroke: float
+    stop: str
+
+
+def axis_angle(axis: np.ndarray, angle: float) -> np.ndarray:
+    """(3, 3) rotation by `angle` [rad] about the unit `axis` (Rodrigues)."""
+    k = np.asarray(axis, dtype=float)
+    K = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
+    return np.eye(3) + np.sin(angle) * K + (1.0 - np.cos(angle)) * (K @ K)
+
+
+def _scaled_rotation(R: np.ndarray, scale: float) -> np.ndarray:
+    """(3, 3) the rotation about R's axis by `scale` times R's angle."""
+    angle = _angle(R)
+    if angle < MIN_TURN:
+        return np.eye(3)
+    axis = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]]) / (2.0 * np.sin(angle))
+    return axis_angle(axis, scale * angle)
+
+
+def follow(*, scene, target: PartInfo, p_B: np.ndarray, X_WB_start, q_cmd: np.ndarray, monitor,
+           config: FollowThroughConfig, limits: MotionLimits, until: Callable[[dict], bool] | None,
+           dq_stroke: float) -> FollowThroughSummary:
+    """Run the follow-through from the simulator's current time, after a stroke that began with
+    the part at X_WB_start and left the hand commanded at q_cmd (8,) in the flight frame F
+    (joint-name order). p_B (3,): the tracked point, the action's point on the part, in B.
+    monitor: the trial's contact monitor (target_checks, window_force). until(q): the caller's
+    goal on the object's joint values (None: none)."""
+    sim, X_WF = scene.simulator, scene.X_WF
+    q_cmd = np.asarray(q_cmd, dtype=float).copy()
+    X_WB_prev, X_WB = X_WB_start, scene.X_WB(target.link_name)
+    X_BG = X_WB.inverse() @ pose_from_flight_q(X_WF=X_WF, q=q_cmd)  # the hand held where it is on the part
+    R_WB0 = X_WB_start.rotation().matrix()
+    travel, k, lost, stop = 0.0, 0, 0, "max_travel"
+    while travel < config.max_travel:
+        # The part's last increment, scaled to move the tracked point one segment on.
+        p_prev, p_now = X_WB_prev @ p_B, X_WB @ p_B
+        chord = p_now - p_prev
+        scale = config.segment / max(float(np.linalg.norm(chord)), 1e-9)
+        R_inc = X_WB.rotation().matrix() @ X_WB_prev.rotation().matrix().T
+        R_ahead = _scaled_rotation(R_inc, scale)
+        R_WB_next = R_ahead @ X_WB.rotation().matrix()
+        if _angle(R_WB_next @ R_WB0.T) > np.deg2rad(config.max_turn_deg):
+            stop = "max_turn"
+            break
+        # The next chord points (1 + scale)/2 increments further round than the last one.
+        direction = _scaled_rotation(R_inc, (1.0 + scale) / 2.0) @ (chord / np.linalg.norm(chord))
+        X_WB_next = RigidTransform(RotationMatrix(R_WB_next), p_now + config.segment * direction
+                                   - R_WB_next @ p_B)
+        q_next = q_cmd.copy()
+        q_next[:6] = flight_q_from_pose(X_WF=X_WF, X_WG=X_WB_next @ X_BG)
+        touches, monitor.window_force = monitor.target_checks, 0.0
+        path = time_polyline(waypoints=np.stack([q_cmd, q_next]), limits=limits)
+        traj = path.to_piecewise_polynomial(dt=scene.physics.time_step, row_order=scene.gripper_row_order)
+        t0 = sim.get_context().get_time()
+        traj.shiftRight(t0)
+        scene.set_gripper_trajectory(traj)
+        sim.AdvanceTo(t0 + path.duration + SEGMENT_HOLD)
+        q_cmd, k = q_next, k + 1
+        X_WB_prev, X_WB = X_WB, scene.X_WB(target.link_name)
+        step = float(np.linalg.norm(X_WB @ p_B - p_now))
+        travel += step
+        lost = 0 if monitor.target_checks > touches else lost + 1
+        stop = _stop_after_segment(scene=scene, target=target, step=step, lost=lost, force=monitor.window_force,
+                                   config=config, until=until)
+        if stop:
+            break
+    else:
+        stop = "max_travel"
+    turned = X_WB.rotation().matrix() @ R_WB0.T
+    return FollowThroughSummary(segments=k, travel=travel, turn_deg=float(np.rad2deg(_angle(turned))),
+                                dq_stroke=float(dq_stroke), stop=stop)
+
+
+def _angle(R: np.ndarray) -> float:
+    """The rotation angle of R [rad]."""
+    return float(np.arccos(np.clip((np.trace(R) - 1.0) / 2.0, -1.0, 1.0)))
+
+
+def _stop_after_segment(*, scene, target: PartInfo, step: float, lost: int, force: float,
+                        config: FollowThroughConfig, until) -> str:
+    """Why the hand stops after a segment ("" to go on), checked in the order of STOPS."""
+    q = scene.object_q()
+    if until is not None and until(q):
+        return "goal_reached"
+    if step < config.stall_fraction * config.segment:
+        return "part_stopped"
+    if lost >= config.lost_segments:
+        return "contact_lost"
+    if force > config.max_force:
+        return "force_limit"
+    if target.opened_by(q[target.joint_name]) <= 1e-3 or target.opened_by(q[target.joint_name]) >= \
+            target.opened_by(target.fully_open) - 1e-3:
+        return "part_at_limit"
+    return ""

@@ -1,0 +1,123 @@
+"""Follow-through strokes, in real Drake rollouts: the hand goes on along the part's own motion."""
+
+import numpy as np
+import pytest
+from actions import drawer_link, handle_action, random_pose
+
+from eqv_planner.sim.follow_through import STOPS, FollowThroughConfig, axis_angle
+from eqv_planner.sim.objects import ObjectSpec, build_object
+from eqv_planner.sim.rollout import execute
+from eqv_planner.sim.scene import Scene
+from eqv_planner.types import ObjectState
+
+FOLLOW = FollowThroughConfig()
+
+
+@pytest.fixture(scope="module")
+def door_scene():
+    return Scene(object_model=build_object(spec=ObjectSpec(family="microwave", seed=0, params={"handle": "bar_v"})))
+
+
+def test_a_drawer_pulled_at_its_handle_opens_to_the_goal_and_no_further(drawer_scene):
+    part = drawer_link(drawer_scene.object_model)
+    state = ObjectState(X_WO=random_pose(1))
+    action = handle_action(drawer_scene, state, part.link_name, "pulling")
+    goal = 0.15
+    out = execute(scene=drawer_scene, action=action, state=state, follow_through=FOLLOW,
+                  until=lambda q: part.opened_by(q[part.joint_name]) >= goal)
+    ft = out.follow_through
+    assert out.valid and out.success, out
+    assert ft.stop == "goal_reached" and ft.segments >= 3, ft
+    assert ft.dq_stroke < 0.06  # the stroke alone: Where2Act's 5 cm
+    # The hand stops within a segment of the goal (what the part coasts after the stop included).
+    assert goal <= out.dq < goal + 2 * FOLLOW.segment, out.dq
+    assert ft.turn_deg < 1.0  # a drawer does not turn, and neither does the hand
+    # Without a goal it goes to the end of the drawer's range.
+    out = execute(scene=drawer_scene, action=action, state=state, follow_through=FOLLOW)
+    assert out.follow_through.stop == "part_at_limit", out.follow_through
+    assert out.dq > part.upper - 1e-3
+
+
+def test_a_door_pulled_at_its_handle_passes_60_degrees_in_one_grasp(door_scene):
+    (door,) = door_scene.object_model.movable_parts
+    state = ObjectState(X_WO=random_pose(2))
+    out = execute(scene=door_scene, action=handle_action(door_scene, state, door.link_name, "pulling"), state=state,
+                  follow_through=FOLLOW)
+    ft = out.follow_through
+    assert out.valid and out.success, out
+    assert out.dq > np.deg2rad(60), (out.dq, ft)
+    # The hand turned with the door (up to the turn limit) and held its handle all the way.
+    assert ft.stop in ("max_turn", "part_at_limit"), ft
+    assert abs(ft.turn_deg - np.rad2deg(out.dq)) < 5.0, ft
+    assert out.contacts.target_contact
+
+
+def test_a_push_closes_an_open_door_along_its_arc(door_scene):
+    (door,) = door_scene.object_model.movable_parts
+    state = ObjectState(X_WO=random_pose(3), q={door.joint_name: 0.9})
+    action = handle_action(door_scene, state, door.link_name, "pushing", at="center")
+    single = execute(scene=door_scene, action=action, state=state)
+    out = execute(scene=door_scene, action=action, state=state, follow_through=FOLLOW)
+    assert single.valid and single.success and out.valid and out.success
+    assert door.opened_by(0.9 + single.dq) > 0.3  # one 5 cm stroke leaves the door well open
+    assert door.opened_by(0.9 + out.dq) < 1e-2, out.follow_through  # followed through, it shuts
+    assert out.follow_through.stop in ("part_at_limit", "part_stopped")
+
+
+def test_a_stroke_that_does_not_engage_its_part_runs_as_a_single_stroke(door_scene):
+    """Pulling the door panel away from the handle closes the fingers on nothing: no follow-through,
+    and the same label as without the option."""
+    (door,) = door_scene.object_model.movable_parts
+    state = ObjectState(X_WO=random_pose(4))
+    action = handle_action(door_scene, state, door.link_name, "pulling", at="center")
+    single = execute(scene=door_scene, action=action, state=state)
+    out = execute(scene=door_scene, action=action, state=state, follow_through=FOLLOW)
+    assert not single.success and out.follow_through is None
+    assert (out.valid, out.reason, out.success) == (single.valid, single.reason, single.success)
+    assert out.dq_all == single.dq_all  # the same discrete steps: stopping at the stroke's end changes none
+    assert out.sim_time == single.sim_time
+
+
+def test_the_follow_through_is_se3_equivariant(drawer_scene):
+    """The same action in the object frame opens the drawer as far wherever the object is."""
+    part = drawer_link(drawer_scene.object_model)
+    dqs = []
+    for seed in range(3):
+        state = ObjectState(X_WO=random_pose(10 + seed))
+        out = execute(scene=drawer_scene, action=handle_action(drawer_scene, state, part.link_name, "pulling"),
+                      state=state, follow_through=FOLLOW, until=lambda q: part.opened_by(q[part.joint_name]) >= 0.1)
+        assert out.follow_through.stop == "goal_reached"
+        dqs.append(out.dq)
+    # Stated tolerance as for the single stroke (tests/sim/test_rollout): 20 µm.
+    assert np.ptp(dqs) < 2e-5, dqs
+
+
+def test_outcome_json_says_why_it_stopped(drawer_scene):
+    part = drawer_link(drawer_scene.object_model)
+    state = ObjectState()
+    out = execute(scene=drawer_scene, action=handle_action(drawer_scene, state, part.link_name, "pulling"),
+                  state=state, follow_through=FollowThroughConfig(max_travel=0.04))
+    d = out.to_dict()["follow_through"]
+    assert d["stop"] == "max_travel" and d["stop"] in STOPS
+    # It stops at the first segment end past 4 cm of the part's path (a segment moves it up to ~2 cm).
+    assert 0.04 <= d["travel"] < 0.04 + 1.5 * FOLLOW.segment and d["segments"] >= 2, d
+
+
+@pytest.mark.parametrize("field,value", [("segment", 0.0), ("segment", float("nan")), ("max_travel", -1.0),
+                                         ("max_turn_deg", 90.0), ("stall_fraction", 1.5), ("max_force", 0.0),
+                                         ("lost_segments", 0), ("lost_segments", 2.5)])
+def test_bad_settings_name_the_field(field, value):
+    with pytest.raises(ValueError, match=f"follow_through.{field}="):
+        FollowThroughConfig(**{field: value})
+
+
+@pytest.mark.parametrize("dtype", [np.float32, np.float64])
+def test_axis_angle_is_a_rotation_about_its_axis(dtype):
+    rng = np.random.default_rng(5)
+    axis = rng.normal(size=3).astype(dtype)
+    axis /= np.linalg.norm(axis)
+    R = axis_angle(axis, 0.7)
+    tol = 1e-6 if dtype == np.float32 else 1e-12
+    assert np.abs(R @ R.T - np.eye(3)).max() < tol
+    assert np.abs(R @ axis - axis).max() < tol
+    assert abs(np.trace(R) - (1 + 2 * np.cos(0.7))) < tol
