@@ -306,6 +306,8 @@ def goal_reached(*, goal: str, amount: float, model, q: dict, q0: dict, outcome)
         return bool(outcome is not None and outcome.success)
     amount = amount or default
     parts = [p for p in model.movable_parts if p.kind == kind]
+    if goal.startswith("fully_open"):
+        return any(p.opened_by(q[p.joint_name]) >= amount * (p.upper - p.lower) for p in parts)
     if goal.startswith("open"):
         return any(p.opened_by(q[p.joint_name]) >= amount for p in parts)
     # close: every part of the kind that was open at the start is back within `amount`
@@ -338,16 +340,18 @@ def moved_its_part(outcome: Outcome, *, goal: str, rollout: RolloutConfig, model
         return False
     if kind == "any":
         return bool(outcome.success or abs(outcome.dq) >= rollout.success_dq / 4)
-    sign = 1.0 if goal.startswith("open") else -1.0
+    sign = -1.0 if goal.startswith("close") else 1.0
     opened = sign * model.part(link_name=outcome.target_link).opening * outcome.dq
     return bool(opened >= rollout.success_dq / 4 or (outcome.success and opened > 0))
 
 
-def run_learned(*, scenario: Scenario, model, scene: Scene, state: ObjectState, viz=None) -> LearnedRun:
-    """observe -> decide -> plan -> execute, once (task.mode primitive) or until the goal holds."""
+def run_learned(*, scenario: Scenario, model, scene: Scene, state: ObjectState, viz=None,
+                loaded: tuple[Policy, KindPrior | None] | None = None) -> LearnedRun:
+    """observe -> decide -> plan -> execute, once (task.mode primitive) or until the goal holds.
+    loaded: the policy and part-kind prior to use (None: load_policy's, the scenario's)."""
     task = scenario.task
     t0 = time.perf_counter()
-    policy, prior = load_policy(scenario=scenario)
+    policy, prior = loaded or load_policy(scenario=scenario)
     timings = {"load_policy": time.perf_counter() - t0}
     primitive = (GOALS[task.goal][1] or task.primitive) if task.mode == "goal" else task.primitive
     rng = np.random.default_rng([scenario.seed, 1])

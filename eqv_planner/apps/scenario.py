@@ -90,6 +90,9 @@ GOALS = {  # goal -> (part kind, primitive, default amount in the part's joint u
     "open_door": ("door", "pulling", 0.5236),  # [rad] (30°)
     "close_drawer": ("drawer", "pushing", 0.02),  # within this of closed
     "close_door": ("door", "pushing", 0.0873),  # [rad] (5°)
+    # Fully open: a part of the kind opened to at least `amount` of its range.
+    "fully_open_drawer": ("drawer", "pulling", 0.9),  # [fraction of the range]
+    "fully_open_door": ("door", "pulling", 0.9),
     "any": ("any", "", 0.0),  # any part moves by the success rule
 }
 TASK_MODES = ("action", "primitive", "goal")
@@ -126,7 +129,8 @@ class TaskConfig:
     primitive: str = "pulling"
     # One of GOALS (mode goal). `any` uses `primitive`.
     goal: str = ""
-    # Goal threshold in the part's joint units ([m] or [rad]); 0: the goal's default.
+    # Goal threshold in the part's joint units ([m] or [rad]), for fully_open goals the fraction of
+    # the range; 0: the goal's default.
     amount: float = 0.0
     max_steps: int = 4
     top_points: int = 10  # m highest-affordance points ...
@@ -161,6 +165,9 @@ class TaskConfig:
                 raise ValueError(f"task.{name}={getattr(self, name)!r}: must be >= {lo}")
         if not (np.isfinite(self.amount) and self.amount >= 0):
             raise ValueError(f"task.amount={self.amount!r}: must be >= 0")
+        if self.goal.startswith("fully_open") and self.amount > 1:
+            raise ValueError(f"task.amount={self.amount!r}: for task.goal={self.goal!r} the fraction of the range "
+                             "to open, in (0, 1] (0: the goal's 0.9)")
         if self.camera not in TASK_CAMERAS:
             raise ValueError(f"task.camera={self.camera!r}: allowed {list(TASK_CAMERAS)}")
         if self.kind_prior is not None:  # its values are KindPriorConfig's to check; here, that it fits the goal

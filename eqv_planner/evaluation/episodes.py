@@ -31,6 +31,10 @@ from eqv_planner.types import PART_KINDS, ObjectState
 
 TASKS = {"push door": ("pushing", "door"), "pull door": ("pulling", "door"),
          "push drawer": ("pushing", "drawer"), "pull drawer": ("pulling", "drawer")}
+# `evaluate --goals`'s tasks -> the scenario goals they run (apps.goal_eval).
+GOAL_TASKS = {"open drawer": "open_drawer", "open door": "open_door", "close drawer": "close_drawer",
+              "close door": "close_door", "fully open drawer": "fully_open_drawer",
+              "fully open door": "fully_open_door"}
 # The object pose's seed stream within an episode (settings are paired by it). Not 0: numpy
 # seeds [s, t, i, 0] and [s, t, i] alike, which would be the main stream again.
 POSE_STREAM = 1

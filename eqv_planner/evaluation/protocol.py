@@ -14,7 +14,7 @@ from eqv_planner.data.dataset import Dataset
 from eqv_planner.data.split import SETTINGS
 from eqv_planner.decide.clearance import ClearanceConfig
 from eqv_planner.decide.policy import Policy
-from eqv_planner.evaluation.episodes import TASKS, decided_episodes, episode_outcome, task_specs
+from eqv_planner.evaluation.episodes import GOAL_TASKS, TASKS, decided_episodes, episode_outcome, task_specs
 from eqv_planner.evaluation.heldout import held_out_figures
 from eqv_planner.jsonio import write_json_atomic
 from eqv_planner.learning.part_kind import KindPrior
@@ -80,6 +80,7 @@ class EvalConfig:
     kind_prior: KindPriorConfig | None = None
     protocol: str = "deployed"
     friction: float | None = None
+    goals: bool = False  # goal runs' task completion (apps.goal_eval) in place of the single-shot tasks
 
     def __post_init__(self) -> None:
         set_ = lambda name, value: object.__setattr__(self, name, value)  # noqa: E731 (frozen)
@@ -97,9 +98,10 @@ class EvalConfig:
                              "evaluate.data)")
         if self.tasks is not None:
             tasks = list(self.tasks) if isinstance(self.tasks, (list, tuple)) else self.tasks
-            if not (isinstance(tasks, list) and tasks and all(t in TASKS for t in tasks)
+            names = GOAL_TASKS if self.goals else TASKS
+            if not (isinstance(tasks, list) and tasks and all(t in names for t in tasks)
                     and len(set(tasks)) == len(tasks)):
-                raise ValueError(f"evaluate.tasks={tasks!r}: expected distinct names from {list(TASKS)}")
+                raise ValueError(f"evaluate.tasks={tasks!r}: expected distinct names from {list(names)}")
             set_("tasks", tuple(tasks))
         if self.files is not None:
             if isinstance(self.files, str) or not self.files:
@@ -111,6 +113,11 @@ class EvalConfig:
                 raise ValueError(f"evaluate.{name}={value!r}: expected a {kind.__name__} or None")
         if self.protocol not in PROTOCOLS:
             raise ValueError(f"evaluate.protocol={self.protocol!r}: allowed {list(PROTOCOLS)}")
+        if self.goals and (self.paper or self.data or self.clearance is not None):
+            raise ValueError("evaluate.goals: goal runs run as the planner does (the deployed protocol, no clearance "
+                             "check) and have no held-out figures; drop --protocol paper, --clearance and --data")
+        if self.goals and not self.episodes:
+            raise ValueError("evaluate.episodes=0: goal runs need episodes (>= 1)")
         if self.paper and (self.clearance is not None or self.kind_prior is not None):
             raise ValueError("evaluate.protocol='paper': the paper's protocol is the model alone; drop the clearance "
                              "check and the kind prior (stated changes of the deployed protocol)")
@@ -164,6 +171,9 @@ class EvalResult:
     handle_prior: float = 0.0  # ... and the pulls' map also weighted by P(handle)^this (0: not)
     part_kind: dict = field(default_factory=dict)  # part_kind_figures on the held-out set (a head's checkpoint)
     friction: float | None = None  # a diagnostic run's PhysicsConfig.friction (None: the benchmark's physics)
+    # evaluate --goals: goal task -> apps.goal_eval.goal_success's figures, and how the runs ran
+    goals: dict = field(default_factory=dict)
+    goal_runs: dict | None = None
 
     @classmethod
     def of(cls, *, config: EvalConfig, model: str) -> "EvalResult":

@@ -10,7 +10,7 @@ import json
 from dataclasses import dataclass
 from pathlib import Path
 
-from eqv_planner.evaluation.episodes import TASKS
+from eqv_planner.evaluation.episodes import GOAL_TASKS, TASKS
 from eqv_planner.jsonio import write_bytes_atomic, write_json_atomic
 from eqv_planner.plots import results_bars
 
@@ -179,6 +179,10 @@ def _read_cells(results: list[str]) -> tuple[dict, dict]:
         if r.get("friction") is not None:
             raise ValueError(f"report: {path} is a friction diagnostic (evaluate --friction {r['friction']}, not the "
                              "benchmark's physics); the table holds the protocol's results only")
+        if r.get("goals"):  # evaluate --goals: a table of its own
+            split = "test_cats" if r["split"] in ("test-cats", "test_cats") else "train_cats"
+            tables.setdefault("goals", {})[(r["model"], r["setting"], split)] = r
+            continue
         if not r["success"]:
             raise ValueError(f"report: {path} holds no episodes (evaluate --episodes 0: held-out figures alone); "
                              "the table holds task success")
@@ -267,12 +271,41 @@ def _critic_lines(cells: dict) -> list[str]:
                     *_rows(cells, "auc")]
 
 
+def _goal_lines(cells: dict) -> list[str]:
+    """evaluate --goals' task completion: one row per goal task, a column per model and setting
+    (train-category test shapes / test categories), then each cell's steps, times and failures."""
+    if not cells:
+        return []
+    tasks = [t for t in GOAL_TASKS if any(t in r["goals"] for r in cells.values())]
+    runs = {json.dumps(r.get("goal_runs"), sort_keys=True) for r in cells.values()}
+    lines = ["", "## Goal task completion", "",
+             "Goal runs as `eqv-planner run` does them (`evaluate --goals`): the goal holds within the steps "
+             f"allowed; runs: {', '.join(sorted(runs))}. Percent, train-category test shapes / test categories.", "",
+             *HEADER]
+    for task in tasks:
+        row = []
+        for m, st in COLUMNS:
+            row.append(" / ".join("–" if (r := cells.get((m, st, sp))) is None or task not in r["goals"]
+                                  else f"{100 * r['goals'][task]['rate']:.1f}" for sp in ("train_cats", "test_cats")))
+        lines.append(f"| {task} | " + " | ".join(row) + " |")
+    lines += ["", "| cell | task | runs | median steps | median sim s | median wall s | failures |",
+              "|---|---|---|---|---|---|---|"]
+    for (m, st, sp), r in sorted(cells.items()):
+        for task, g in r["goals"].items():
+            med = ["–" if g[k] is None else f"{g[k]:.1f}" for k in ("median_steps", "median_sim_time",
+                                                                     "median_wall_time")]
+            fails = ", ".join(f"{k} {v}" for k, v in g["failures"].items()) or "–"
+            lines.append(f"| {NAMES[m]} {NAMES[st]} {sp} | {task} | {g['successes']}/{g['episodes']} | "
+                         + " | ".join(med) + f" | {fails} |")
+    return lines
+
+
 def _run_lines(tables: dict) -> list[str]:
     lines = ["", "## Runs", ""]
-    notes = {"": "", **{v.key: v.note for v in VARIANTS}}
+    notes = {"": "", "goals": ", goal runs", **{v.key: v.note for v in VARIANTS}}
     for key, table in tables.items():
         for (model, setting, split), r in sorted(table.items()):
-            n = sum(s["episodes"] for s in r["success"].values())
+            n = sum(s["episodes"] for s in {**r["success"], **r.get("goals", {})}.values())
             lines.append(f"- {NAMES[model]} {NAMES[setting]} {split}{notes[key]}: {r['checkpoint']}, "
                          f"{r['episodes']} episodes per task ({n} in all), seed {r['seed']}, {r['wall_time']:.0f} s")
     return lines
@@ -280,7 +313,7 @@ def _run_lines(tables: dict) -> list[str]:
 
 def _bars(tables: dict) -> dict:
     """task -> bar label -> (rate, 95 % interval low, high), for plots.results_bars."""
-    notes = {"": "", **{v.key: v.bar for v in VARIANTS}}
+    notes = {"": "", "goals": " goals", **{v.key: v.bar for v in VARIANTS}}
     table = {}
     for task in TASKS:
         table[task] = {}
@@ -309,7 +342,7 @@ def report(*, results: list[str], out: str) -> ReportFiles:
     lines = _success_lines(tables, settings) + _critic_lines(cells) + _f1_count_lines(cells) + _outcome_lines(cells)
     for v in VARIANTS:
         lines += _outcome_lines(tables[v.key], f"Episode outcomes with {v.name} (counts)")
-    lines += _affordance_lines(cells) + _run_lines(tables)
+    lines += _goal_lines(tables.get("goals", {})) + _affordance_lines(cells) + _run_lines(tables)
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     files = ReportFiles(markdown=out.with_suffix(".md"), json=out.with_suffix(".json"), png=out.with_suffix(".png"))
