@@ -3,8 +3,8 @@ table (seeded, paired across settings, the benchmark's split or model files).
 
 A goal episode: a shape of the split with a part of the goal's kind, the setting's pose (its own
 seed stream, so episode i has the same shape, joints and camera in the object frame in z and in
-SO(3)), the parts closed for an open goal or those of the goal's kind opened to 30–90 % of their
-range for a close goal, then a goal run as `eqv-planner run` does it (pipeline.run_learned: its
+SO(3)), the parts closed for an open goal, or one part of the goal's kind opened to 30–90 % of
+its range for a close goal, then a goal run as `eqv-planner run` does it (pipeline.run_learned: its
 fixed camera, follow-through and memory as configured) within max_steps. Success: the goal
 holds after a step. Failures are counted by why the run ended without it.
 """
@@ -51,14 +51,17 @@ class GoalRunSettings:
 
 
 def goal_state(*, model, goal: str, rng: np.random.Generator) -> dict:
-    """The episode's joints: all closed for an open goal; for a close goal, the parts of the goal's
-    kind opened to a uniform 30–90 % of their range (the single-shot pushes' rule)."""
+    """The episode's joints: all closed for an open goal; for a close goal ("close that door"), one
+    part of the goal's kind, drawn, opened to a uniform 30–90 % of its range (the single-shot
+    pushes' share), the others closed."""
     kind = GOALS[goal][0]
     q = {p.joint_name: p.closed for p in model.movable_parts}
     if goal.startswith("close"):
-        for p in model.movable_parts:
-            if p.kind == kind:
-                q[p.joint_name] = p.at_opening(rng.uniform(0.3, 0.9) * (p.upper - p.lower))
+        parts = [p for p in model.movable_parts if p.kind == kind]
+        if not parts:
+            raise ValueError(f"goal {goal!r}: {model.model_name} has no {kind} to close")
+        p = parts[int(rng.integers(len(parts)))]
+        q[p.joint_name] = p.at_opening(rng.uniform(0.3, 0.9) * (p.upper - p.lower))
     return q
 
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 import time
 from contextlib import nullcontext
+from functools import partial
 from dataclasses import asdict, dataclass, field
 from typing import TYPE_CHECKING
 
@@ -340,9 +341,17 @@ def moved_its_part(outcome: Outcome, *, goal: str, rollout: RolloutConfig, model
         return False
     if kind == "any":
         return bool(outcome.success or abs(outcome.dq) >= rollout.success_dq / 4)
+    part = model.part(link_name=outcome.target_link)
+    if not goes_its_way(part, outcome.dq, goal=goal):
+        return False
+    return bool(abs(outcome.dq) >= rollout.success_dq / 4 or outcome.success)
+
+
+def goes_its_way(part, dq: float, *, goal: str) -> bool:
+    """Whether a joint change dq [m] or [rad] of `part` moves it the way `goal` asks: a part of the
+    goal's kind, opened by an open goal or closed by a close goal (what a follow-through carries on)."""
     sign = -1.0 if goal.startswith("close") else 1.0
-    opened = sign * model.part(link_name=outcome.target_link).opening * outcome.dq
-    return bool(opened >= rollout.success_dq / 4 or (outcome.success and opened > 0))
+    return part.kind == GOALS[goal][0] and sign * part.opening * dq > 0
 
 
 def run_learned(*, scenario: Scenario, model, scene: Scene, state: ObjectState, viz=None,
@@ -365,7 +374,9 @@ def run_learned(*, scenario: Scenario, model, scene: Scene, state: ObjectState, 
         steps.append(step)
         if task.mode == "goal" and task.camera == "fixed" and step.observation is not None:
             camera = camera or step.observation.X_OC
-        if step.outcome is None:
+        if step.outcome is None:  # nothing seen or nothing feasible: a goal run looks and decides again
+            if task.mode == "goal":
+                continue
             break
         if failed is not None and not moved_its_part(step.outcome, goal=task.goal, rollout=scenario.rollout,
                                                          model=model):
@@ -423,7 +434,7 @@ def learned_step(*, step: int, scenario: Scenario, policy: Policy, prior: KindPr
     with _recording(viz, step=step) as recorder:
         outcome = execute(
             scene=scene, action=result.action, state=state, config=scenario.rollout, recorder=recorder,
-            follow_through=task.follow_through if goal else None, follow_kinds=goal and (GOALS[goal][0],),
+            follow_through=task.follow_through if goal else None, follow_if=goal and partial(goes_its_way, goal=goal),
             until=goal and (lambda q: goal_reached(goal=goal, amount=task.amount, model=scene.object_model, q=q, q0=q0,
                                                    outcome=None)))
     stage["execute"] = time.perf_counter() - t

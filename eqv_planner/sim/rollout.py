@@ -205,16 +205,16 @@ def execute(
     recorder=None,
     follow_through: FollowThroughConfig | None = None,
     until: Callable[[dict], bool] | None = None,
-    follow_kinds: tuple[str, ...] | None = None,
+    follow_if: Callable[[PartInfo, float], bool] | None = None,
 ) -> Outcome:
     """Reset the scene to `state`, run `action`, label the result.
 
     recorder: an `eqv_planner.viz.recording.Recorder` sampling body poses for playback (None:
     nothing is added to the simulation loop). follow_through: where the stroke engaged its part
     (it moved as the success rule asks), go on along the part's motion (sim.follow_through) until
-    until(q) holds for the object's joint values q, or another of its stops, where the part is of
-    one of follow_kinds (None: of any kind; a goal run does not carry on with a part its goal does
-    not ask for); None (the benchmark's
+    until(q) holds for the object's joint values q, or another of its stops, where follow_if(part,
+    dq) holds for the part and its joint's change over the stroke (None: any engaged part; a goal
+    run carries on only with a part of its goal's kind, moved the goal's way); None (the benchmark's
     protocol): Where2Act's single stroke, simulated exactly as without the option. The label
     (dq, motion_cos, contacts) covers the whole trial; the strict-push rule reads the stroke's
     contacts alone."""
@@ -249,7 +249,7 @@ def execute(
     after_stroke = None if follow_through is None else functools.partial(
         _follow_if_engaged, stroke=stroke, scene=scene, target=target, p_P=p_P, X_WP0=X_WP0, action=action,
         q_before=q_before, q_cmd=waypoints.q[-1], config=config, follow_through=follow_through, until=until,
-        follow_kinds=follow_kinds)
+        follow_if=follow_if)
     monitor, t_end, ok = _simulate(scene=scene, duration=path.duration, target=target, config=config,
                                    recorder=recorder, after_stroke=after_stroke)
     follow_summary = stroke.get("follow_through")
@@ -278,15 +278,15 @@ def execute(
 
 def _follow_if_engaged(monitor: _ContactMonitor, *, stroke: dict, scene: Scene, target: PartInfo, p_P: np.ndarray,
                        X_WP0: RigidTransform, action: Action, q_before: dict, q_cmd: np.ndarray,
-                       config: RolloutConfig, follow_through: FollowThroughConfig, until, follow_kinds) -> None:
+                       config: RolloutConfig, follow_through: FollowThroughConfig, until, follow_if) -> None:
     """At the stroke's end: keep its contacts in `stroke` and, where the stroke engaged its part (it
-    moved as the success rule asks) and the part is of follow_kinds (None: any), follow through;
+    moved as the success rule asks) and follow_if(part, dq) holds (None: always), follow through;
     its summary goes in `stroke` too."""
     stroke["contacts"] = monitor.summary()
     dq_all, cos, _ = _motion(scene=scene, target=target, p_P=p_P, action=action, q_before=q_before)
     dq = dq_all.get(target.joint_name, 0.0) if target.movable else 0.0
     engaged = _succeeded(target=target, dq=dq, cos=cos, action=action, config=config)
-    if not engaged or (follow_kinds is not None and target.kind not in follow_kinds):
+    if not engaged or (follow_if is not None and not follow_if(target, dq)):
         return  # the trial goes on as a single stroke
     stroke["follow_through"] = follow(
         scene=scene, target=target, p_B=p_P, X_WB_start=X_WP0, q_cmd=q_cmd, monitor=monitor, config=follow_through,

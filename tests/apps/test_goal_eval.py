@@ -53,14 +53,20 @@ def test_bad_goal_evaluations_exit_2_naming_the_flag(args, message, capsys):
 
 
 def test_goal_episodes_start_closed_or_open_as_the_goal_asks():
-    model = build_object(spec=ObjectSpec(family="storage_cabinet", seed=2))
+    model = build_object(spec=ObjectSpec(family="storage_cabinet", seed=3))
     rng = np.random.default_rng(0)
     opened = goal_state(model=model, goal="close_door", rng=rng)
     closed = goal_state(model=model, goal="open_door", rng=rng)
+    shares = {}
     for p in model.movable_parts:
         assert closed[p.joint_name] == p.closed
-        share = p.opened_by(opened[p.joint_name]) / (p.upper - p.lower)
-        assert (0.3 <= share <= 0.9) if p.kind == "door" else share == 0.0
+        shares[p.link_name] = p.opened_by(opened[p.joint_name]) / (p.upper - p.lower)
+    doors = [p.link_name for p in model.movable_parts if p.kind == "door"]
+    assert len(doors) >= 2  # so the test can tell one opened door from all of them
+    (opened_door,) = [name for name, share in shares.items() if share > 0]
+    assert opened_door in doors and 0.3 <= shares[opened_door] <= 0.9
+    with pytest.raises(ValueError, match="has no door to close"):
+        goal_state(model=build_object(spec=ObjectSpec(family="storage_cabinet", seed=2)), goal="close_door", rng=rng)
     assert set(GOAL_TASKS.values()) <= {"open_drawer", "open_door", "close_drawer", "close_door",
                                         "fully_open_drawer", "fully_open_door"}
 

@@ -82,3 +82,34 @@ def test_a_try_that_moved_its_part_the_wrong_way_is_a_failed_try():
     assert not moved_its_part(_outcome(dq=opens / 100), goal="open_door", rollout=rollout, model=model)
     assert not moved_its_part(_outcome(dq=opens, target_kind="drawer"), goal="open_door", rollout=rollout, model=model)
     assert not moved_its_part(_outcome(dq=opens, valid=False), goal="open_door", rollout=rollout, model=model)
+
+
+def test_a_follow_through_goes_the_goals_way_only():
+    from eqv_planner.apps.pipeline import goes_its_way
+
+    model = build_object(spec=ObjectSpec(family="storage_cabinet", seed=3))
+    door = model.movable_parts[0]
+    opens = door.opening * 0.1
+    assert goes_its_way(door, opens, goal="open_door") and goes_its_way(door, opens, goal="fully_open_door")
+    assert not goes_its_way(door, -opens, goal="open_door")
+    assert goes_its_way(door, -opens, goal="close_door") and not goes_its_way(door, opens, goal="close_door")
+    assert not goes_its_way(door, opens, goal="open_drawer")
+
+
+def test_a_goal_run_decides_again_after_a_step_with_no_feasible_action(tmp_path, monkeypatch):
+    """A step whose ranked actions are all infeasible ends a primitive run; a goal run looks and
+    decides again (new proposals), and the step is one of its max_steps."""
+    from eqv_planner.apps import pipeline
+    from eqv_planner.decide.planner import PlanResult
+
+    real, calls = pipeline.plan, []
+
+    def first_infeasible(**kw):
+        calls.append(1)
+        return PlanResult(status="no_feasible_proposal") if len(calls) == 1 else real(**kw)
+
+    monkeypatch.setattr(pipeline, "plan", first_infeasible)
+    result = _run(tmp_path)
+    assert result.steps[0].status == "no_feasible_proposal" and result.steps[0].outcome is None
+    assert len(result.steps) >= 2 and result.steps[1].status == "executed"
+    assert result.success  # the drawer opens on the next step, as it does on the first without the patch

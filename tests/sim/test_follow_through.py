@@ -121,3 +121,19 @@ def test_axis_angle_is_a_rotation_about_its_axis(dtype):
     assert np.abs(R @ R.T - np.eye(3)).max() < tol
     assert np.abs(R @ axis - axis).max() < tol
     assert abs(np.trace(R) - (1 + 2 * np.cos(0.7))) < tol
+
+
+def test_follow_if_decides_which_engaged_strokes_carry_on(drawer_scene):
+    """A goal run carries on only with what its goal asks for: follow_if(part, dq) False keeps the
+    engaged stroke a single one; True runs the follow-through with that part and its stroke's dq."""
+    part = drawer_link(drawer_scene.object_model)
+    state = ObjectState()
+    action = handle_action(drawer_scene, state, part.link_name, "pulling")
+    seen = []
+    refused = execute(scene=drawer_scene, action=action, state=state, follow_through=FOLLOW,
+                      follow_if=lambda p, dq: seen.append((p.link_name, dq)) or False)
+    assert refused.success and refused.follow_through is None and refused.dq < 0.06
+    assert len(seen) == 1 and seen[0][0] == part.link_name and 0.03 < seen[0][1] < 0.06
+    taken = execute(scene=drawer_scene, action=action, state=state, follow_through=FOLLOW,
+                    follow_if=lambda p, dq: dq > 0)
+    assert taken.follow_through is not None and taken.dq > 0.2
