@@ -193,4 +193,35 @@ def test_release2_data_stage_collects_into_the_cache_and_records_its_commit(tmp_
     assert (tmp_path / "cache/release2/stages/data.txt").read_text().splitlines()[0] == head
     assert not list(root.glob("runs/.collected_heldout_test_cats"))  # no marks in the work tree
     proc = subprocess.run(["scripts/release2.sh", "train"], cwd=root, env=env, capture_output=True, text=True)
-    assert proc.returncode == 2 and "release2: unknown stage 'train'; stages: data" in proc.stderr
+    assert proc.returncode == 2 and "release2: unknown stage 'train'; stages: data, goals" in proc.stderr
+
+
+def test_release2_goals_stage_runs_each_cell_once_and_tabulates_them(tmp_path):
+    """A cell per setting and split, with the suite's prior and memory; a cell already there (a
+    finished one from an earlier sitting) is not run again; then report over the cells."""
+    import os
+
+    root = Path(__file__).resolve().parent.parent
+    calls = tmp_path / "calls.txt"
+    stub = tmp_path / "eqv-planner"
+    # A stand-in for eqv-planner that logs its arguments and writes evaluate's --out.
+    stub.write_text(f'#!/usr/bin/env bash\necho "$*" >> {calls}\n'
+                    'while (($#)); do [[ $1 == --out ]] && echo {{}} > "$2"; shift; done\n')
+    stub.chmod(0o755)
+    goals = tmp_path / "goals"
+    goals.mkdir()
+    (goals / "eqvafford_so3_test-cats.json").write_text("{}")  # finished in an earlier sitting
+    env = {**os.environ, "EQV_PLANNER_CACHE": str(tmp_path / "cache"), "EQV_PLANNER_BIN": str(stub),
+           "GOALS_DIR": str(goals), "GOAL_EPISODES": "3"}
+    proc = subprocess.run(["scripts/release2.sh", "goals"], cwd=root, env=env, capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    lines = calls.read_text().splitlines()
+    cells = sorted(line for line in lines if line.startswith("evaluate"))
+    assert len(cells) == 3 and all(
+        "--goals --checkpoint models/eqvafford_pushpull_z_part_kind/checkpoint.pt --kind-prior 0.125 "
+        "--kind-prior-min-points 50 --memory" in c and "--episodes 3" in c for c in cells)
+    assert {c.split("--setting ")[1].split(" --out")[0] for c in cells} == {
+        "z --split train-cats --episodes 3", "so3 --split train-cats --episodes 3", "z --split test-cats --episodes 3"}
+    assert lines[-1].startswith("report ") and lines[-1].count("eqvafford_") == 4
+    head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True, text=True).stdout.strip()
+    assert (tmp_path / "cache/release2/stages/goals.txt").read_text().splitlines()[0] == head
