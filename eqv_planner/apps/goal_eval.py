@@ -18,7 +18,7 @@ from tqdm import tqdm
 from eqv_planner.apps.pipeline import GOALS, moved_its_part, run_learned
 from eqv_planner.apps.scenario import Scenario, TaskConfig
 from eqv_planner.data.split import sample_object_pose
-from eqv_planner.evaluation.episodes import GOAL_TASKS, POSE_STREAM, task_specs
+from eqv_planner.evaluation.episodes import GOAL_TASKS, POSE_STREAM, part_opened, task_specs
 from eqv_planner.evaluation.protocol import EvalConfig, EvalResult, wilson
 from eqv_planner.jsonio import write_json_atomic
 from eqv_planner.sim.follow_through import FollowThroughConfig
@@ -61,7 +61,7 @@ def goal_state(*, model, goal: str, rng: np.random.Generator) -> dict:
         if not parts:
             raise ValueError(f"goal {goal!r}: {model.model_name} has no {kind} to close")
         p = parts[int(rng.integers(len(parts)))]
-        q[p.joint_name] = p.at_opening(rng.uniform(0.3, 0.9) * (p.upper - p.lower))
+        q[p.joint_name] = part_opened(p, rng)
     return q
 
 

@@ -337,14 +337,11 @@ def moved_its_part(outcome: Outcome, *, goal: str, rollout: RolloutConfig, model
     wrong way or was invalid is one to remember, while one that moved the part too little for
     the rule may be the way on (the next stroke from where it left the part)."""
     kind = GOALS[goal][0]
-    if not (outcome.valid and outcome.target_link and (kind == "any" or outcome.target_kind == kind)):
+    moved = outcome.success or abs(outcome.dq) >= rollout.success_dq / 4
+    if not (outcome.valid and moved):
         return False
-    if kind == "any":
-        return bool(outcome.success or abs(outcome.dq) >= rollout.success_dq / 4)
-    part = model.part(link_name=outcome.target_link)
-    if not goes_its_way(part, outcome.dq, goal=goal):
-        return False
-    return bool(abs(outcome.dq) >= rollout.success_dq / 4 or outcome.success)
+    return kind == "any" or (outcome.target_kind == kind
+                             and goes_its_way(model.part(link_name=outcome.target_link), outcome.dq, goal=goal))
 
 
 def goes_its_way(part, dq: float, *, goal: str) -> bool:

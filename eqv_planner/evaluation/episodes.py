@@ -40,6 +40,12 @@ GOAL_TASKS = {"open drawer": "open_drawer", "open door": "open_door", "close dra
 POSE_STREAM = 1
 
 
+def part_opened(part, rng: np.random.Generator) -> float:
+    """The joint value of `part` opened to a uniform 30–90 % of its range: where the protocol's
+    pushes (and goal runs' close goals) start."""
+    return part.at_opening(rng.uniform(0.3, 0.9) * (part.upper - part.lower))
+
+
 def task_specs(*, task: str, split: str, files: list[str] | None = None) -> list[ObjectSpec]:
     """The shapes a task's episodes draw from: the split's (split.SPLITS names), or the model
     files', that have a part of the task's kind."""
@@ -82,7 +88,7 @@ def task_episodes(*, specs: list[ObjectSpec], setting: str, task: str, episodes:
         if primitive == "pushing":
             for p in model.movable_parts:
                 if p.kind == kind:
-                    q[p.joint_name] = p.at_opening(rng.uniform(0.3, 0.9) * (p.upper - p.lower))
+                    q[p.joint_name] = part_opened(p, rng)
         # The pose has a stream of its own: episode i then has the same shape, joint state and
         # camera (object frame) in every setting, and the object is elsewhere.
         pose_rng = np.random.default_rng([seed, list(TASKS).index(task), i, POSE_STREAM])

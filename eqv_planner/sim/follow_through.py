@@ -162,7 +162,7 @@ def _stop_after_segment(*, scene, target: PartInfo, step: float, lost: int, forc
         return "contact_lost"
     if force > config.max_force:
         return "force_limit"
-    if target.opened_by(q[target.joint_name]) <= 1e-3 or target.opened_by(q[target.joint_name]) >= \
-            target.opened_by(target.fully_open) - 1e-3:
+    opened = target.opened_by(q[target.joint_name])
+    if opened <= 1e-3 or opened >= target.upper - target.lower - 1e-3:
         return "part_at_limit"
     return ""

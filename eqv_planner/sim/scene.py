@@ -230,11 +230,6 @@ class Scene:
         q[self._gripper_q_index] = q_gripper
         self.plant.SetPositions(self.plant_context, q)
 
-    def gripper_q(self) -> np.ndarray:
-        """(8,) the gripper's joint values as simulated, in joint-name order (flight x y z in F [m],
-        rx ry rz [rad], fingers [m])."""
-        return self.plant.GetPositions(self.plant_context)[self._gripper_q_index]
-
     def set_gripper_trajectory(self, traj: PiecewisePolynomial) -> None:
         """traj: rows in desired-state (actuator) order, see GripperHandles.desired_index."""
         self._traj_source.UpdateTrajectory(traj)
