@@ -225,3 +225,55 @@ def test_release2_goals_stage_runs_each_cell_once_and_tabulates_them(tmp_path):
     assert lines[-1].startswith("report ") and lines[-1].count("eqvafford_") == 4
     head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True, text=True).stdout.strip()
     assert (tmp_path / "cache/release2/stages/goals.txt").read_text().splitlines()[0] == head
+
+
+def _setup_torch_calls(tmp_path, *, args=(), gpu: bool, torch: str = "") -> tuple[int, list[str], str]:
+    """Runs a copy of scripts/setup.sh with stand-ins for dpkg-query, nvidia-smi and the venv's
+    python (torch: '' none installed, 'cpu' or 'cuda' build) and returns its exit code, the pip
+    calls it made and its stderr."""
+    import os
+    import shutil
+
+    root = Path(__file__).resolve().parent.parent
+    repo = tmp_path / "repo"
+    (repo / "scripts").mkdir(parents=True)
+    shutil.copy(root / "scripts/setup.sh", repo / "scripts/setup.sh")
+    stubs = tmp_path / "bin"
+    stubs.mkdir()
+    calls = tmp_path / "calls.txt"
+    scripts = {"dpkg-query": "echo 'install ok installed'",
+               "nvidia-smi": "echo 'GPU 0: NVIDIA H100 80GB HBM3 (UUID: GPU-0)'" if gpu else "exit 9"}
+    (repo / ".venv/bin").mkdir(parents=True)
+    scripts[str(repo / ".venv/bin/python")] = (
+        f'[[ $1 == -m ]] && {{ echo "${{*:2}}" >> {calls}; exit 0; }}\n'
+        f'case $2 in *torch.version.cuda*) [[ "{torch}" == cuda ]] ;; *"import torch"*) [[ -n "{torch}" ]] ;;'
+        ' *) echo "torch 2.13.0 drake 1.51.1" ;; esac')
+    for name, body in scripts.items():
+        path = stubs / name if "/" not in name else Path(name)
+        path.write_text("#!/usr/bin/env bash\n" + body + "\n")
+        path.chmod(0o755)
+    env = {**os.environ, "PATH": f"{stubs}:{os.environ['PATH']}"}
+    proc = subprocess.run(["scripts/setup.sh", *args], cwd=repo, env=env, capture_output=True, text=True)
+    pips = calls.read_text().splitlines() if calls.exists() else []
+    return proc.returncode, pips, proc.stderr
+
+
+PIP = "pip -q --disable-pip-version-check "
+CUDA_TORCH = PIP + "install torch==2.13.0 --index-url https://download.pytorch.org/whl/cu128"
+PACKAGE = PIP + "install -e .[test]"
+
+
+def test_setup_installs_the_cuda_torch_where_a_gpu_is_seen_and_the_cpu_build_elsewhere(tmp_path):
+    assert _setup_torch_calls(tmp_path / "gpu", gpu=True)[:2] == (0, [CUDA_TORCH, PACKAGE])
+    # A venv made before on the CPU build is moved to the CUDA build; one on the CUDA build is kept.
+    assert _setup_torch_calls(tmp_path / "gpu_cpu", gpu=True, torch="cpu")[1] == [
+        PIP + "uninstall -y torch", CUDA_TORCH, PACKAGE]
+    assert _setup_torch_calls(tmp_path / "gpu_cuda", gpu=True, torch="cuda")[1] == [PACKAGE]
+    assert _setup_torch_calls(tmp_path / "cpu", gpu=False)[1] == [PIP + "install torch==2.13.0+cpu", PACKAGE]
+    assert _setup_torch_calls(tmp_path / "cpu_cpu", gpu=False, torch="cpu")[1] == [PACKAGE]
+    # The options overrule what the driver says.
+    assert _setup_torch_calls(tmp_path / "forced", args=["--cuda"], gpu=False)[1] == [CUDA_TORCH, PACKAGE]
+    assert _setup_torch_calls(tmp_path / "cpu_only", args=["--cpu"], gpu=True)[1] == [
+        PIP + "install torch==2.13.0+cpu", PACKAGE]
+    rc, pips, err = _setup_torch_calls(tmp_path / "bad", args=["--gpu"], gpu=True)
+    assert (rc, pips) == (2, []) and "setup: unknown option --gpu (allowed: --test, --cuda, --cpu)" in err
