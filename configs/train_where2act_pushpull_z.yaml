@@ -15,5 +15,5 @@ adaptive_rounds: 2
 adaptive_observations: 40
 # Built without the points' own xyz at the finest PointNet++ level, the architecture that chose its
 # adaptive rounds, so the recipe reproduces that data (the default, xyz, is the shipped baseline's).
-model_config: {backbone.point_input: none, backbone.norm: layer, backbone.xyz_features: false}
+model_config: {backbone.point_input: none, backbone.norm: layer, backbone.xyz_features: false, input_frame: world}
 seed: 0

@@ -5,9 +5,9 @@
 # scripts/pull_leg.sh (the random runs and the adaptive rounds of the baseline's first and
 # more-pulls legs).
 model: where2act
-# As it was built: per-point LayerNorm and no coordinates as first-level features (pointnet2.py's
-# defaults now follow Where2Act: batch norm, coordinates as features).
-model_config: {backbone.norm: layer, backbone.xyz_features: false}
+# As it was built: per-point LayerNorm, no coordinates as first-level features, world-frame input
+# (the defaults now follow Where2Act: batch norm, coordinates as features, the upright camera frame).
+model_config: {backbone.norm: layer, backbone.xyz_features: false, input_frame: world}
 data: data/pushpull_z_where2act
 primitives: [pushing, pulling]
 steps: [1800, 500, 500, 0]

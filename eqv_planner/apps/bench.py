@@ -198,6 +198,8 @@ def bench_model(*, repeats: int, seed: int, proposals: int = 16) -> list[dict]:
     from eqv_planner.learning.published import PublishedLayoutEncoder
 
     torch.manual_seed(seed)
+    # A camera level with the cloud, looking along +x (the baseline reads the cloud in its frame).
+    front_camera = torch.tensor([[0.0, 0, 1, -1], [-1, 0, 0, 0], [0, -1, 0, 0], [0, 0, 0, 1]])
     threads = torch.get_num_threads()
 
     def timed(fn, n):
@@ -218,7 +220,8 @@ def bench_model(*, repeats: int, seed: int, proposals: int = 16) -> list[dict]:
         with torch.no_grad():
             for kind, model in models.items():
                 name = "eqvafford" if kind == "eqvafford" else "baseline"
-                forward[(name, n)] = timed(lambda: model.affordance(model.encode(x), prim), repeats)
+                forward[(name, n)] = timed(lambda: model.affordance(model.encode(x, X_WC=front_camera[None]), prim),
+                                           repeats)
             forward[("published_layout", n)] = timed(lambda: published(x), max(2, repeats // 3))
         for name in ("eqvafford", "baseline", "published_layout"):
             lines.append(dict(bench="model", metric="forward_ms", value=round(forward[(name, n)] * 1e3, 1), unit="ms",
@@ -242,7 +245,7 @@ def bench_model(*, repeats: int, seed: int, proposals: int = 16) -> list[dict]:
 
         def step():
             opt.zero_grad()
-            enc = model.encode(points)
+            enc = model.encode(points, X_WC=front_camera.expand(U, 4, 4))
             loss = losses(model, enc, cloud=cloud, point=point, R_WG=R, primitive=primitive, label=label,
                           proposals=proposals)
             (loss["critic"] + loss["actor"] + 100.0 * loss["affordance"]).backward()

@@ -23,12 +23,14 @@ FLIP_G = np.diag([-1.0, 1.0, -1.0])
 @dataclass
 class InteractionBatch:
     """points, normals (U, N, 3) float32 world-frame clouds; part_id (U, N) int32 (labels, for
-    evaluation only); cloud_index (M,) int64; point_index (M,) int64 into the cloud; p_W (M, 3);
-    R_WG (M, 3, 3); primitive (M,) int64; label (M,) float32; flipped (M,) bool."""
+    evaluation only); X_WC (U, 4, 4) their camera poses; cloud_index (M,) int64; point_index (M,)
+    int64 into the cloud; p_W (M, 3); R_WG (M, 3, 3); primitive (M,) int64; label (M,) float32;
+    flipped (M,) bool."""
 
     points: np.ndarray
     normals: np.ndarray
     part_id: np.ndarray
+    X_WC: np.ndarray
     cloud_index: np.ndarray
     point_index: np.ndarray
     p_W: np.ndarray
@@ -181,7 +183,7 @@ class BalancedLoader:
             points=np.stack([x.observation.p_W[k] for x, k in zip(loaded, keep)]).astype(np.float32),
             normals=np.stack([x.observation.n_W[k] for x, k in zip(loaded, keep)]).astype(np.float32),
             part_id=np.stack([x.observation.part_id[k] for x, k in zip(loaded, keep)]),
-            cloud_index=cloud_index,
+            X_WC=np.stack([x.observation.X_WC for x in loaded]), cloud_index=cloud_index,
             point_index=point_index, p_W=p_W, R_WG=R_WG, primitive=primitive, label=label, flipped=flipped,
         )
 

@@ -45,9 +45,11 @@ def observation_tensors(observation, device=None) -> tuple[torch.Tensor, torch.T
 
 @dataclass
 class Encoding:
-    """A model's per-point features for U clouds: whatever its heads need (model specific)."""
+    """A model's per-point features for U clouds: whatever its heads need (model specific), and
+    R_WA (U, 3, 3), the frame a model that is not equivariant read each cloud in (None: W)."""
 
     per_point: tuple  # tensors with leading (U, N)
+    R_WA: torch.Tensor | None = None
 
 
 @torch.no_grad()
@@ -80,7 +82,8 @@ def check_primitive_ids(primitive: torch.Tensor) -> None:
 class AffordanceModel(nn.Module):
     """The interface training and evaluation use, for EqvAfford and the baseline alike.
 
-    encode(points (U, N, 3), normals (U, N, 3) or None) -> Encoding; encode_observation(observation)
+    encode(points (U, N, 3), normals (U, N, 3) or None, *, X_WC (U, 4, 4) the camera poses, or None)
+    -> Encoding; encode_observation(observation)
     affordance(enc, primitive (U,)) -> (U, N) in [0, 1]; affordance_at(enc, cloud, point,
     primitive) -> (M,) the same at chosen points (training batches mix primitives)
     propose(enc, cloud (M,), point (M,), primitive (M,), z (M, K, latent)) -> (M, K, 3, 3)
@@ -92,8 +95,9 @@ class AffordanceModel(nn.Module):
     latent_dim = 10
 
     def encode_observation(self, observation, device=None) -> Encoding:
-        """One Observation's cloud (p_W and n_W as float32 on `device`) -> its Encoding (U = 1)."""
-        return self.encode(*observation_tensors(observation, device))
+        """One Observation's cloud (p_W and n_W as float32 on `device`, and its camera) -> its Encoding (U = 1)."""
+        X_WC = torch.as_tensor(observation.X_WC[None], dtype=torch.float32, device=device)
+        return self.encode(*observation_tensors(observation, device), X_WC=X_WC)
 
     def has_part_kind(self) -> bool:
         return getattr(self, "part_kind_head", None) is not None

@@ -105,9 +105,10 @@ class EqvAfford(AffordanceModel):
         f = self.part_kind_head.features(points, normals)
         return self.part_kind_head.head(f), self.part_kind_head.handle_logits(f)
 
-    def encode(self, points: torch.Tensor, normals: torch.Tensor | None = None) -> Encoding:
+    def encode(self, points: torch.Tensor, normals: torch.Tensor | None = None, *, X_WC=None) -> Encoding:
         """points, normals (U, N, 3) -> Encoding((f_inv (U, N, 3C), f_eqv (U, N, C, 3))). The
-        normals are read only by an encoder made with encoder.normals."""
+        normals are read only by an encoder made with encoder.normals; the camera poses X_WC are
+        not read: an equivariant model needs no canonical frame."""
         return Encoding(per_point=self.encoder(points, normals if self.config.encoder.normals else None))
 
     def proposal_vectors(self, enc, cloud, point, primitive, z):

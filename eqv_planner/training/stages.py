@@ -7,6 +7,8 @@ learn from stays fixed); CloudStage serves the part-kind head and its handle out
 labelled clouds; adaptive_round collects the interactions the current critic picks.
 """
 
+import dataclasses
+
 import numpy as np
 import torch
 from tqdm import tqdm
@@ -39,7 +41,8 @@ def is_validation(entry) -> bool:
 
 def to_tensors(batch: InteractionBatch, device) -> dict:
     t = lambda a, dtype: torch.as_tensor(a, dtype=dtype, device=device)  # noqa: E731
-    return dict(points=t(batch.points, torch.float32), normals=t(batch.normals, torch.float32), cloud=t(batch.cloud_index, torch.long),
+    return dict(points=t(batch.points, torch.float32), normals=t(batch.normals, torch.float32),
+                X_WC=t(batch.X_WC, torch.float32), cloud=t(batch.cloud_index, torch.long),
                 point=t(batch.point_index, torch.long), R_WG=t(batch.R_WG, torch.float32),
                 primitive=t(batch.primitive, torch.long), label=t(batch.label, torch.float32),
                 flipped=t(batch.flipped, torch.bool))
@@ -105,9 +108,9 @@ def _policy_losses(model, b: dict, stage: str, config: TrainConfig) -> dict:
     """The policy stages' losses on one interaction batch (the encoder frozen for actor and affordance)."""
     frozen = stage in ("actor", "affordance")
     with torch.set_grad_enabled(not frozen):
-        enc = model.encode(b["points"], b["normals"])
+        enc = model.encode(b["points"], b["normals"], X_WC=b["X_WC"])
     if frozen:
-        enc = type(enc)(per_point=tuple(t.detach() for t in enc.per_point))
+        enc = dataclasses.replace(enc, per_point=tuple(t.detach() for t in enc.per_point))
     terms = ("critic", "actor", "affordance") if stage == "joint" else (stage,)
     return losses(model, enc, cloud=b["cloud"], point=b["point"], R_WG=b["R_WG"], primitive=b["primitive"],
                   label=b["label"], proposals=config.proposals,
@@ -135,7 +138,7 @@ def critic_f1(model, batches: list[dict]) -> float:
     model.eval()
     preds, labels = [], []
     for b in batches:
-        enc = model.encode(b["points"], b["normals"])
+        enc = model.encode(b["points"], b["normals"], X_WC=b["X_WC"])
         s = model.score(enc, b["cloud"], b["point"], b["R_WG"], b["primitive"])
         preds.append((s > 0.5).cpu().numpy())
         labels.append((b["label"] > 0.5).cpu().numpy())
@@ -150,7 +153,7 @@ def feature_spread(model, batch: dict) -> float:
     point looks alike to the heads (a collapsed encoder; the critic can then only read the
     action, and the affordance map is flat)."""
     model.eval()
-    f = model.encode(batch["points"], batch["normals"]).per_point[0].flatten(2)
+    f = model.encode(batch["points"], batch["normals"], X_WC=batch["X_WC"]).per_point[0].flatten(2)
     model.train()
     return float(f.std(1).mean() / (f.abs().mean() + 1e-12))
 

@@ -40,7 +40,8 @@ MESSAGES = {
                   "opcode 149), and it is not handed to a loader that would run code it may hold",
     "state_dict": "state_dict.pt: not a trusted checkpoint of this project: it holds pickled code (a reference to "
                   "io.open), and loading it would run that code, so loading is refused",
-    "no_backbone": "no_backbone.pt: checkpoint config has no 'backbone' (keys: hidden, latent_dim, primitive_dim); "
+    "no_backbone": "no_backbone.pt: checkpoint config has no 'backbone' "
+                   "(keys: hidden, input_frame, latent_dim, primitive_dim); "
                    "is this a checkpoint written by eqv-planner train?",
     "mislabelled": "mislabelled.pt: checkpoint config has no 'backbone' (keys: encoder, hidden, latent_dim, "
                    "part_kind, part_kind_handle, primitive_dim): it is a 'eqvafford' model's config in a checkpoint "

@@ -16,6 +16,8 @@ from eqv_planner.types import PRIMITIVES
 
 def test_batches_are_balanced_and_consistent(serial_dataset):
     loader = BalancedLoader(serial_dataset, batch_size=32, seed=0)
+    observations = [serial_dataset.load(e).observation for e in serial_dataset.entries]
+    assert len({o.X_WC.tobytes() for o in observations}) == len(observations)
     labels = []
     for _ in range(5):
         b = loader.batch()
@@ -25,6 +27,9 @@ def test_batches_are_balanced_and_consistent(serial_dataset):
         labels.append(b.label)
         # Each interaction's point is the stored point of its own cloud.
         np.testing.assert_allclose(b.points[b.cloud_index, b.point_index], b.p_W, atol=1e-6)
+        for c in range(U):  # each cloud comes with its own camera
+            obs = next(o for o in observations if np.array_equal(o.p_W.astype(np.float32), b.points[c]))
+            np.testing.assert_array_equal(b.X_WC[c], obs.X_WC)
     assert np.mean(np.concatenate(labels)) == pytest.approx(0.5)
     # Only the shards the batches needed were read.
     assert len(loader.dataset._cache) <= len(serial_dataset)

@@ -6,6 +6,7 @@ import pickle
 import pytest
 import torch
 from bad_checkpoints import CODE, MALFORMED, code_holding, malformed
+from cameras import level_cameras
 
 from eqv_planner.learning.checkpoint import build_model, load_checkpoint, save_checkpoint
 from eqv_planner.learning.equivariance import random_cloud
@@ -16,7 +17,7 @@ def test_reload_is_bit_identical(kind, tmp_path):
     torch.manual_seed(0)
     model = build_model(kind=kind)
     model.train()
-    model.encode(random_cloud(n=256, batch=2, dtype=torch.float32))  # move batch-norm statistics
+    model.encode(random_cloud(n=256, batch=2, dtype=torch.float32), X_WC=level_cameras(2))  # batch-norm statistics
     model.eval()
     path = tmp_path / "m.pt"
     save_checkpoint(path=path, model=model, meta={"trained_on": "nothing", "steps": 0})
@@ -27,7 +28,7 @@ def test_reload_is_bit_identical(kind, tmp_path):
     cloud, point = torch.zeros(5, dtype=torch.long), torch.arange(5)
     z = torch.randn(5, 3, model.latent_dim)
     with torch.no_grad():
-        a, b = model.encode(x), loaded.encode(x)
+        a, b = model.encode(x, X_WC=level_cameras(1)), loaded.encode(x, X_WC=level_cameras(1))
         assert torch.equal(model.affordance(a, prim), loaded.affordance(b, prim))
         Ra = model.propose(a, cloud, point, prim.expand(5), z)
         assert torch.equal(Ra, loaded.propose(b, cloud, point, prim.expand(5), z))
@@ -84,7 +85,8 @@ def test_a_code_holding_file_is_refused_and_its_code_never_runs(how, tmp_path, m
 
 
 @pytest.mark.parametrize("how, message", [
-    ("no_backbone", r"no_backbone.pt: checkpoint config has no 'backbone' \(keys: hidden, latent_dim, primitive_dim\); "
+    ("no_backbone", r"no_backbone.pt: checkpoint config has no 'backbone' "
+                    r"\(keys: hidden, input_frame, latent_dim, primitive_dim\); "
                     r"is this a checkpoint written by eqv-planner train\?"),
     ("mislabelled", r"mislabelled.pt: checkpoint config has no 'backbone' \(keys: encoder, .*\): it is a 'eqvafford' "
                     r"model's config in a checkpoint of kind 'where2act'"),

@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 import torch
+from cameras import level_cameras
 
 from eqv_planner.learning.checkpoint import build_model
 from eqv_planner.learning.common import geodesic_angle, losses
@@ -91,7 +92,11 @@ def test_permutation_equivariance(dtype):
 
 
 def test_the_baseline_is_not_invariant_so_the_check_can_fail():
-    model = _model("where2act")
+    # Reading world-frame numbers: the check moves the cloud, not a camera (test_baseline_frame
+    # covers the upright camera frame, which a turn about world up does not change).
+    torch.manual_seed(0)
+    model = build_model(kind="where2act", config={**build_model(kind="where2act").config.to_dict(),
+                                                   "input_frame": "world"}).double().eval()
     report = check_equivariance(model, random_cloud(n=600, batch=2, seed=5))
     assert not report.ok
     assert report.errors["invariant:affordance"] > 1e-3 and report.errors["rotation:proposal"] > 1e-2
@@ -104,7 +109,7 @@ def test_outputs_shapes_ranges_and_losses(kind):
     model = _model(kind, torch.float32)
     points = random_cloud(n=512, batch=3, dtype=torch.float32, seed=6)
     g = torch.Generator().manual_seed(0)
-    enc = model.encode(points)
+    enc = model.encode(points, X_WC=level_cameras(3))
     aff = model.affordance(enc, torch.tensor([0, 3, 5]))
     assert aff.shape == (3, 512) and aff.min() >= 0 and aff.max() <= 1
     M = 10
@@ -119,7 +124,7 @@ def test_outputs_shapes_ranges_and_losses(kind):
                                torch.stack([model.affordance(enc, prim[i:i + 1].expand(3))[cloud[i], point[i]]
                                             for i in range(M)]))
     model.train()
-    enc = model.encode(points)
+    enc = model.encode(points, X_WC=level_cameras(3))
     Rq = torch.stack([random_rotation(g, torch.float32) for _ in range(M)])
     label = torch.tensor([1.0, 0.0] * 5)
     loss = losses(model, enc, cloud=cloud, point=point, R_WG=Rq, primitive=prim, label=label, proposals=8)
@@ -150,7 +155,7 @@ def test_bad_input_gives_clear_errors(kind):
         model.encode(torch.zeros(1, 64, 3, dtype=torch.int64))
     with pytest.raises(ValueError, match="torch.Tensor"):
         model.encode([[0.0, 0.0, 0.0]])
-    enc = model.encode(random_cloud(n=64, dtype=torch.float32))
+    enc = model.encode(random_cloud(n=64, dtype=torch.float32), X_WC=level_cameras(1))
     with pytest.raises(ValueError, match="primitive ids"):
         model.affordance(enc, torch.tensor([6]))
     if kind == "eqvafford":
@@ -194,7 +199,8 @@ def test_feature_spread_tells_a_collapsed_encoder():
 
     model = _model("where2act", torch.float32).train()
     points = random_cloud(n=300, batch=2, dtype=torch.float32, seed=8)
-    batch = {"points": points, "normals": random_normals(points, torch.Generator().manual_seed(8))}
+    batch = {"points": points, "normals": random_normals(points, torch.Generator().manual_seed(8)),
+             "X_WC": level_cameras(2)}
     assert feature_spread(model, batch) > 10 * COLLAPSED
     norm = model.backbone.fp[-1].mlp[-2]  # the last LayerNorm: zero gain, every point gets its bias
     torch.nn.init.zeros_(norm.weight)
