@@ -8,6 +8,12 @@
 #   scripts/release2.sh data    offline push/pull data at friction 4 (configs/collect_v2_pushpull_z.yaml:
 #                               about 4.5 h on 2 cores, over several sittings: run it again, it resumes) and
 #                               the two held-out sets (configs/heldout_v2.yaml, about 1 h each)
+#   scripts/release2.sh train MODEL   release 2's MODEL, eqvafford or where2act (configs/train_v2_MODEL.yaml:
+#                               the same data, steps and adaptive rounds for both), on its own copy of the
+#                               offline data (its adaptive rounds append there), into release2/runs/MODEL;
+#                               about 2 h (eqvafford) and 3 h (where2act) on 2 cores: run it again, it
+#                               resumes; then the small artefacts (checkpoint, metrics, curves, config,
+#                               the data it was trained on) into models/v2/MODEL
 #   scripts/release2.sh goals   the shipped EqvAfford's goal runs (evaluate --goals, the six goal tasks, 200 runs
 #                               each, with the part-kind prior and memory as the planning-integration suite runs
 #                               them): a cell per setting and split into models/goals/, z and SO(3) at once, one
@@ -35,6 +41,32 @@ data() {
   record data
 }
 
+train() {  # train MODEL
+  local model=${1:-}
+  case $model in
+    eqvafford|where2act) ;;
+    *) echo "release2 train: MODEL '${model}': allowed eqvafford, where2act" >&2; exit 2 ;;
+  esac
+  [[ -f "$root/stages/data.txt" ]] || data  # its inputs first: collected again the same way where missing
+  local data=$root/data/pushpull_z_$model out=$root/runs/$model ship=${MODELS_DIR:-models/v2}/$model
+  if [[ ! -d "$data" ]]; then  # copied whole or not at all
+    rm -rf "$data.tmp" && cp -r "$root/data/pushpull_z" "$data.tmp" && mv "$data.tmp" "$data"
+  fi
+  if [[ ! -f "$root/stages/train_$model.txt" ]]; then
+    local args=(--config "configs/train_v2_$model.yaml" --data "$data" --out "$out" --threads "${THREADS:-2}")
+    mkdir -p "$root/runs"
+    if has_state "$out"; then $bin train "${args[@]}" --resume; else $bin train "${args[@]}"; fi
+    record "train_$model"
+  fi
+  mkdir -p "$ship"
+  local f
+  for f in checkpoint.pt train_config.json metrics.jsonl curves.png; do
+    if [[ -f "$out/$f" ]]; then cp "$out/$f" "$ship/"; fi
+  done
+  $bin dataset stats "$data" > "$ship/data.txt"
+  cp "$root/stages/train_$model.txt" "$ship/commit.txt"
+}
+
 goals_dir=${GOALS_DIR:-models/goals}  # small JSON, committed (a test points it elsewhere)
 
 goal_cell() {  # goal_cell SETTING SPLIT: one cell of the goal runs' table, unless it is there
@@ -58,6 +90,7 @@ goals() {
 
 case $stage in
   data) data ;;
+  train) train "${2:-}" ;;
   goals) goals ;;
-  *) echo "release2: unknown stage '${stage}'; stages: data, goals" >&2; exit 2 ;;
+  *) echo "release2: unknown stage '${stage}'; stages: data, train, goals" >&2; exit 2 ;;
 esac

@@ -20,8 +20,9 @@ SHIPPED = CONFIGS.parent / "models" / "eqvafford_pushpull_z" / "checkpoint.pt"
 def test_config_loads(path):
     if path.name.startswith("train_"):
         config = load_train_config(path=path)  # as `eqv-planner train --config` reads it, checks included
-        assert config.data.startswith("data/") and (config.steps[0] > 0 or config.part_kind_steps > 0
-                                                    or config.handle_steps > 0)
+        # Release 2's recipes name no dataset: scripts/release2.sh gives theirs, in the cache (--data).
+        assert config.data.startswith("data/") or (path.name.startswith("train_v2_") and config.data == "")
+        assert config.steps[0] > 0 or config.part_kind_steps > 0 or config.handle_steps > 0
     else:
         # A policy checkpoint is made by an earlier step (runs/ is not in the repo): the shipped
         # one stands in for it, so the rest of the config is still checked.
@@ -160,3 +161,14 @@ def test_the_loader_names_an_unknown_key_by_its_dotted_path_and_the_allowed_keys
     path.write_text("camera: {widht: 320}\n")
     with pytest.raises(ValueError, match=rf"{path}: collect.camera.widht: unknown field; allowed \[.*'width'"):
         load_collect_config(path=str(path))
+
+
+def test_release2_trains_both_models_with_one_recipe():
+    """The baseline gets EqvAfford's data, steps, batches, proposals and adaptive rounds: their
+    recipes differ in the model alone."""
+    import dataclasses
+
+    eqv, base = (dataclasses.asdict(load_train_config(path=CONFIGS / f"train_v2_{m}.yaml"))
+                 for m in ("eqvafford", "where2act"))
+    assert (eqv.pop("model"), base.pop("model")) == ("eqvafford", "where2act")
+    assert eqv == base and eqv["steps"][1:3] == [0, 0] and eqv["steps"][3] > 0 and eqv["proposals"] == 100

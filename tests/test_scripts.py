@@ -192,8 +192,8 @@ def test_release2_data_stage_collects_into_the_cache_and_records_its_commit(tmp_
     head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True, text=True).stdout.strip()
     assert (tmp_path / "cache/release2/stages/data.txt").read_text().splitlines()[0] == head
     assert not list(root.glob("runs/.collected_heldout_test_cats"))  # no marks in the work tree
-    proc = subprocess.run(["scripts/release2.sh", "train"], cwd=root, env=env, capture_output=True, text=True)
-    assert proc.returncode == 2 and "release2: unknown stage 'train'; stages: data, goals" in proc.stderr
+    proc = subprocess.run(["scripts/release2.sh", "publish"], cwd=root, env=env, capture_output=True, text=True)
+    assert proc.returncode == 2 and "release2: unknown stage 'publish'; stages: data, train, goals" in proc.stderr
 
 
 def test_release2_goals_stage_runs_each_cell_once_and_tabulates_them(tmp_path):
@@ -277,3 +277,54 @@ def test_setup_installs_the_cuda_torch_where_a_gpu_is_seen_and_the_cpu_build_els
         PIP + "install torch==2.13.0+cpu", PACKAGE]
     rc, pips, err = _setup_torch_calls(tmp_path / "bad", args=["--gpu"], gpu=True)
     assert (rc, pips) == (2, []) and "setup: unknown option --gpu (allowed: --test, --cuda, --cpu)" in err
+
+
+def test_release2_train_stage_trains_each_model_on_its_own_copy_and_ships_the_small_artefacts(tmp_path):
+    """The same recipe file per model, the offline data copied once per model (adaptive rounds
+    append to it), a killed training resumed, a finished one not run again; the checkpoint,
+    metrics, config, data summary and commit into models/v2/MODEL."""
+    import os
+
+    root = Path(__file__).resolve().parent.parent
+    calls = tmp_path / "calls.txt"
+    stub = tmp_path / "eqv-planner"
+    # A stand-in for eqv-planner: logs its arguments; train writes its run's files into --out.
+    stub.write_text(f'#!/usr/bin/env bash\necho "$*" >> {calls}\n'
+                    '[[ $1 == dataset ]] && echo "units 3"\n'
+                    '[[ $1 == train ]] && while (($#)); do [[ $1 == --out ]] && mkdir -p "$2" && '
+                    'echo w > "$2/checkpoint.pt" && echo {} > "$2/train_config.json" && echo > "$2/metrics.jsonl"; '
+                    'shift; done\nexit 0\n')
+    stub.chmod(0o755)
+    release = tmp_path / "cache/release2"
+    (release / "stages").mkdir(parents=True)
+    (release / "stages/data.txt").write_text("abc\n")  # the data stage has run
+    (release / "data/pushpull_z").mkdir(parents=True)
+    (release / "data/pushpull_z/dataset.json").write_text("{}")
+    (release / "runs/where2act").mkdir(parents=True)
+    (release / "runs/where2act/train_state.pt").write_text("killed")  # a killed training
+    ship = tmp_path / "v2"
+    env = {**os.environ, "EQV_PLANNER_CACHE": str(tmp_path / "cache"), "EQV_PLANNER_BIN": str(stub),
+           "MODELS_DIR": str(ship)}
+
+    def stage(*args):
+        return subprocess.run(["scripts/release2.sh", "train", *args], cwd=root, env=env, capture_output=True, text=True)
+
+    for model in ("eqvafford", "eqvafford", "where2act"):
+        proc = stage(model)
+        assert proc.returncode == 0, proc.stderr
+    trains = [line for line in calls.read_text().splitlines() if line.startswith("train")]
+    assert trains == [
+        f"train --config configs/train_v2_eqvafford.yaml --data {release}/data/pushpull_z_eqvafford "
+        f"--out {release}/runs/eqvafford --threads 2",
+        f"train --config configs/train_v2_where2act.yaml --data {release}/data/pushpull_z_where2act "
+        f"--out {release}/runs/where2act --threads 2 --resume"]
+    for model in ("eqvafford", "where2act"):
+        assert (release / f"data/pushpull_z_{model}/dataset.json").read_text() == "{}"
+        assert sorted(p.name for p in (ship / model).iterdir()) == [
+            "checkpoint.pt", "commit.txt", "data.txt", "metrics.jsonl", "train_config.json"]
+        assert (ship / model / "data.txt").read_text() == "units 3\n"
+    head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True, text=True).stdout.strip()
+    assert (ship / "eqvafford/commit.txt").read_text().splitlines()[0] == head
+    assert not list(release.glob("data/*.tmp"))
+    proc = stage("pointnet")
+    assert proc.returncode == 2 and "release2 train: MODEL 'pointnet': allowed eqvafford, where2act" in proc.stderr
