@@ -144,19 +144,24 @@ def test_the_scenario_prior_reaches_the_policy_as_one_object_with_the_goals_part
 @pytest.mark.parametrize("path", sorted((__import__("pathlib").Path(__file__).resolve().parents[2]
                                          / "scenarios/learned").glob("*.yaml")), ids=lambda p: p.stem)
 def test_learned_example_scenarios_run_through_the_cli(path, tmp_path):
+    """Every scenario of each example file loads; the file's first one runs through the CLI (the
+    planning-integration suite runs the goals at length; test_cli runs whole files)."""
     import subprocess
     import sys
 
+    from eqv_planner.apps.scenario import scenario_names
+
+    names = scenario_names(filename=path)
+    for name in names:
+        assert load_scenario(filename=path, name=name)[1].task.mode == "goal"
     out = tmp_path / "r.json"
-    proc = subprocess.run([sys.executable, "-m", "eqv_planner.apps.cli", "run", str(path), "--out", str(out)],
-                          capture_output=True, text=True, timeout=600)
+    proc = subprocess.run([sys.executable, "-m", "eqv_planner.apps.cli", "run", str(path), "--scenario", names[0],
+                           "--out", str(out)], capture_output=True, text=True, timeout=600)
     assert proc.returncode == 0, proc.stderr
-    data = __import__("json").loads(out.read_text())
-    runs = data.get("runs", [data])
-    assert isinstance(data["success"], bool) and data["success"] == all(r["success"] for r in runs)
-    for r in runs:
-        assert r["steps"] and r["status"] in ("success", "failure", "no_feasible_proposal", "object_not_in_view")
-        assert f"{r['scenario']} step 0:" in proc.stdout
+    r = __import__("json").loads(out.read_text())
+    assert isinstance(r["success"], bool) and r["scenario"] == names[0]
+    assert r["steps"] and r["status"] in ("success", "failure", "no_feasible_proposal", "object_not_in_view")
+    assert f"{names[0]} step 0:" in proc.stdout
 
 
 def test_the_readme_main_job_reaches_its_goal(tmp_path):
