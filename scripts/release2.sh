@@ -32,8 +32,10 @@ record() {  # record STAGE: the commit and time this stage finished at
   { git rev-parse HEAD; date -u +%Y-%m-%dT%H:%M:%SZ; } > "$root/stages/$1.txt"
 }
 
+offline() { collect "$root/data/pushpull_z" --config configs/collect_v2_pushpull_z.yaml; }
+
 data() {
-  collect "$root/data/pushpull_z" --config configs/collect_v2_pushpull_z.yaml
+  offline
   for split in test_shapes test_cats; do
     collect "$root/data/heldout_$split" --split "$split" --config configs/heldout_v2.yaml
   done
@@ -47,7 +49,7 @@ train() {  # train MODEL
     eqvafford|where2act) ;;
     *) echo "release2 train: MODEL '${model}': allowed eqvafford, where2act" >&2; exit 2 ;;
   esac
-  [[ -f "$root/stages/data.txt" ]] || data  # its inputs first: collected again the same way where missing
+  offline  # its input first (done: nothing to do; missing or killed: collected the same way again)
   local data=$root/data/pushpull_z_$model out=$root/runs/$model ship=${MODELS_DIR:-models/v2}/$model
   if [[ ! -d "$data" ]]; then  # copied whole or not at all
     rm -rf "$data.tmp" && cp -r "$root/data/pushpull_z" "$data.tmp" && mv "$data.tmp" "$data"

@@ -280,9 +280,9 @@ def test_setup_installs_the_cuda_torch_where_a_gpu_is_seen_and_the_cpu_build_els
 
 
 def test_release2_train_stage_trains_each_model_on_its_own_copy_and_ships_the_small_artefacts(tmp_path):
-    """The same recipe file per model, the offline data copied once per model (adaptive rounds
-    append to it), a killed training resumed, a finished one not run again; the checkpoint,
-    metrics, config, data summary and commit into models/v2/MODEL."""
+    """The offline data finished first, then copied once per model (adaptive rounds append to
+    it); the same recipe per model; a killed training resumed, a finished one not run again; the
+    checkpoint, metrics, config, data summary and commit into models/v2/MODEL."""
     import os
 
     root = Path(__file__).resolve().parent.parent
@@ -297,9 +297,8 @@ def test_release2_train_stage_trains_each_model_on_its_own_copy_and_ships_the_sm
     stub.chmod(0o755)
     release = tmp_path / "cache/release2"
     (release / "stages").mkdir(parents=True)
-    (release / "stages/data.txt").write_text("abc\n")  # the data stage has run
     (release / "data/pushpull_z").mkdir(parents=True)
-    (release / "data/pushpull_z/dataset.json").write_text("{}")
+    (release / "data/pushpull_z/dataset.json").write_text("{}")  # a killed collection of the offline data
     (release / "runs/where2act").mkdir(parents=True)
     (release / "runs/where2act/train_state.pt").write_text("killed")  # a killed training
     ship = tmp_path / "v2"
@@ -312,7 +311,12 @@ def test_release2_train_stage_trains_each_model_on_its_own_copy_and_ships_the_sm
     for model in ("eqvafford", "eqvafford", "where2act"):
         proc = stage(model)
         assert proc.returncode == 0, proc.stderr
-    trains = [line for line in calls.read_text().splitlines() if line.startswith("train")]
+    lines = calls.read_text().splitlines()
+    # The offline data is finished once, before the first training; the held-out sets wait for the data stage.
+    assert [line for line in lines if line.startswith("collect")] == [
+        f"collect --out {release}/data/pushpull_z --config configs/collect_v2_pushpull_z.yaml --workers 2 --resume"]
+    assert lines[0].startswith("collect")
+    trains = [line for line in lines if line.startswith("train")]
     assert trains == [
         f"train --config configs/train_v2_eqvafford.yaml --data {release}/data/pushpull_z_eqvafford "
         f"--out {release}/runs/eqvafford --threads 2",
