@@ -287,10 +287,14 @@ def _add_evaluate(sub) -> None:
                    help="deployed (default): the top point over the whole cloud, as the planner acts; paper: "
                         "Where2Act's, the top point among the ground-truth points of the task's part kind "
                         "(tabulated apart)")
+    p.add_argument("--benchmark", choices=("v1", "v2"),
+                   help="the physics the episodes execute under: v1 (default: the model files' own friction, 1.0) "
+                        "or v2 (Where2Act's: Coulomb friction 4 on every gripper and object surface); the episodes "
+                        "and decisions are the same in both")
     p.add_argument("--friction", type=float, metavar="MU",
                    help="diagnostic, not the protocol: every gripper and object surface gets Coulomb friction MU "
-                        "(the benchmark's is 1.0; Where2Act's SAPIEN scenes use 4); the episodes and decisions are "
-                        "the same, only their execution changes (not tabulated)")
+                        "(benchmark v1's is 1.0, v2's 4); the episodes and decisions are the same, only their "
+                        "execution changes (not tabulated)")
     p.add_argument("--clearance", action="store_true",
                    help="check each proposal's start pose (and a push's approach) against the observed cloud and "
                         "execute the best clear one: a stated change of the protocol, tabulated apart")

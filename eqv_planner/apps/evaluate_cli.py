@@ -65,13 +65,14 @@ def _tasks(text: str | None) -> list | None:
 def cmd_evaluate(args) -> int:
     """`eqv-planner evaluate`: the single-shot tasks (or, with --goals, the goal runs) and the held-out
     figures, a line each."""
-    from eqv_planner.evaluation.protocol import EvalConfig, evaluate
+    from eqv_planner.evaluation.protocol import BENCHMARKS, EvalConfig, evaluate
 
     given = {name: getattr(args, name) for name in ("setting", "split", "episodes", "seed")}
     config = EvalConfig(checkpoint=args.checkpoint, **{k: v for k, v in given.items() if v is not None},
                         tasks=_tasks(args.tasks), data=args.data, files=args.files, clearance=_clearance(args),
                         kind_prior=_kind_prior(args), friction=args.friction, goals=args.goals,
-                        **({"protocol": args.protocol} if args.protocol else {}))
+                        **({"protocol": args.protocol} if args.protocol else {}),
+                        **({"benchmark": args.benchmark} if args.benchmark else {}))
     if args.goals:
         return _evaluate_goals(args, config)
     flags = {"--max-steps": args.max_steps is not None, "--no-follow-through": args.no_follow_through,
@@ -79,6 +80,8 @@ def cmd_evaluate(args) -> int:
     if any(flags.values()):
         raise ValueError(f"{', '.join(f for f, on in flags.items() if on)}: apply to goal runs only (--goals)")
     r = evaluate(config=config, out=args.out)
+    if r.benchmark != "v1":
+        print(f"benchmark {r.benchmark}: every gripper and object surface at Coulomb friction {BENCHMARKS[r.benchmark]}")
     if r.friction is not None:
         print(f"friction diagnostic: every gripper and object surface at Coulomb friction {r.friction} "
               "(not the benchmark's physics; not tabulated)")

@@ -26,6 +26,8 @@ SPLITS = {"train-cats": "test_shapes", "test-cats": "test_cats"}  # EvalConfig.s
 # split.SPLITS names taken as they are: the benchmark's two, and the training shapes.
 SPLIT_NAMES = ("test_shapes", "test_cats", "train")
 PROTOCOLS = ("deployed", "paper")  # EvalConfig.protocol
+# EvalConfig.benchmark -> every surface's Coulomb friction (None: the model files' own): v2 is Where2Act's.
+BENCHMARKS = {"v1": None, "v2": 4.0}
 
 
 def wilson(successes: int, n: int, z: float = 1.96) -> tuple[float, float]:
@@ -64,6 +66,11 @@ class EvalConfig:
     are counted). Both count a success only on a part of the task's kind; report tabulates them
     apart, the paper's for the model alone (no stated change).
 
+    benchmark: whose physics the episodes execute under, BENCHMARKS: "v1" (the model files' own
+    friction, 1 unless a family overrides it) or "v2" (Where2Act's: Coulomb 4 on every gripper and
+    object surface). The episodes and the decisions are the same in both; report tabulates a v1 run
+    of a v2 report's model as its robustness row.
+
     A diagnostic, never the protocol (report refuses it): friction, every gripper and object surface's Coulomb
     friction (PhysicsConfig.friction): the episodes and the decisions stay the same, only their
     execution changes."""
@@ -80,6 +87,7 @@ class EvalConfig:
     kind_prior: KindPriorConfig | None = None
     protocol: str = "deployed"
     friction: float | None = None
+    benchmark: str = "v1"
     goals: bool = False  # goal runs' task completion (apps.goal_eval) in place of the single-shot tasks
 
     def __post_init__(self) -> None:
@@ -113,6 +121,8 @@ class EvalConfig:
                 raise ValueError(f"evaluate.{name}={value!r}: expected a {kind.__name__} or None")
         if self.protocol not in PROTOCOLS:
             raise ValueError(f"evaluate.protocol={self.protocol!r}: allowed {list(PROTOCOLS)}")
+        if self.benchmark not in BENCHMARKS:
+            raise ValueError(f"evaluate.benchmark={self.benchmark!r}: allowed {list(BENCHMARKS)}")
         if self.goals and (self.paper or self.data or self.clearance is not None):
             raise ValueError("evaluate.goals: goal runs run as the planner does (the deployed protocol, no clearance "
                              "check) and have no held-out figures; drop --protocol paper, --clearance and --data")
@@ -147,8 +157,10 @@ class EvalConfig:
 
     @property
     def physics(self) -> PhysicsConfig | None:
-        """The episodes' scenes' physics (None: the benchmark's)."""
-        return None if self.friction is None else PhysicsConfig(friction=self.friction)
+        """The episodes' scenes' physics: the benchmark's (None: the model files' own), or the
+        diagnostic's friction."""
+        friction = BENCHMARKS[self.benchmark] if self.friction is None else self.friction
+        return None if friction is None else PhysicsConfig(friction=friction)
 
 
 @dataclass
@@ -171,6 +183,7 @@ class EvalResult:
     handle_prior: float = 0.0  # ... and the pulls' map also weighted by P(handle)^this (0: not)
     part_kind: dict = field(default_factory=dict)  # part_kind_figures on the held-out set (a head's checkpoint)
     friction: float | None = None  # a diagnostic run's PhysicsConfig.friction (None: the benchmark's physics)
+    benchmark: str = "v1"  # EvalConfig.benchmark (files written before it: v1)
     # evaluate --goals: goal task -> apps.goal_eval.goal_success's figures, and how the runs ran
     goals: dict = field(default_factory=dict)
     goal_runs: dict | None = None
@@ -184,7 +197,8 @@ class EvalResult:
                    clearance=None if config.clearance is None else asdict(config.clearance),
                    kind_prior=None if prior is None else prior.power,
                    kind_prior_min_points=0 if prior is None else prior.min_points,
-                   handle_prior=0.0 if prior is None else prior.handle_power, friction=config.friction)
+                   handle_prior=0.0 if prior is None else prior.handle_power, friction=config.friction,
+                   benchmark=config.benchmark)
 
 
 def task_kind_prior(prior: KindPriorConfig | None, *, task: str) -> KindPrior | None:

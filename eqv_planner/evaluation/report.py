@@ -101,6 +101,11 @@ VARIANTS = [
             "P(the task's part kind)^{kind_prior}{kind_prior_gate}{kind_prior_handle} before the top point is taken "
             "(`eqv_planner.learning.part_kind`; "
             "the head learned the training clouds' per-point labels and reads none at evaluation)."),
+    Variant("v1_physics", "benchmark v1's physics", ", benchmark v1's physics", " v1 physics",
+            "benchmark v1's physics, the robustness row (`evaluate --benchmark v1`)",
+            "The same models and episodes executed under benchmark v1's physics (the model files' own friction, "
+            "1) instead of this benchmark's (Where2Act's Coulomb friction 4 on every gripper and object surface): "
+            "how much of each rate the physics makes."),
     Variant("kind_prior+clearance", "the part-kind prior and the clearance check", ", kind prior + clearance check",
             " prior+checked", "the part-kind prior and the clearance check",
             "Both changes above at once (`evaluate --kind-prior {kind_prior}{kind_prior_flag} --clearance`)."),
@@ -174,8 +179,9 @@ def _read_cells(results: list[str]) -> tuple[dict, dict]:
     and each change's settings (name -> setting as JSON -> the first file that used it)."""
     tables: dict = {"": {}, **{v.key: {} for v in VARIANTS}}
     settings: dict = {"clearance": {}, "kind_prior": {}}
-    for path in results:
-        r = read_result(path)
+    read = [(path, read_result(path)) for path in results]
+    benchmark = _benchmark(read)
+    for path, r in read:
         if r.get("friction") is not None:
             raise ValueError(f"report: {path} is a friction diagnostic (evaluate --friction {r['friction']}, not the "
                              "benchmark's physics); the table holds the protocol's results only")
@@ -196,10 +202,24 @@ def _read_cells(results: list[str]) -> tuple[dict, dict]:
                         "used different kind-prior powers, gates or handle powers"
                     raise ValueError(f"report: {path} and {next(iter(seen.values()))} {what} "
                                      f"({' vs '.join(seen)}); one table holds one setting")
-        tables[_variant(r)][(r["model"], r["setting"], split)] = r
+        key = _variant(r) if r.get("benchmark", "v1") == benchmark else "v1_physics"
+        tables[key][(r["model"], r["setting"], split)] = r
     if not any(tables.values()):
         raise ValueError("report: no evaluation results given")
+    settings["benchmark"] = {benchmark: ""}
     return tables, settings
+
+
+def _benchmark(read: list[tuple[str, dict]]) -> str:
+    """The benchmark of the report's tables: v2 where any file ran it (files from before the field
+    ran v1). A v1 file beside v2 ones is the robustness row, of the deployed protocol alone."""
+    benchmark = "v2" if any(r.get("benchmark") == "v2" for _, r in read) else "v1"
+    for path, r in read:
+        if r.get("benchmark", "v1") != benchmark and (r.get("goals") or _variant(r)):
+            raise ValueError(f"report: {path} ran benchmark v1 beside benchmark v2's files: its physics is tabulated "
+                             "as the robustness row of the deployed protocol alone (no goal runs, --protocol paper, "
+                             "clearance or kind prior)")
+    return benchmark
 
 
 def _cell(table: dict, model: str, setting: str, task: str, what: str) -> str:
@@ -245,10 +265,11 @@ def _variant_fill(settings: dict) -> dict:
 
 
 def _success_lines(tables: dict, settings: dict) -> list[str]:
-    lines = ["# Results", "", "Cells: train-category test shapes / test categories (%). "
-             "Episodes per cell and 95 % intervals in the JSON.", "", "## Task success rate", "", *HEADER,
-             *_rows(tables[""], "success")]
     fill = _variant_fill(settings)
+    physics = "" if fill["benchmark"] == "v1" else ", benchmark v2 (Where2Act's physics: Coulomb friction 4)"
+    lines = ["# Results", "", "Cells: train-category test shapes / test categories (%). "
+             "Episodes per cell and 95 % intervals in the JSON.", "", f"## Task success rate{physics}", "", *HEADER,
+             *_rows(tables[""], "success")]
     for v in VARIANTS:
         if tables[v.key]:
             lines += ["", f"## Task success rate, {v.title}", "", v.text.format(**fill) + " The critic, and so its "

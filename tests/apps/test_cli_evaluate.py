@@ -9,6 +9,7 @@ import pytest
 
 from eqv_planner.apps.cli import main
 from eqv_planner.decide.clearance import ClearanceConfig
+from eqv_planner.evaluation.protocol import EvalConfig
 from eqv_planner.sim.scene import PhysicsConfig
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -88,6 +89,19 @@ def test_the_friction_diagnostic_through_the_cli(tmp_path, task_success_calls, c
                  "--friction", "4"]) == 2
     assert "evaluate.friction=4.0: changes how episodes execute, and evaluate.episodes=0 runs none" in capsys.readouterr().err
     assert len(task_success_calls) == 1  # refused before any episode
+
+
+def test_benchmark_v2_executes_every_episode_at_where2acts_friction(tmp_path, task_success_calls, capsys):
+    out = tmp_path / "v2.json"
+    assert main(["evaluate", "--checkpoint", str(SHIPPED), "--episodes", "1", "--tasks", "pull drawer",
+                 "--benchmark", "v2", "--out", str(out)]) == 0
+    assert "benchmark v2: every gripper and object surface at Coulomb friction 4.0" in capsys.readouterr().out
+    assert [kw["config"].physics for kw in task_success_calls] == [PhysicsConfig(friction=4.0)]
+    assert json.loads(out.read_text())["benchmark"] == "v2"
+    assert EvalConfig(checkpoint="c.pt").physics is None  # v1: the model files' own friction, as before
+    assert EvalConfig(checkpoint="c.pt", benchmark="v2", friction=1.0).physics == PhysicsConfig(friction=1.0)
+    with pytest.raises(ValueError, match=r"evaluate.benchmark='v3': allowed \['v1', 'v2'\]"):
+        EvalConfig(checkpoint="c.pt", benchmark="v3")
 
 
 def test_bad_input_exits_2_naming_the_field_and_a_programming_error_is_a_traceback(tmp_path, monkeypatch, capsys):

@@ -173,3 +173,32 @@ def test_report_names_a_field_of_an_evaluation_result_out_of_range(tmp_path):
         with pytest.raises(ValueError, match=message):
             report(results=[str(tmp_path / "r.json")], out=str(tmp_path / "R"))
     assert not (tmp_path / "R.md").exists()
+
+
+def test_report_of_benchmark_v2_tabulates_v1_physics_as_its_robustness_row(tmp_path):
+    def cell(setting, rate, benchmark=None, **extra):
+        task = {"successes": int(rate * 200), "episodes": 200, "rate": rate, "ci95": [rate - 0.05, rate + 0.05],
+                "outcomes": {"success": int(rate * 200), "no_motion": 200 - int(rate * 200)}}
+        r = {"checkpoint": "c.pt", "model": "eqvafford", "setting": setting, "split": "train-cats",
+             "episodes": 200, "seed": 0, "wall_time": 1.0, "success": {t: task for t in TASKS}, "f1": {}, **extra}
+        return r if benchmark is None else {**r, "benchmark": benchmark}
+    files = {"z": cell("z", 0.60, "v2"), "so3": cell("so3", 0.61, "v2"), "z_v1": cell("z", 0.35),
+             "so3_v1": cell("so3", 0.36, "v1")}  # a file from before the field ran v1
+    for name, r in files.items():
+        (tmp_path / f"{name}.json").write_text(json.dumps(r))
+    out = report(results=[str(tmp_path / f"{n}.json") for n in files], out=str(tmp_path / "R"))
+    md = out.markdown.read_text()
+    main, robust = md.split("## Task success rate, benchmark v1's physics, the robustness row")
+    assert "## Task success rate, benchmark v2 (Where2Act's physics: Coulomb friction 4)" in main
+    assert "| push door | – / – | – / – | 60.0 / – | 61.0 / – |" in main and "35.0" not in main
+    assert "| push door | – / – | – / – | 35.0 / – | 36.0 / – |" in robust.split("## Critic F1")[0]
+    assert sorted(json.loads(out.json.read_text())) == [
+        "eqvafford/so3/train_cats", "eqvafford/so3/train_cats/v1_physics", "eqvafford/z/train_cats",
+        "eqvafford/z/train_cats/v1_physics"]
+    # Without a v2 file the tables are v1's, as before the field.
+    md = report(results=[str(tmp_path / "z_v1.json")], out=str(tmp_path / "R1")).markdown.read_text()
+    assert "## Task success rate\n" in md and "robustness" not in md
+    # The robustness row is the deployed protocol alone.
+    (tmp_path / "paper_v1.json").write_text(json.dumps(cell("z", 0.3, protocol="paper")))
+    with pytest.raises(ValueError, match=r"paper_v1.json ran benchmark v1 beside benchmark v2's files"):
+        report(results=[str(tmp_path / "z.json"), str(tmp_path / "paper_v1.json")], out=str(tmp_path / "R2"))
