@@ -306,7 +306,8 @@ def test_release2_train_stage_trains_each_model_on_its_own_copy_and_ships_the_sm
            "MODELS_DIR": str(ship)}
 
     def stage(*args):
-        return subprocess.run(["scripts/release2.sh", "train", *args], cwd=root, env=env, capture_output=True, text=True)
+        return subprocess.run(["scripts/release2.sh", "train", *args], cwd=root, env=env, capture_output=True,
+                              text=True)
 
     for model in ("eqvafford", "eqvafford", "where2act"):
         proc = stage(model)

@@ -81,7 +81,8 @@ def cmd_evaluate(args) -> int:
         raise ValueError(f"{', '.join(f for f, on in flags.items() if on)}: apply to goal runs only (--goals)")
     r = evaluate(config=config, out=args.out)
     if r.benchmark != "v1":
-        print(f"benchmark {r.benchmark}: every gripper and object surface at Coulomb friction {BENCHMARKS[r.benchmark]}")
+        print(f"benchmark {r.benchmark}: every gripper and object surface at Coulomb friction "
+              f"{BENCHMARKS[r.benchmark]}")
     if r.friction is not None:
         print(f"friction diagnostic: every gripper and object surface at Coulomb friction {r.friction} "
               "(not the benchmark's physics; not tabulated)")
