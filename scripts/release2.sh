@@ -14,6 +14,11 @@
 #                               about 2 h (eqvafford) and 3 h (where2act) on 2 cores: run it again, it
 #                               resumes; then the small artefacts (checkpoint, metrics, curves, config,
 #                               the data it was trained on) into models/v2/MODEL
+#   scripts/release2.sh eval MODEL   its cells at benchmark v2 into models/v2/eval (200 episodes a task):
+#                               the deployed protocol with the critic's held-out figures, the paper's
+#                               protocol, and benchmark v1's physics (the robustness row); z and SO(3) at
+#                               once, one core each; a finished cell is kept, a killed one starts over
+#   scripts/release2.sh report  the tables of every cell there: models/RESULTS.{md,json,png}
 #   scripts/release2.sh goals   the shipped EqvAfford's goal runs (evaluate --goals, the six goal tasks, 200 runs
 #                               each, with the part-kind prior and memory as the planning-integration suite runs
 #                               them): a cell per setting and split into models/goals/, z and SO(3) at once, one
@@ -69,6 +74,43 @@ train() {  # train MODEL
   cp "$root/stages/train_$model.txt" "$ship/commit.txt"
 }
 
+eval_dir=${EVAL_DIR:-models/v2/eval}  # small JSON, committed (a test points it elsewhere)
+
+eval_cell() {  # eval_cell MODEL SETTING SPLIT VARIANT: one cell of release 2's tables, unless it is there
+  local model=$1 setting=$2 split=$3 variant=$4
+  local out="$eval_dir/${model}_${setting}_${split}${variant:+_$variant}.json"
+  [[ -f "$out" ]] && return 0
+  local held=$root/data/heldout_$([[ $split == train-cats ]] && echo test_shapes || echo test_cats)
+  local args=(--benchmark v2 --data "$held")  # the deployed protocol, with the critic's held-out figures
+  case $variant in
+    paper) args=(--benchmark v2 --protocol paper) ;;  # the critic's figures are the deployed cell's
+    v1_physics) args=(--benchmark v1) ;;  # the robustness row
+  esac
+  OMP_NUM_THREADS=1 $bin evaluate --checkpoint "${MODELS_DIR:-models/v2}/$model/checkpoint.pt" --setting "$setting" \
+    --split "$split" --episodes "${EPISODES:-200}" "${args[@]}" --out "$out"  # written whole or not at all
+}
+
+evaluation() {  # evaluation MODEL: its cells, z and SO(3) at once (one core each), a finished cell kept
+  local model=${1:-} split variant setting
+  case $model in
+    eqvafford|where2act) ;;
+    *) echo "release2 eval: MODEL '${model}': allowed eqvafford, where2act" >&2; exit 2 ;;
+  esac
+  [[ -f "$root/stages/train_$model.txt" ]] || train "$model"  # its checkpoint first
+  [[ -f "$root/stages/data.txt" ]] || data  # and the held-out sets
+  mkdir -p "$eval_dir"
+  for variant in "" paper v1_physics; do
+    for split in train-cats test-cats; do
+      for setting in z so3; do
+        spawn "logs/v2_${model}_${setting}_${split}${variant:+_$variant}.log" \
+          eval_cell "$model" "$setting" "$split" "$variant"
+      done
+      wait_spawned || { echo "release2 eval: a cell failed: logs/v2_${model}_*.log" >&2; return 1; }
+    done
+  done
+  record "eval_$model"
+}
+
 goals_dir=${GOALS_DIR:-models/goals}  # small JSON, committed (a test points it elsewhere)
 
 goal_cell() {  # goal_cell SETTING SPLIT: one cell of the goal runs' table, unless it is there
@@ -93,6 +135,8 @@ goals() {
 case $stage in
   data) data ;;
   train) train "${2:-}" ;;
+  eval) evaluation "${2:-}" ;;
+  report) $bin report "$eval_dir"/*.json --out "${RESULTS:-models/RESULTS}" && record report ;;
   goals) goals ;;
-  *) echo "release2: unknown stage '${stage}'; stages: data, train, goals" >&2; exit 2 ;;
+  *) echo "release2: unknown stage '${stage}'; stages: data, train, eval, report, goals" >&2; exit 2 ;;
 esac

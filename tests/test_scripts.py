@@ -193,7 +193,7 @@ def test_release2_data_stage_collects_into_the_cache_and_records_its_commit(tmp_
     assert (tmp_path / "cache/release2/stages/data.txt").read_text().splitlines()[0] == head
     assert not list(root.glob("runs/.collected_heldout_test_cats"))  # no marks in the work tree
     proc = subprocess.run(["scripts/release2.sh", "publish"], cwd=root, env=env, capture_output=True, text=True)
-    assert proc.returncode == 2 and "release2: unknown stage 'publish'; stages: data, train, goals" in proc.stderr
+    assert proc.returncode == 2 and "release2: unknown stage 'publish'; stages: data, train, eval, report, goals" in proc.stderr
 
 
 def test_release2_goals_stage_runs_each_cell_once_and_tabulates_them(tmp_path):
@@ -333,3 +333,46 @@ def test_release2_train_stage_trains_each_model_on_its_own_copy_and_ships_the_sm
     assert not list(release.glob("data/*.tmp"))
     proc = stage("pointnet")
     assert proc.returncode == 2 and "release2 train: MODEL 'pointnet': allowed eqvafford, where2act" in proc.stderr
+
+
+def test_release2_eval_stage_runs_each_cell_once_and_report_tabulates_them(tmp_path):
+    """Three tables' cells per setting and split (the deployed protocol with the held-out set of the
+    split, the paper's protocol, benchmark v1's physics), at benchmark v2 but the last; a cell
+    already there is kept; report reads every cell."""
+    import os
+
+    root = Path(__file__).resolve().parent.parent
+    calls = tmp_path / "calls.txt"
+    stub = tmp_path / "eqv-planner"
+    stub.write_text(f'#!/usr/bin/env bash\necho "$*" >> {calls}\n'
+                    'while (($#)); do [[ $1 == --out ]] && echo {{}} > "$2"; shift; done\n')
+    stub.chmod(0o755)
+    release = tmp_path / "cache/release2"
+    (release / "stages").mkdir(parents=True)
+    for done in ("data", "train_eqvafford"):
+        (release / f"stages/{done}.txt").write_text("abc\n")
+    cells = tmp_path / "eval"
+    cells.mkdir()
+    (cells / "eqvafford_so3_test-cats_paper.json").write_text("{}")  # finished in an earlier sitting
+    env = {**os.environ, "EQV_PLANNER_CACHE": str(tmp_path / "cache"), "EQV_PLANNER_BIN": str(stub),
+           "EVAL_DIR": str(cells), "EPISODES": "3", "RESULTS": str(tmp_path / "RESULTS")}
+    for stage in (["eval", "eqvafford"], ["report"]):
+        proc = subprocess.run(["scripts/release2.sh", *stage], cwd=root, env=env, capture_output=True, text=True)
+        assert proc.returncode == 0, proc.stderr
+    lines = calls.read_text().splitlines()
+    evaluations = [line for line in lines if line.startswith("evaluate")]
+    assert len(evaluations) == 11 and all(
+        line.startswith("evaluate --checkpoint models/v2/eqvafford/checkpoint.pt --setting ") and "--episodes 3" in line
+        for line in evaluations)
+    by_out = {line.split("--out ")[1]: line for line in evaluations}
+    held = f"--benchmark v2 --data {release}/data/heldout_test_shapes --out"
+    assert held in by_out[f"{cells}/eqvafford_z_train-cats.json"]
+    assert "--benchmark v2 --protocol paper --out" in by_out[f"{cells}/eqvafford_so3_train-cats_paper.json"]
+    robustness = by_out[f"{cells}/eqvafford_z_test-cats_v1_physics.json"]
+    assert "--split test-cats --episodes 3 --benchmark v1 --out" in robustness
+    assert f"{cells}/eqvafford_so3_test-cats_paper.json" not in by_out
+    assert lines[-1].startswith("report ") and lines[-1].count(".json") == 12
+    assert lines[-1].endswith(f"--out {tmp_path}/RESULTS")
+    proc = subprocess.run(["scripts/release2.sh", "eval", "pointnet"], cwd=root, env=env, capture_output=True,
+                          text=True)
+    assert proc.returncode == 2 and "release2 eval: MODEL 'pointnet': allowed eqvafford, where2act" in proc.stderr
