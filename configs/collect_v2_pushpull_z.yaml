@@ -5,7 +5,9 @@
 # something else first), so 5000 clouds take about 4.5 h (the stage resumes across sittings) and
 # give about 6,500 positives; Where2Act's offline scale (10,000 per primitive) needs about 15,000
 # clouds, or the adaptive rounds on top (release 1's EqvAfford: 4021 push / 4176 pull positives
-# with its rounds).
+# with its rounds). Interaction points: 70 % on movable parts (movable_share, the default; Where2Act
+# samples movable pixels only): the trials on fixed parts are the critic's carcass negatives, which
+# the deployed protocol needs (it takes its top point over the whole cloud).
 split: train
 settings: [z]
 primitives: [pushing, pulling]
