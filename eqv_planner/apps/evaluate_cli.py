@@ -66,6 +66,7 @@ def cmd_evaluate(args) -> int:
     """`eqv-planner evaluate`: the single-shot tasks (or, with --goals, the goal runs) and the held-out
     figures, a line each."""
     from eqv_planner.evaluation.protocol import BENCHMARKS, EvalConfig, evaluate
+    from eqv_planner.learning.metrics import COLLAPSED
 
     given = {name: getattr(args, name) for name in ("setting", "split", "episodes", "seed")}
     config = EvalConfig(checkpoint=args.checkpoint, **{k: v for k, v in given.items() if v is not None},
@@ -107,6 +108,10 @@ def cmd_evaluate(args) -> int:
             print(f"{primitive:<12} affordance movable {a['mean_movable']:.3f} / fixed {a['mean_fixed']:.3f}; top point "
                   f"movable in {100 * a['top_on_movable']:.0f} % of {a['clouds']} clouds "
                   f"({100 * a['movable_share']:.0f} % of points are)")
+    if r.feature_spread:
+        low = min(r.feature_spread, key=r.feature_spread.get)
+        print("feature spread over points: " + ", ".join(f"{k} {v:.3g}" for k, v in r.feature_spread.items())
+              + (f"  (collapsed at {low}: every point looks alike there)" if r.feature_spread[low] < COLLAPSED else ""))
     if r.part_kind:
         print("part-kind head: recall " + " / ".join(f"{k} {v:.3f}" for k, v in r.part_kind["recall"].items())
               + f" over the points of {r.part_kind['clouds']} held-out clouds")

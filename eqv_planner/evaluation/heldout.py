@@ -203,3 +203,13 @@ def affordance_map_stats(*, policy: Policy, data: str | Path, setting: str = "z"
     share of movable points (what a map blind to parts would score)."""
     return held_out_figures(policy=policy, data=data, setting=setting, seed=seed, max_units=max_units, f1=False,
                             primitives=primitives)[1]
+
+
+def feature_spreads(*, policy: Policy, data: str | Path, setting: str = "z", seed: int = 0, clouds: int = 8) -> dict:
+    """How much the model's per-point features vary over points (AffordanceModel.feature_spreads:
+    each level of the baseline's PointNet++, EqvAfford's invariant features), the mean over the
+    first `clouds` held-out clouds as met in `setting`: the check a model passes before it ships
+    (near 0: every point looks alike to the heads)."""
+    rows = [policy.model.feature_spreads(observation)
+            for _, observation, _ in held_out_units(data=Dataset(data), setting=setting, seed=seed, max_units=clouds)]
+    return {level: float(np.mean([r[level] for r in rows])) for level in rows[0]} if rows else {}

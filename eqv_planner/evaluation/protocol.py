@@ -15,7 +15,7 @@ from eqv_planner.data.split import SETTINGS
 from eqv_planner.decide.clearance import ClearanceConfig
 from eqv_planner.decide.policy import Policy
 from eqv_planner.evaluation.episodes import GOAL_TASKS, TASKS, decided_episodes, episode_outcome, task_specs
-from eqv_planner.evaluation.heldout import held_out_figures
+from eqv_planner.evaluation.heldout import feature_spreads, held_out_figures
 from eqv_planner.jsonio import write_json_atomic
 from eqv_planner.learning.part_kind import KindPrior
 from eqv_planner.sim.rollout import execute
@@ -182,6 +182,7 @@ class EvalResult:
     kind_prior_min_points: int = 0  # ... applied where the head found this many points of the kind
     handle_prior: float = 0.0  # ... and the pulls' map also weighted by P(handle)^this (0: not)
     part_kind: dict = field(default_factory=dict)  # part_kind_figures on the held-out set (a head's checkpoint)
+    feature_spread: dict = field(default_factory=dict)  # heldout.feature_spreads: level -> spread over points
     friction: float | None = None  # a diagnostic run's PhysicsConfig.friction (None: the benchmark's physics)
     benchmark: str = "v1"  # EvalConfig.benchmark (files written before it: v1)
     # evaluate --goals: goal task -> apps.goal_eval.goal_success's figures, and how the runs ran
@@ -273,6 +274,8 @@ def evaluate(*, config: EvalConfig, out: str | None = None, progress: bool = Tru
         result.f1, result.affordance, result.part_kind = held_out_figures(
             policy=policy, data=config.data, setting=config.setting, seed=config.seed, part_kind=True,
             progress=progress)
+        result.feature_spread = feature_spreads(policy=policy, data=config.data, setting=config.setting,
+                                                seed=config.seed)
     result.wall_time = time.perf_counter() - t0
     if out:
         write_json_atomic(out, asdict(result))

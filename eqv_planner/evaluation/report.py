@@ -12,6 +12,7 @@ from pathlib import Path
 
 from eqv_planner.evaluation.episodes import GOAL_TASKS, TASKS
 from eqv_planner.jsonio import write_bytes_atomic, write_json_atomic
+from eqv_planner.learning.metrics import COLLAPSED
 from eqv_planner.plots import results_bars
 
 COLUMNS = [("where2act", "z"), ("where2act", "so3"), ("eqvafford", "z"), ("eqvafford", "so3")]
@@ -292,6 +293,24 @@ def _critic_lines(cells: dict) -> list[str]:
                     *_rows(cells, "auc")]
 
 
+def _spread_lines(cells: dict) -> list[str]:
+    """Each cell's feature spread over points on its held-out clouds (evaluate --data), by level:
+    the check a model passes before it ships."""
+    rows = [(key, r["feature_spread"]) for key, r in sorted(cells.items()) if r.get("feature_spread")]
+    if not rows:
+        return []
+    lines = ["", "## Feature spread over points (held-out clouds)", "",
+             "How much each level's per-point features vary over the points, relative to their size (the "
+             "baseline's PointNet++ levels sa0.., fp0..; EqvAfford's invariant features, out); below "
+             f"{COLLAPSED:g} every point looks alike there (a collapsed encoder).", "",
+             "| cell | lowest | levels |", "|---|---|---|"]
+    for (m, st, sp), levels in rows:
+        low = min(levels, key=levels.get)
+        lines.append(f"| {NAMES[m]} {NAMES[st]} {sp} | {low} {levels[low]:.3g} | "
+                     + ", ".join(f"{k} {v:.3g}" for k, v in levels.items()) + " |")
+    return lines
+
+
 def _goal_lines(cells: dict) -> list[str]:
     """evaluate --goals' task completion: one row per goal task, a column per model and setting
     (train-category test shapes / test categories), then each cell's steps, times and failures."""
@@ -360,7 +379,8 @@ def report(*, results: list[str], out: str) -> ReportFiles:
     Writes out's .md (the tables), .json (the cells) and .png (the success rates' bar chart)."""
     tables, settings = _read_cells(results)
     cells = tables[""]
-    lines = _success_lines(tables, settings) + _critic_lines(cells) + _f1_count_lines(cells) + _outcome_lines(cells)
+    lines = _success_lines(tables, settings) + _critic_lines(cells) + _spread_lines(cells) + _f1_count_lines(cells) \
+        + _outcome_lines(cells)
     for v in VARIANTS:
         lines += _outcome_lines(tables[v.key], f"Episode outcomes with {v.name} (counts)")
     lines += _goal_lines(tables.get("goals", {})) + _affordance_lines(cells) + _run_lines(tables)

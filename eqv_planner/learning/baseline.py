@@ -92,6 +92,16 @@ class Where2Act(AffordanceModel):
         R_WA = upright_camera_rotation(X_WC.to(points.dtype))
         return Encoding(per_point=(self.backbone(torch.matmul(points, R_WA)),), R_WA=R_WA)  # rows: p_Aᵀ = p_Wᵀ R_WA
 
+    @torch.no_grad()
+    def feature_spreads(self, observation) -> dict[str, float]:
+        """One Observation -> each PointNet++ level's spread over points (sa0.., fp0..; the last is
+        what the heads read), in the frame the model reads the cloud in."""
+        points = torch.as_tensor(observation.p_W[None], dtype=torch.float32)
+        if self.config.input_frame == "upright_camera":
+            points = torch.matmul(points, upright_camera_rotation(torch.as_tensor(observation.X_WC[None],
+                                                                                  dtype=torch.float32)))
+        return self.backbone.spreads(points)
+
     def propose(self, enc, cloud, point, primitive, z):
         (f,) = enc.per_point
         check_primitive_ids(primitive)

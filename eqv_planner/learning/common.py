@@ -8,6 +8,8 @@ from torch import nn
 
 from eqv_planner.types import PRIMITIVES, check_primitive
 
+from .pointnet2 import spread
+
 NUM_PRIMITIVES = len(PRIMITIVES)
 
 
@@ -125,6 +127,12 @@ class AffordanceModel(nn.Module):
         logits, handle = self.part_kind_and_handle_logits(*observation_tensors(observation, device))
         return (torch.softmax(logits[0].double(), -1).cpu().numpy(),
                 torch.sigmoid(handle[0].double()).cpu().numpy())
+
+    @torch.no_grad()
+    def feature_spreads(self, observation) -> dict[str, float]:
+        """One Observation -> how much the per-point features the heads read vary over its points,
+        by level where the encoder has levels (learning.pointnet2.spread; near 0: collapsed)."""
+        return {"out": spread(self.invariant_features(self.encode_observation(observation)))}
 
     def score(self, enc, cloud, point, R_WG, primitive):
         return torch.sigmoid(self.score_logits(enc, cloud, point, R_WG, primitive))

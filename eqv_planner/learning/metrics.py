@@ -1,9 +1,15 @@
-"""Classification figures of the critic: F1 (plain, and at a 1:1 class balance) and ROC AUC.
+"""Classification figures of the critic: F1 (plain, and at a 1:1 class balance) and ROC AUC; the
+threshold below which an encoder's features count as collapsed.
 
 numpy only: training's validation and evaluation's held-out figures use the same definitions.
 """
 
 import numpy as np
+
+# A feature spread over points (learning.pointnet2.spread) below this is reported as a collapse.
+# Measured on 4 held-out clouds: fresh models 0.03 (baseline) and 0.53 (EqvAfford), the released
+# EqvAfford 1.4, the released baseline 1.8e-5.
+COLLAPSED = 1e-3
 
 
 def f1_from_counts(tp, fn, fp):

@@ -48,6 +48,14 @@ class PointNet2Config:
             raise ValueError("pointnet2: npoints, radii, nsamples and mlps must have the same, non-zero length")
 
 
+def spread(f: torch.Tensor) -> float:
+    """How much features f (B, N, ...) vary over their N points, relative to their size: the mean
+    over channels of the std over points over the mean magnitude. Near zero, every point looks
+    alike (a collapsed encoder: the heads can read the action only, and a map is flat)."""
+    f = f.flatten(2)
+    return float(f.std(1).mean() / (f.abs().mean() + 1e-12))
+
+
 def farthest_point_sample(x: torch.Tensor, n: int) -> torch.Tensor:
     """(B, N, 3) -> (B, n) indices, starting at index 0 (deterministic)."""
     B, N, _ = x.shape
@@ -164,7 +172,7 @@ class PointNet2Seg(nn.Module):
         "fp0"..: near zero, that level sees every point alike. The check a trained baseline must
         pass before it ships (the first one collapsed, docs/FINDINGS.md). points (B, N, 3)."""
         names = [f"sa{i}" for i in range(len(self.sa))] + [f"fp{i}" for i in range(len(self.fp))]
-        return {name: float(f.std(1).mean() / (f.abs().mean() + 1e-12)) for name, f in zip(names, self.levels(points))}
+        return {name: spread(f) for name, f in zip(names, self.levels(points))}
 
     def levels(self, points: torch.Tensor) -> list[torch.Tensor]:
         """Every level's features, set abstraction coarsening then propagation refining: the last

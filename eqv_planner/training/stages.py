@@ -16,7 +16,8 @@ from tqdm import tqdm
 from eqv_planner.data.dataset import Dataset
 from eqv_planner.data.loader import BalancedLoader, CloudBatch, CloudLoader, InteractionBatch
 from eqv_planner.learning.common import losses, score_actions
-from eqv_planner.learning.metrics import f1_score
+from eqv_planner.learning.metrics import COLLAPSED, f1_score
+from eqv_planner.learning.pointnet2 import spread
 from eqv_planner.learning.part_kind import (
     confusion,
     handle_loss,
@@ -28,10 +29,6 @@ from eqv_planner.learning.part_kind import (
 from eqv_planner.sim.part_geometry import handle_points
 from eqv_planner.training.config import TrainConfig
 from eqv_planner.types import PART_KINDS, PRIMITIVES
-
-# feature_spread below this is reported as a collapse. Measured on 4 held-out clouds: fresh models
-# 0.03 (baseline) and 0.53 (EqvAfford), the released EqvAfford 1.4, the released baseline 1.8e-5.
-COLLAPSED = 1e-3
 
 
 def is_validation(entry) -> bool:
@@ -148,14 +145,12 @@ def critic_f1(model, batches: list[dict]) -> float:
 
 @torch.no_grad()
 def feature_spread(model, batch: dict) -> float:
-    """How much the encoder's first per-point features vary over points, relative to their size:
-    the mean over channels of their std over points over their mean magnitude. Near zero, every
-    point looks alike to the heads (a collapsed encoder; the critic can then only read the
-    action, and the affordance map is flat)."""
+    """How much the encoder's first per-point features vary over points, relative to their size
+    (learning.pointnet2.spread)."""
     model.eval()
-    f = model.encode(batch["points"], batch["normals"], X_WC=batch["X_WC"]).per_point[0].flatten(2)
+    f = model.encode(batch["points"], batch["normals"], X_WC=batch["X_WC"]).per_point[0]
     model.train()
-    return float(f.std(1).mean() / (f.abs().mean() + 1e-12))
+    return spread(f)
 
 
 CLOUD_STAGES = ("part_kind", "handle")

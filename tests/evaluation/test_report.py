@@ -202,3 +202,22 @@ def test_report_of_benchmark_v2_tabulates_v1_physics_as_its_robustness_row(tmp_p
     (tmp_path / "paper_v1.json").write_text(json.dumps(cell("z", 0.3, protocol="paper")))
     with pytest.raises(ValueError, match=r"paper_v1.json ran benchmark v1 beside benchmark v2's files"):
         report(results=[str(tmp_path / "z.json"), str(tmp_path / "paper_v1.json")], out=str(tmp_path / "R2"))
+
+
+def test_report_lists_each_cells_feature_spread_with_its_lowest_level(tmp_path):
+    task = {"successes": 1, "episodes": 2, "rate": 0.5, "ci95": [0.1, 0.9]}
+    cells = {"w": {"model": "where2act", "feature_spread": {"sa0": 0.5, "fp0": 0.0004, "fp3": 0.9}},
+             "e": {"model": "eqvafford", "feature_spread": {"out": 1.4}}, "old": {"model": "eqvafford", "seed": 1}}
+    paths = []
+    for name, extra in cells.items():
+        r = {"checkpoint": "c.pt", "model": "eqvafford", "setting": "z" if name != "old" else "so3",
+             "split": "train-cats", "episodes": 2, "seed": 0, "wall_time": 1.0, "success": {t: task for t in TASKS},
+             "f1": {}, **extra}
+        paths.append(tmp_path / f"{name}.json")
+        paths[-1].write_text(json.dumps(r))
+    md = report(results=[str(p) for p in paths], out=str(tmp_path / "R")).markdown.read_text()
+    table = md.split("## Feature spread over points (held-out clouds)")[1].split("\n## ")[0]
+    assert "below 0.001 every point looks alike there" in table
+    assert "| EqvAfford z train_cats | out 1.4 | out 1.4 |" in table
+    assert "| Where2Act z train_cats | fp0 0.0004 | sa0 0.5, fp0 0.0004, fp3 0.9 |" in table
+    assert "so3" not in table  # a file from before the figure has none

@@ -119,3 +119,5 @@ def test_an_observation_is_read_in_its_own_camera_frame():
         want = model.encode(torch.tensor(p_W[None], dtype=torch.float32),
                             X_WC=torch.tensor(X_WC[None], dtype=torch.float32))
     assert torch.equal(got.per_point[0], want.per_point[0]) and torch.equal(got.R_WA, want.R_WA)
+    # The ship check's spreads are of the features the model computes, in that frame.
+    assert model.feature_spreads(obs) == model.backbone.spreads(torch.tensor(p_W[None], dtype=torch.float32) @ got.R_WA)

@@ -195,7 +195,8 @@ def test_affordance_loss_at_other_points():
 
 
 def test_feature_spread_tells_a_collapsed_encoder():
-    from eqv_planner.training.stages import COLLAPSED, feature_spread
+    from eqv_planner.learning.metrics import COLLAPSED
+    from eqv_planner.training.stages import feature_spread
 
     model = _model("where2act", torch.float32).train()
     points = random_cloud(n=300, batch=2, dtype=torch.float32, seed=8)
