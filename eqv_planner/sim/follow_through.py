@@ -28,6 +28,7 @@ from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
+from pydrake.common.eigen_geometry import AngleAxis
 from pydrake.math import RigidTransform, RotationMatrix
 
 from eqv_planner.sim.gripper import flight_q_from_pose, pose_from_flight_q
@@ -75,20 +76,13 @@ class FollowThroughSummary:
     stop: str
 
 
-def axis_angle(axis: np.ndarray, angle: float) -> np.ndarray:
-    """(3, 3) rotation by `angle` [rad] about the unit `axis` (Rodrigues)."""
-    k = np.asarray(axis, dtype=float)
-    K = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
-    return np.eye(3) + np.sin(angle) * K + (1.0 - np.cos(angle)) * (K @ K)
-
-
 def _scaled_rotation(R: np.ndarray, scale: float) -> np.ndarray:
-    """(3, 3) the rotation about R's axis by `scale` times R's angle."""
-    angle = _angle(R)
-    if angle < MIN_TURN:
+    """(3, 3) the rotation about R's axis by `scale` times R's angle (Drake's angle-axis, which
+    finds the axis near a half turn too)."""
+    turn = RotationMatrix(R).ToAngleAxis()
+    if turn.angle() < MIN_TURN:
         return np.eye(3)
-    axis = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]]) / (2.0 * np.sin(angle))
-    return axis_angle(axis, scale * angle)
+    return RotationMatrix(AngleAxis(scale * turn.angle(), turn.axis())).matrix()
 
 
 def follow(*, scene, target: PartInfo, p_B: np.ndarray, X_WB_start, q_cmd: np.ndarray, monitor,

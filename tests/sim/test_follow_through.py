@@ -3,8 +3,10 @@
 import numpy as np
 import pytest
 from actions import drawer_link, handle_action, random_pose
+from pydrake.common.eigen_geometry import AngleAxis
+from pydrake.math import RotationMatrix
 
-from eqv_planner.sim.follow_through import STOPS, FollowThroughConfig, axis_angle
+from eqv_planner.sim.follow_through import STOPS, FollowThroughConfig, _scaled_rotation
 from eqv_planner.sim.objects import ObjectSpec, build_object
 from eqv_planner.sim.rollout import execute
 from eqv_planner.sim.scene import Scene
@@ -111,16 +113,21 @@ def test_bad_settings_name_the_field(field, value):
         FollowThroughConfig(**{field: value})
 
 
-@pytest.mark.parametrize("dtype", [np.float32, np.float64])
-def test_axis_angle_is_a_rotation_about_its_axis(dtype):
+@pytest.mark.parametrize("angle", [0.7, np.pi - 1e-6])
+def test_the_turn_ahead_is_the_measured_turn_scaled_about_its_axis(angle):
+    """Half of a turn, twice, is the turn, about the same axis (near a half turn too, where the
+    axis cannot be read from R - Rᵀ); a turn below MIN_TURN gives none."""
+    from eqv_planner.sim.follow_through import MIN_TURN
+
     rng = np.random.default_rng(5)
-    axis = rng.normal(size=3).astype(dtype)
+    axis = rng.normal(size=3)
     axis /= np.linalg.norm(axis)
-    R = axis_angle(axis, 0.7)
-    tol = 1e-6 if dtype == np.float32 else 1e-12
-    assert np.abs(R @ R.T - np.eye(3)).max() < tol
-    assert np.abs(R @ axis - axis).max() < tol
-    assert abs(np.trace(R) - (1 + 2 * np.cos(0.7))) < tol
+    R = RotationMatrix(AngleAxis(angle, axis)).matrix()
+    half = _scaled_rotation(R, 0.5)
+    assert np.abs(half @ half - R).max() < 1e-9 and np.abs(half @ axis - axis).max() < 1e-9
+    assert abs(np.trace(half) - (1 + 2 * np.cos(angle / 2))) < 1e-9
+    small = RotationMatrix(AngleAxis(MIN_TURN / 2, axis)).matrix()
+    assert np.array_equal(_scaled_rotation(small, 3.0), np.eye(3))
 
 
 def test_follow_if_decides_which_engaged_strokes_carry_on(drawer_scene):
