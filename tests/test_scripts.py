@@ -196,18 +196,24 @@ def test_release2_data_stage_collects_into_the_cache_and_records_its_commit(tmp_
     assert proc.returncode == 2 and "release2: unknown stage 'publish'; stages: data, train, eval, report, goals" in proc.stderr
 
 
+def _evaluate_stub(tmp_path) -> tuple[Path, Path]:
+    """A stand-in for eqv-planner that logs its arguments (to the second path) and writes {} to
+    the --out an evaluation names."""
+    calls = tmp_path / "calls.txt"
+    stub = tmp_path / "eqv-planner"
+    stub.write_text(f'#!/usr/bin/env bash\necho "$*" >> {calls}\n'
+                    'while (($#)); do [[ $1 == --out ]] && echo {{}} > "$2"; shift; done\n')
+    stub.chmod(0o755)
+    return stub, calls
+
+
 def test_release2_goals_stage_runs_each_cell_once_and_tabulates_them(tmp_path):
     """A cell per setting and split, with the suite's prior and memory; a cell already there (a
     finished one from an earlier sitting) is not run again; then report over the cells."""
     import os
 
     root = Path(__file__).resolve().parent.parent
-    calls = tmp_path / "calls.txt"
-    stub = tmp_path / "eqv-planner"
-    # A stand-in for eqv-planner that logs its arguments and writes evaluate's --out.
-    stub.write_text(f'#!/usr/bin/env bash\necho "$*" >> {calls}\n'
-                    'while (($#)); do [[ $1 == --out ]] && echo {{}} > "$2"; shift; done\n')
-    stub.chmod(0o755)
+    stub, calls = _evaluate_stub(tmp_path)
     goals = tmp_path / "goals"
     goals.mkdir()
     (goals / "eqvafford_so3_test-cats.json").write_text("{}")  # finished in an earlier sitting
@@ -342,11 +348,7 @@ def test_release2_eval_stage_runs_each_cell_once_and_report_tabulates_them(tmp_p
     import os
 
     root = Path(__file__).resolve().parent.parent
-    calls = tmp_path / "calls.txt"
-    stub = tmp_path / "eqv-planner"
-    stub.write_text(f'#!/usr/bin/env bash\necho "$*" >> {calls}\n'
-                    'while (($#)); do [[ $1 == --out ]] && echo {{}} > "$2"; shift; done\n')
-    stub.chmod(0o755)
+    stub, calls = _evaluate_stub(tmp_path)
     release = tmp_path / "cache/release2"
     (release / "stages").mkdir(parents=True)
     for done in ("data", "train_eqvafford"):
