@@ -1,5 +1,6 @@
 # Release 2's EqvAfford (scripts/release2.sh train eqvafford): the paper's method on benchmark v2's
-# offline data (configs/collect_v2_pushpull_z.yaml: friction 4, the z setting), trained as Where2Act
+# offline data (configs/collect_v2_pushpull_z.yaml, _pull_z.yaml and _push_z.yaml merged: friction
+# 4, the z setting, about 10,000 positives per primitive), trained as Where2Act
 # and the paper train: the critic first, then critic, actor and affordance jointly through the
 # encoder (weights 1 / 1 / 100), 100 actor proposals for the actor loss and the affordance target,
 # 2 adaptive rounds of its own critic. The baseline (configs/train_v2_where2act.yaml) gets the same

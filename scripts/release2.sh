@@ -5,12 +5,14 @@
 # whose inputs are missing rebuilds them first, deterministically (the same seeds give the same
 # content: `dataset stats --check` prints the digest to compare). Each stage records the commit it
 # ran from in release2/stages/STAGE.txt.
-#   scripts/release2.sh data    offline push/pull data at friction 4 (configs/collect_v2_pushpull_z.yaml:
-#                               about 4.5 h on 2 cores, over several sittings: run it again, it resumes) and
-#                               the two held-out sets (configs/heldout_v2.yaml, about 1 h each)
+#   scripts/release2.sh data    offline push/pull data at friction 4 (configs/collect_v2_pushpull_z.yaml,
+#                               about 4.5 h on 2 cores, then the extra pulls and pushes toward 10,000 positives
+#                               each, configs/collect_v2_pull_z.yaml and _push_z.yaml, about 4 h: over several
+#                               sittings, run it again, it resumes) and the two held-out sets
+#                               (configs/heldout_v2.yaml, about 1 h each)
 #   scripts/release2.sh train MODEL   release 2's MODEL, eqvafford or where2act (configs/train_v2_MODEL.yaml:
-#                               the same data, steps and adaptive rounds for both), on its own copy of the
-#                               offline data (its adaptive rounds append there), into release2/runs/MODEL;
+#                               the same data, steps and adaptive rounds for both), on its own merge of the
+#                               offline sets (its adaptive rounds append there), into release2/runs/MODEL;
 #                               about 2 h (eqvafford) and 3 h (where2act) on 2 cores: run it again, it
 #                               resumes; then the small artefacts (checkpoint, metrics, curves, config,
 #                               the data it was trained on) into models/v2/MODEL
@@ -37,14 +39,22 @@ record() {  # record STAGE: the commit and time this stage finished at
   { git rev-parse HEAD; date -u +%Y-%m-%dT%H:%M:%SZ; } > "$root/stages/$1.txt"
 }
 
-offline() { collect "$root/data/pushpull_z" --config configs/collect_v2_pushpull_z.yaml; }
+offline() {  # the offline random data: push/pull, then the extra pulls and pushes toward 10,000 positives each
+  collect "$root/data/pushpull_z" --config configs/collect_v2_pushpull_z.yaml
+  collect "$root/data/pull_z" --config configs/collect_v2_pull_z.yaml
+  collect "$root/data/push_z" --config configs/collect_v2_push_z.yaml
+}
 
 data() {
   offline
   for split in test_shapes test_cats; do
     collect "$root/data/heldout_$split" --split "$split" --config configs/heldout_v2.yaml
   done
-  $bin dataset stats "$root/data/pushpull_z" --check > "$root/stages/data_stats.txt"  # the summary to commit
+  local part
+  for part in pushpull_z pull_z push_z; do  # the summary to commit
+    echo "$part:"
+    $bin dataset stats "$root/data/$part" --check
+  done > "$root/stages/data_stats.txt"
   record data
 }
 
@@ -56,8 +66,11 @@ train() {  # train MODEL
   esac
   offline  # its input first (done: nothing to do; missing or killed: collected the same way again)
   local data=$root/data/pushpull_z_$model out=$root/runs/$model ship=${MODELS_DIR:-models/v2}/$model
-  if [[ ! -d "$data" ]]; then  # copied whole or not at all
-    rm -rf "$data.tmp" && cp -r "$root/data/pushpull_z" "$data.tmp" && mv "$data.tmp" "$data"
+  if [[ ! -d "$data" ]]; then  # the three offline sets merged into the model's own, whole or not at all
+    rm -rf "$data.tmp"
+    local part
+    for part in pushpull_z pull_z push_z; do $bin dataset merge "$root/data/$part" "$data.tmp"; done
+    mv "$data.tmp" "$data"
   fi
   if [[ ! -f "$root/stages/train_$model.txt" ]]; then
     local args=(--config "configs/train_v2_$model.yaml" --data "$data" --out "$out" --threads "${THREADS:-2}")

@@ -187,6 +187,8 @@ def test_release2_data_stage_collects_into_the_cache_and_records_its_commit(tmp_
     collects = [line for line in lines if line.startswith("collect")]
     assert collects == [
         f"collect --out {data}/pushpull_z --config configs/collect_v2_pushpull_z.yaml --workers 2",
+        f"collect --out {data}/pull_z --config configs/collect_v2_pull_z.yaml --workers 2",
+        f"collect --out {data}/push_z --config configs/collect_v2_push_z.yaml --workers 2",
         f"collect --out {data}/heldout_test_shapes --split test_shapes --config configs/heldout_v2.yaml --workers 2",
         f"collect --out {data}/heldout_test_cats --split test_cats --config configs/heldout_v2.yaml --workers 2"]
     head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True, text=True).stdout.strip()
@@ -286,7 +288,7 @@ def test_setup_installs_the_cuda_torch_where_a_gpu_is_seen_and_the_cpu_build_els
 
 
 def test_release2_train_stage_trains_each_model_on_its_own_copy_and_ships_the_small_artefacts(tmp_path):
-    """The offline data finished first, then copied once per model (adaptive rounds append to
+    """The offline sets finished first, then merged once per model (adaptive rounds append to
     it); the same recipe per model; a killed training resumed, a finished one not run again; the
     checkpoint, metrics, config, data summary and commit into models/v2/MODEL."""
     import os
@@ -296,7 +298,8 @@ def test_release2_train_stage_trains_each_model_on_its_own_copy_and_ships_the_sm
     stub = tmp_path / "eqv-planner"
     # A stand-in for eqv-planner: logs its arguments; train writes its run's files into --out.
     stub.write_text(f'#!/usr/bin/env bash\necho "$*" >> {calls}\n'
-                    '[[ $1 == dataset ]] && echo "units 3"\n'
+                    '[[ $1 == dataset && $2 == stats ]] && echo "units 3"\n'
+                    '[[ $1 == dataset && $2 == merge ]] && mkdir -p "$4" && echo "+$3" >> "$4/merged.txt"\n'
                     '[[ $1 == train ]] && while (($#)); do [[ $1 == --out ]] && mkdir -p "$2" && '
                     'echo w > "$2/checkpoint.pt" && echo {} > "$2/train_config.json" && echo > "$2/metrics.jsonl"; '
                     'shift; done\nexit 0\n')
@@ -319,18 +322,21 @@ def test_release2_train_stage_trains_each_model_on_its_own_copy_and_ships_the_sm
         proc = stage(model)
         assert proc.returncode == 0, proc.stderr
     lines = calls.read_text().splitlines()
-    # The offline data is finished once, before the first training; the held-out sets wait for the data stage.
+    # The offline sets are finished once, before the first training; the held-out sets wait for the data stage.
     assert [line for line in lines if line.startswith("collect")] == [
-        f"collect --out {release}/data/pushpull_z --config configs/collect_v2_pushpull_z.yaml --workers 2 --resume"]
-    assert lines[0].startswith("collect")
+        f"collect --out {release}/data/pushpull_z --config configs/collect_v2_pushpull_z.yaml --workers 2 --resume",
+        f"collect --out {release}/data/pull_z --config configs/collect_v2_pull_z.yaml --workers 2",
+        f"collect --out {release}/data/push_z --config configs/collect_v2_push_z.yaml --workers 2"]
+    assert lines[0].startswith("collect") and lines[3].startswith("dataset merge")
     trains = [line for line in lines if line.startswith("train")]
     assert trains == [
         f"train --config configs/train_v2_eqvafford.yaml --data {release}/data/pushpull_z_eqvafford "
         f"--out {release}/runs/eqvafford --threads 2",
         f"train --config configs/train_v2_where2act.yaml --data {release}/data/pushpull_z_where2act "
         f"--out {release}/runs/where2act --threads 2 --resume"]
-    for model in ("eqvafford", "where2act"):
-        assert (release / f"data/pushpull_z_{model}/dataset.json").read_text() == "{}"
+    for model in ("eqvafford", "where2act"):  # each model's own merge of the three offline sets, made once
+        assert (release / f"data/pushpull_z_{model}/merged.txt").read_text().split() == [
+            f"+{release}/data/{part}" for part in ("pushpull_z", "pull_z", "push_z")]
         assert sorted(p.name for p in (ship / model).iterdir()) == [
             "checkpoint.pt", "commit.txt", "data.txt", "metrics.jsonl", "train_config.json"]
         assert (ship / model / "data.txt").read_text() == "units 3\n"
