@@ -20,7 +20,8 @@
 #                               the deployed protocol with the critic's held-out figures, the paper's
 #                               protocol, and benchmark v1's physics (the robustness row); z and SO(3) at
 #                               once, one core each; a finished cell is kept, a killed one starts over
-#   scripts/release2.sh report  the tables of every cell there: models/RESULTS.{md,json,png}
+#   scripts/release2.sh report  the tables of every cell there: models/v2/RESULTS.{md,json,png} (release 1's
+#                               models/RESULTS.* stay until release 2 ships)
 #   scripts/release2.sh goals   the shipped EqvAfford's goal runs (evaluate --goals, the six goal tasks, 200 runs
 #                               each, with the part-kind prior and memory as the planning-integration suite runs
 #                               them): a cell per setting and split into models/goals/, z and SO(3) at once, one
@@ -65,7 +66,7 @@ train() {  # train MODEL
     *) echo "release2 train: MODEL '${model}': allowed eqvafford, where2act" >&2; exit 2 ;;
   esac
   offline  # its input first (done: nothing to do; missing or killed: collected the same way again)
-  local data=$root/data/pushpull_z_$model out=$root/runs/$model ship=${MODELS_DIR:-models/v2}/$model
+  local data=$root/data/offline_z_$model out=$root/runs/$model ship=${MODELS_DIR:-models/v2}/$model
   if [[ ! -d "$data" ]]; then  # the three offline sets merged into the model's own, whole or not at all
     rm -rf "$data.tmp"
     local part
@@ -109,8 +110,8 @@ evaluation() {  # evaluation MODEL: its cells, z and SO(3) at once (one core eac
     eqvafford|where2act) ;;
     *) echo "release2 eval: MODEL '${model}': allowed eqvafford, where2act" >&2; exit 2 ;;
   esac
-  [[ -f "$root/stages/train_$model.txt" ]] || train "$model"  # its checkpoint first
-  [[ -f "$root/stages/data.txt" ]] || data  # and the held-out sets
+  train "$model"  # its checkpoint in this tree first (a trained model is not trained again, only shipped)
+  data  # and the held-out sets (each set finished is not collected again)
   mkdir -p "$eval_dir"
   for variant in "" paper v1_physics; do
     for split in train-cats test-cats; do
@@ -149,7 +150,7 @@ case $stage in
   data) data ;;
   train) train "${2:-}" ;;
   eval) evaluation "${2:-}" ;;
-  report) $bin report "$eval_dir"/*.json --out "${RESULTS:-models/RESULTS}" && record report ;;
+  report) $bin report "$eval_dir"/*.json --out "${RESULTS:-models/v2/RESULTS}" && record report ;;
   goals) goals ;;
   *) echo "release2: unknown stage '${stage}'; stages: data, train, eval, report, goals" >&2; exit 2 ;;
 esac

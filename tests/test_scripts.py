@@ -330,12 +330,12 @@ def test_release2_train_stage_trains_each_model_on_its_own_copy_and_ships_the_sm
     assert lines[0].startswith("collect") and lines[3].startswith("dataset merge")
     trains = [line for line in lines if line.startswith("train")]
     assert trains == [
-        f"train --config configs/train_v2_eqvafford.yaml --data {release}/data/pushpull_z_eqvafford "
+        f"train --config configs/train_v2_eqvafford.yaml --data {release}/data/offline_z_eqvafford "
         f"--out {release}/runs/eqvafford --threads 2",
-        f"train --config configs/train_v2_where2act.yaml --data {release}/data/pushpull_z_where2act "
+        f"train --config configs/train_v2_where2act.yaml --data {release}/data/offline_z_where2act "
         f"--out {release}/runs/where2act --threads 2 --resume"]
     for model in ("eqvafford", "where2act"):  # each model's own merge of the three offline sets, made once
-        assert (release / f"data/pushpull_z_{model}/merged.txt").read_text().split() == [
+        assert (release / f"data/offline_z_{model}/merged.txt").read_text().split() == [
             f"+{release}/data/{part}" for part in ("pushpull_z", "pull_z", "push_z")]
         assert sorted(p.name for p in (ship / model).iterdir()) == [
             "checkpoint.pt", "commit.txt", "data.txt", "metrics.jsonl", "train_config.json"]
@@ -359,19 +359,26 @@ def test_release2_eval_stage_runs_each_cell_once_and_report_tabulates_them(tmp_p
     (release / "stages").mkdir(parents=True)
     for done in ("data", "train_eqvafford"):
         (release / f"stages/{done}.txt").write_text("abc\n")
+    for part in ("pushpull_z", "pull_z", "push_z", "heldout_test_shapes", "heldout_test_cats"):
+        (release / f".collected_{part}").write_text("")  # every set collected
+    (release / "data/offline_z_eqvafford").mkdir(parents=True)  # and merged for the model
     cells = tmp_path / "eval"
     cells.mkdir()
     (cells / "eqvafford_so3_test-cats_paper.json").write_text("{}")  # finished in an earlier sitting
+    ship = tmp_path / "v2"
     env = {**os.environ, "EQV_PLANNER_CACHE": str(tmp_path / "cache"), "EQV_PLANNER_BIN": str(stub),
-           "EVAL_DIR": str(cells), "EPISODES": "3", "RESULTS": str(tmp_path / "RESULTS")}
+           "EVAL_DIR": str(cells), "EPISODES": "3", "RESULTS": str(tmp_path / "RESULTS"), "MODELS_DIR": str(ship)}
     for stage in (["eval", "eqvafford"], ["report"]):
         proc = subprocess.run(["scripts/release2.sh", *stage], cwd=root, env=env, capture_output=True, text=True)
         assert proc.returncode == 0, proc.stderr
     lines = calls.read_text().splitlines()
     evaluations = [line for line in lines if line.startswith("evaluate")]
     assert len(evaluations) == 11 and all(
-        line.startswith("evaluate --checkpoint models/v2/eqvafford/checkpoint.pt --setting ") and "--episodes 3" in line
+        line.startswith(f"evaluate --checkpoint {ship}/eqvafford/checkpoint.pt --setting ") and "--episodes 3" in line
         for line in evaluations)
+    # The trained model is shipped into this tree first, not trained again, nor its data collected again.
+    assert not [line for line in lines if line.startswith(("train", "collect", "dataset merge"))]
+    assert (ship / "eqvafford/commit.txt").read_text() == "abc\n"
     by_out = {line.split("--out ")[1]: line for line in evaluations}
     held = f"--benchmark v2 --data {release}/data/heldout_test_shapes --out"
     assert held in by_out[f"{cells}/eqvafford_z_train-cats.json"]

@@ -81,7 +81,7 @@ def cmd_evaluate(args) -> int:
     if any(flags.values()):
         raise ValueError(f"{', '.join(f for f, on in flags.items() if on)}: apply to goal runs only (--goals)")
     r = evaluate(config=config, out=args.out)
-    if r.benchmark != "v1":
+    if r.benchmark != "v1" and r.friction is None:  # a diagnostic's friction replaces the benchmark's
         print(f"benchmark {r.benchmark}: every gripper and object surface at Coulomb friction "
               f"{BENCHMARKS[r.benchmark]}")
     if r.friction is not None:

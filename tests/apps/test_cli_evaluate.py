@@ -98,6 +98,12 @@ def test_benchmark_v2_executes_every_episode_at_where2acts_friction(tmp_path, ta
     assert "benchmark v2: every gripper and object surface at Coulomb friction 4.0" in capsys.readouterr().out
     assert [kw["config"].physics for kw in task_success_calls] == [PhysicsConfig(friction=4.0)]
     assert json.loads(out.read_text())["benchmark"] == "v2"
+    # A diagnostic's friction replaces the benchmark's, and the output says which ran.
+    assert main(["evaluate", "--checkpoint", str(SHIPPED), "--episodes", "1", "--tasks", "pull drawer",
+                 "--benchmark", "v2", "--friction", "1"]) == 0
+    printed = capsys.readouterr().out
+    assert "friction diagnostic: every gripper and object surface at Coulomb friction 1.0" in printed
+    assert "benchmark v2:" not in printed and task_success_calls[-1]["config"].physics == PhysicsConfig(friction=1.0)
     assert EvalConfig(checkpoint="c.pt").physics is None  # v1: the model files' own friction, as before
     assert EvalConfig(checkpoint="c.pt", benchmark="v2", friction=1.0).physics == PhysicsConfig(friction=1.0)
     with pytest.raises(ValueError, match=r"evaluate.benchmark='v3': allowed \['v1', 'v2'\]"):
