@@ -40,10 +40,13 @@ record() {  # record STAGE: the commit and time this stage finished at
   { git rev-parse HEAD; date -u +%Y-%m-%dT%H:%M:%SZ; } > "$root/stages/$1.txt"
 }
 
-offline() {  # the offline random data: push/pull, then the extra pulls and pushes toward 10,000 positives each
-  collect "$root/data/pushpull_z" --config configs/collect_v2_pushpull_z.yaml
-  collect "$root/data/pull_z" --config configs/collect_v2_pull_z.yaml
-  collect "$root/data/push_z" --config configs/collect_v2_push_z.yaml
+# The offline random data (configs/collect_v2_SET.yaml each): push/pull, then the extra pulls and
+# pushes toward 10,000 positives each.
+offline_sets=(pushpull_z pull_z push_z)
+
+offline() {
+  local part
+  for part in "${offline_sets[@]}"; do collect "$root/data/$part" --config "configs/collect_v2_$part.yaml"; done
 }
 
 data() {
@@ -52,7 +55,7 @@ data() {
     collect "$root/data/heldout_$split" --split "$split" --config configs/heldout_v2.yaml
   done
   local part
-  for part in pushpull_z pull_z push_z; do  # the summary to commit
+  for part in "${offline_sets[@]}"; do  # the summary to commit
     echo "$part:"
     $bin dataset stats "$root/data/$part" --check
   done > "$root/stages/data_stats.txt"
@@ -70,7 +73,7 @@ train() {  # train MODEL
   if [[ ! -d "$data" ]]; then  # the three offline sets merged into the model's own, whole or not at all
     rm -rf "$data.tmp"
     local part
-    for part in pushpull_z pull_z push_z; do $bin dataset merge "$root/data/$part" "$data.tmp"; done
+    for part in "${offline_sets[@]}"; do $bin dataset merge "$root/data/$part" "$data.tmp"; done
     mv "$data.tmp" "$data"
   fi
   if [[ ! -f "$root/stages/train_$model.txt" ]]; then

@@ -83,24 +83,27 @@ class Where2Act(AffordanceModel):
         upright_camera needs] -> Encoding((f (U, N, F),), R_WA (U, 3, 3) or None for W); the
         normals are ignored: the published baseline reads xyz only."""
         check_points(points, k=3)  # 3-NN interpolation needs 3 points
+        points_in, R_WA = self._in_input_frame(points, X_WC)
+        return Encoding(per_point=(self.backbone(points_in),), R_WA=R_WA)
+
+    def _in_input_frame(self, points: torch.Tensor, X_WC) -> tuple[torch.Tensor, torch.Tensor | None]:
+        """points (U, N, 3) in W -> the same in the frame the model reads them in, and R_WA (U, 3, 3)
+        (None: W)."""
         if self.config.input_frame == "world":
-            return Encoding(per_point=(self.backbone(points),))
+            return points, None
         if not (isinstance(X_WC, torch.Tensor) and X_WC.shape == (points.shape[0], 4, 4)):
             shape = tuple(X_WC.shape) if isinstance(X_WC, torch.Tensor) else X_WC
             raise ValueError(f"X_WC={shape!r}: this baseline reads each cloud in its upright camera frame "
                              f"(input_frame: upright_camera) and needs the camera poses, ({points.shape[0]}, 4, 4)")
         R_WA = upright_camera_rotation(X_WC.to(points.dtype))
-        return Encoding(per_point=(self.backbone(torch.matmul(points, R_WA)),), R_WA=R_WA)  # rows: p_Aᵀ = p_Wᵀ R_WA
+        return torch.matmul(points, R_WA), R_WA  # rows: p_Aᵀ = p_Wᵀ R_WA
 
     @torch.no_grad()
     def feature_spreads(self, observation) -> dict[str, float]:
         """One Observation -> each PointNet++ level's spread over points (sa0.., fp0..; the last is
         what the heads read), in the frame the model reads the cloud in."""
-        points = torch.as_tensor(observation.p_W[None], dtype=torch.float32)
-        if self.config.input_frame == "upright_camera":
-            points = torch.matmul(points, upright_camera_rotation(torch.as_tensor(observation.X_WC[None],
-                                                                                  dtype=torch.float32)))
-        return self.backbone.spreads(points)
+        t = lambda a: torch.as_tensor(a[None], dtype=torch.float32)  # noqa: E731
+        return self.backbone.spreads(self._in_input_frame(t(observation.p_W), t(observation.X_WC))[0])
 
     def propose(self, enc, cloud, point, primitive, z):
         (f,) = enc.per_point
