@@ -3,6 +3,8 @@
 # with its own encoder, copied from the policy's, trained on the per-point labels of
 # configs/collect_part_kind_z.yaml's clouds (8 clouds of 1024 points a step, a constant rate). About
 # 1.5 s a step on one thread.
+# Release 2's head (scripts/release2.sh part_kind) runs this recipe as it is, given its own
+# start and labelled clouds (train --init-from, --data).
 model: eqvafford
 data: data/part_kind_z
 init_from: models/eqvafford_pushpull_z/checkpoint.pt

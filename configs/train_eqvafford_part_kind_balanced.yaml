@@ -5,6 +5,8 @@
 # rate down to 0, so the last step is not a noisy iterate. The policy's weights stay unchanged.
 # Balance 1 was chosen over 0.5 on held-out clouds (docs/FINDINGS.md). About 1.5-2.2 s a step on one
 # thread.
+# Release 2's head (scripts/release2.sh part_kind) runs this recipe as it is, given its own
+# start and labelled clouds (train --init-from, --data).
 model: eqvafford
 data: data/part_kind_z
 init_from: runs/eqvafford_z_part_kind/checkpoint.pt

@@ -3,6 +3,8 @@
 # in runs/eqvafford_z_part_kind_balanced/) with P(handle) per point learned from its frozen features,
 # on the same clouds: P(kind) and the policy's weights stay bit for bit. Whole clouds (2048 points,
 # the size the head sees in episodes), 4 a step. About 1 s a step on one thread.
+# Release 2's head (scripts/release2.sh part_kind) runs this recipe as it is, given its own
+# start and labelled clouds (train --init-from, --data).
 model: eqvafford
 data: data/part_kind_z
 init_from: runs/eqvafford_z_part_kind_balanced/checkpoint.pt

@@ -16,10 +16,18 @@
 #                               about 2 h (eqvafford) and 3 h (where2act) on 2 cores: run it again, it
 #                               resumes; then the small artefacts (checkpoint, metrics, curves, config,
 #                               the data it was trained on) into models/v2/MODEL
+#   scripts/release2.sh part_kind   the part-kind head of release 2's EqvAfford, as release 1's
+#                               (scripts/part_kind.sh's three trainings, the same configs, the policy's
+#                               weights unchanged), from release2/runs/eqvafford on the push/pull set's
+#                               labelled clouds, into release2/runs/eqvafford_part_kind*; about 2 h on 2
+#                               cores, resumed after a kill; then models/v2/eqvafford_part_kind
 #   scripts/release2.sh eval MODEL   its cells at benchmark v2 into models/v2/eval (200 episodes a task):
 #                               the deployed protocol with the critic's held-out figures, the paper's
-#                               protocol, and benchmark v1's physics (the robustness row); z and SO(3) at
-#                               once, one core each; a finished cell is kept, a killed one starts over
+#                               protocol, benchmark v1's physics (the robustness row), the clearance check,
+#                               and for EqvAfford the part-kind prior without and with the check (its
+#                               part-kind checkpoint; release 1's power, gate and handle power: KIND_PRIOR,
+#                               KIND_PRIOR_MIN_POINTS, KIND_PRIOR_HANDLE); z and SO(3) at once, one core
+#                               each; a finished cell is kept, a killed one starts over
 #   scripts/release2.sh report  the tables of every cell there: models/v2/RESULTS.{md,json,png} (release 1's
 #                               models/RESULTS.* stay until release 2 ships)
 #   scripts/release2.sh goals   the shipped EqvAfford's goal runs (evaluate --goals, the six goal tasks, 200 runs
@@ -82,13 +90,39 @@ train() {  # train MODEL
     if has_state "$out"; then $bin train "${args[@]}" --resume; else $bin train "${args[@]}"; fi
     record "train_$model"
   fi
-  mkdir -p "$ship"
+  ship_run "$out" "$data" "train_$model" "$ship"
+}
+
+ship_run() {  # ship_run RUN DATA STAGE DEST: a run's small artefacts, its data's summary and its commit into DEST
+  mkdir -p "$4"
   local f
   for f in checkpoint.pt train_config.json metrics.jsonl curves.png; do
-    if [[ -f "$out/$f" ]]; then cp "$out/$f" "$ship/"; fi
+    if [[ -f "$1/$f" ]]; then cp "$1/$f" "$4/"; fi
   done
-  $bin dataset stats "$data" > "$ship/data.txt"
-  cp "$root/stages/train_$model.txt" "$ship/commit.txt"
+  $bin dataset stats "$2" > "$4/data.txt"
+  cp "$root/stages/$3.txt" "$4/commit.txt"
+}
+
+# The part-kind head's trainings, in order, each from the one before: release 1's configs
+# (configs/train_eqvafford_NAME.yaml), given this release's start and labelled clouds.
+head_runs=(part_kind part_kind_balanced part_kind_handle)
+
+part_kind() {
+  train eqvafford  # the policy the head is added to (trained once, shipped)
+  # The labels are per point of each observation: any cloud set of the training shapes serves, and
+  # the push/pull set, collected apart from the adaptive rounds, stays as it was collected.
+  local labels=$root/data/pushpull_z start=$root/runs/eqvafford/checkpoint.pt name out
+  for name in "${head_runs[@]}"; do
+    out=$root/runs/eqvafford_$name
+    if [[ ! -f "$root/stages/train_eqvafford_$name.txt" ]]; then
+      local args=(--config "configs/train_eqvafford_$name.yaml" --data "$labels" --init-from "$start"
+                  --out "$out" --threads "${THREADS:-2}")
+      if has_state "$out"; then $bin train "${args[@]}" --resume; else $bin train "${args[@]}"; fi
+      record "train_eqvafford_$name"
+    fi
+    start=$out/checkpoint.pt
+  done
+  ship_run "$out" "$labels" "train_eqvafford_$name" "${MODELS_DIR:-models/v2}/eqvafford_part_kind"
 }
 
 eval_dir=${EVAL_DIR:-models/v2/eval}  # small JSON, committed (a test points it elsewhere)
@@ -98,12 +132,18 @@ eval_cell() {  # eval_cell MODEL SETTING SPLIT VARIANT: one cell of release 2's 
   local out="$eval_dir/${model}_${setting}_${split}${variant:+_$variant}.json"
   [[ -f "$out" ]] && return 0
   local held=$root/data/heldout_$([[ $split == train-cats ]] && echo test_shapes || echo test_cats)
-  local args=(--benchmark v2 --data "$held")  # the deployed protocol, with the critic's held-out figures
+  local args=(--benchmark v2 --data "$held") checkpoint=$model  # the deployed protocol, with the critic's held-out figures
+  local prior=(--kind-prior "${KIND_PRIOR:-0.125}" --kind-prior-min-points "${KIND_PRIOR_MIN_POINTS:-50}"
+               --handle-prior "${KIND_PRIOR_HANDLE:-1}")
   case $variant in
     paper) args=(--benchmark v2 --protocol paper) ;;  # the critic's figures are the deployed cell's
     v1_physics) args=(--benchmark v1) ;;  # the robustness row
+    clearance) args=(--benchmark v2 --clearance) ;;
+    # The head's held-out recall with the first; the critic is the policy's, unchanged.
+    kind_prior) args=(--benchmark v2 --data "$held" "${prior[@]}") checkpoint=${model}_part_kind ;;
+    kind_prior+clearance) args=(--benchmark v2 "${prior[@]}" --clearance) checkpoint=${model}_part_kind ;;
   esac
-  OMP_NUM_THREADS=1 $bin evaluate --checkpoint "${MODELS_DIR:-models/v2}/$model/checkpoint.pt" --setting "$setting" \
+  OMP_NUM_THREADS=1 $bin evaluate --checkpoint "${MODELS_DIR:-models/v2}/$checkpoint/checkpoint.pt" --setting "$setting" \
     --split "$split" --episodes "${EPISODES:-200}" "${args[@]}" --out "$out"  # written whole or not at all
 }
 
@@ -113,10 +153,15 @@ evaluation() {  # evaluation MODEL: its cells, z and SO(3) at once (one core eac
     eqvafford|where2act) ;;
     *) echo "release2 eval: MODEL '${model}': allowed eqvafford, where2act" >&2; exit 2 ;;
   esac
+  local variants=("" paper v1_physics clearance)
   train "$model"  # its checkpoint in this tree first (a trained model is not trained again, only shipped)
+  if [[ $model == eqvafford ]]; then
+    part_kind  # and its part-kind head's
+    variants+=(kind_prior kind_prior+clearance)
+  fi
   data  # and the held-out sets (each set finished is not collected again)
   mkdir -p "$eval_dir"
-  for variant in "" paper v1_physics; do
+  for variant in "${variants[@]}"; do
     for split in train-cats test-cats; do
       for setting in z so3; do
         spawn "logs/v2_${model}_${setting}_${split}${variant:+_$variant}.log" \
@@ -152,8 +197,9 @@ goals() {
 case $stage in
   data) data ;;
   train) train "${2:-}" ;;
+  part_kind) part_kind ;;
   eval) evaluation "${2:-}" ;;
   report) $bin report "$eval_dir"/*.json --out "${RESULTS:-models/v2/RESULTS}" && record report ;;
   goals) goals ;;
-  *) echo "release2: unknown stage '${stage}'; stages: data, train, eval, report, goals" >&2; exit 2 ;;
+  *) echo "release2: unknown stage '${stage}'; stages: data, train, part_kind, eval, report, goals" >&2; exit 2 ;;
 esac

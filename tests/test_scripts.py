@@ -195,7 +195,7 @@ def test_release2_data_stage_collects_into_the_cache_and_records_its_commit(tmp_
     assert (tmp_path / "cache/release2/stages/data.txt").read_text().splitlines()[0] == head
     assert not list(root.glob("runs/.collected_heldout_test_cats"))  # no marks in the work tree
     proc = subprocess.run(["scripts/release2.sh", "publish"], cwd=root, env=env, capture_output=True, text=True)
-    assert proc.returncode == 2 and "release2: unknown stage 'publish'; stages: data, train, eval, report, goals" in proc.stderr
+    assert proc.returncode == 2 and "release2: unknown stage 'publish'; stages: data, train, part_kind, eval, report, goals" in proc.stderr
 
 
 def _evaluate_stub(tmp_path) -> tuple[Path, Path]:
@@ -357,11 +357,13 @@ def test_release2_eval_stage_runs_each_cell_once_and_report_tabulates_them(tmp_p
     stub, calls = _evaluate_stub(tmp_path)
     release = tmp_path / "cache/release2"
     (release / "stages").mkdir(parents=True)
-    for done in ("data", "train_eqvafford"):
-        (release / f"stages/{done}.txt").write_text("abc\n")
+    for done in ("data", "train_eqvafford", "train_where2act", "train_eqvafford_part_kind",
+                 "train_eqvafford_part_kind_balanced", "train_eqvafford_part_kind_handle"):
+        (release / f"stages/{done}.txt").write_text(f"abc {done}\n")
     for part in ("pushpull_z", "pull_z", "push_z", "heldout_test_shapes", "heldout_test_cats"):
         (release / f".collected_{part}").write_text("")  # every set collected
-    (release / "data/offline_z_eqvafford").mkdir(parents=True)  # and merged for the model
+    for model in ("eqvafford", "where2act"):
+        (release / f"data/offline_z_{model}").mkdir(parents=True)  # and merged for each model
     cells = tmp_path / "eval"
     cells.mkdir()
     (cells / "eqvafford_so3_test-cats_paper.json").write_text("{}")  # finished in an earlier sitting
@@ -373,21 +375,82 @@ def test_release2_eval_stage_runs_each_cell_once_and_report_tabulates_them(tmp_p
         assert proc.returncode == 0, proc.stderr
     lines = calls.read_text().splitlines()
     evaluations = [line for line in lines if line.startswith("evaluate")]
-    assert len(evaluations) == 11 and all(
-        line.startswith(f"evaluate --checkpoint {ship}/eqvafford/checkpoint.pt --setting ") and "--episodes 3" in line
-        for line in evaluations)
-    # The trained model is shipped into this tree first, not trained again, nor its data collected again.
-    assert not [line for line in lines if line.startswith(("train", "collect", "dataset merge"))]
-    assert (ship / "eqvafford/commit.txt").read_text() == "abc\n"
     by_out = {line.split("--out ")[1]: line for line in evaluations}
+    assert len(evaluations) == 23 and len(by_out) == 23 and all("--episodes 3" in line for line in evaluations)
+    # The prior's cells read the part-kind checkpoint, the others the policy's.
+    for out, line in by_out.items():
+        name = "eqvafford_part_kind" if "_kind_prior" in out else "eqvafford"
+        assert line.startswith(f"evaluate --checkpoint {ship}/{name}/checkpoint.pt --setting "), line
+    # The trained model and its head are shipped into this tree first, not trained again, nor their data collected.
+    assert not [line for line in lines if line.startswith(("train", "collect", "dataset merge"))]
+    assert (ship / "eqvafford/commit.txt").read_text() == "abc train_eqvafford\n"
+    assert (ship / "eqvafford_part_kind/commit.txt").read_text() == "abc train_eqvafford_part_kind_handle\n"
     held = f"--benchmark v2 --data {release}/data/heldout_test_shapes --out"
     assert held in by_out[f"{cells}/eqvafford_z_train-cats.json"]
     assert "--benchmark v2 --protocol paper --out" in by_out[f"{cells}/eqvafford_so3_train-cats_paper.json"]
     robustness = by_out[f"{cells}/eqvafford_z_test-cats_v1_physics.json"]
     assert "--split test-cats --episodes 3 --benchmark v1 --out" in robustness
+    assert "--benchmark v2 --clearance --out" in by_out[f"{cells}/eqvafford_so3_test-cats_clearance.json"]
+    prior = "--kind-prior 0.125 --kind-prior-min-points 50 --handle-prior 1"
+    assert f"--benchmark v2 --data {release}/data/heldout_test_cats {prior} --out" in by_out[
+        f"{cells}/eqvafford_z_test-cats_kind_prior.json"]
+    assert f"--benchmark v2 {prior} --clearance --out" in by_out[
+        f"{cells}/eqvafford_z_train-cats_kind_prior+clearance.json"]
     assert f"{cells}/eqvafford_so3_test-cats_paper.json" not in by_out
-    assert lines[-1].startswith("report ") and lines[-1].count(".json") == 12
+    assert lines[-1].startswith("report ") and lines[-1].count(".json") == 24
     assert lines[-1].endswith(f"--out {tmp_path}/RESULTS")
+    # The baseline has no part-kind head: its cells are the first four tables'.
+    proc = subprocess.run(["scripts/release2.sh", "eval", "where2act"], cwd=root, env=env, capture_output=True,
+                          text=True)
+    assert proc.returncode == 0, proc.stderr
+    added = [line.split("--out ")[1] for line in calls.read_text().splitlines()[len(lines):] if "evaluate" in line]
+    assert sorted(Path(out).name for out in added) == sorted(
+        f"where2act_{setting}_{split}{variant}.json" for setting in ("z", "so3") for split in ("train-cats", "test-cats")
+        for variant in ("", "_paper", "_v1_physics", "_clearance"))
     proc = subprocess.run(["scripts/release2.sh", "eval", "pointnet"], cwd=root, env=env, capture_output=True,
                           text=True)
     assert proc.returncode == 2 and "release2 eval: MODEL 'pointnet': allowed eqvafford, where2act" in proc.stderr
+
+
+def test_release2_part_kind_stage_chains_release_1s_three_trainings_from_the_v2_policy(tmp_path):
+    """Each head training starts from the one before (the first from release 2's EqvAfford), on
+    the push/pull set's labelled clouds with release 1's configs; a killed one resumes, finished
+    ones are not run again; the last is shipped into models/v2/eqvafford_part_kind."""
+    import os
+
+    root = Path(__file__).resolve().parent.parent
+    calls = tmp_path / "calls.txt"
+    stub = tmp_path / "eqv-planner"
+    stub.write_text(f'#!/usr/bin/env bash\necho "$*" >> {calls}\n'
+                    '[[ $1 == dataset && $2 == stats ]] && echo "units 5"\n'
+                    '[[ $1 == train ]] && while (($#)); do [[ $1 == --out ]] && mkdir -p "$2" && '
+                    'echo "$2" > "$2/checkpoint.pt" && echo {} > "$2/train_config.json"; shift; done\nexit 0\n')
+    stub.chmod(0o755)
+    release = tmp_path / "cache/release2"
+    (release / "stages").mkdir(parents=True)
+    (release / "stages/train_eqvafford.txt").write_text("abc\n")
+    for part in ("pushpull_z", "pull_z", "push_z"):
+        (release / f".collected_{part}").write_text("")
+    (release / "data/offline_z_eqvafford").mkdir(parents=True)
+    (release / "runs/eqvafford_part_kind_balanced").mkdir(parents=True)
+    (release / "runs/eqvafford_part_kind_balanced/train_state.pt").write_text("killed")
+    ship = tmp_path / "v2"
+    env = {**os.environ, "EQV_PLANNER_CACHE": str(tmp_path / "cache"), "EQV_PLANNER_BIN": str(stub),
+           "MODELS_DIR": str(ship)}
+    for _ in range(2):
+        proc = subprocess.run(["scripts/release2.sh", "part_kind"], cwd=root, env=env, capture_output=True, text=True)
+        assert proc.returncode == 0, proc.stderr
+    trains = [line for line in calls.read_text().splitlines() if line.startswith("train")]
+    runs, labels = release / "runs", release / "data/pushpull_z"
+    assert trains == [
+        f"train --config configs/train_eqvafford_part_kind.yaml --data {labels} --init-from "
+        f"{runs}/eqvafford/checkpoint.pt --out {runs}/eqvafford_part_kind --threads 2",
+        f"train --config configs/train_eqvafford_part_kind_balanced.yaml --data {labels} --init-from "
+        f"{runs}/eqvafford_part_kind/checkpoint.pt --out {runs}/eqvafford_part_kind_balanced --threads 2 --resume",
+        f"train --config configs/train_eqvafford_part_kind_handle.yaml --data {labels} --init-from "
+        f"{runs}/eqvafford_part_kind_balanced/checkpoint.pt --out {runs}/eqvafford_part_kind_handle --threads 2"]
+    dest = ship / "eqvafford_part_kind"
+    assert (dest / "checkpoint.pt").read_text() == f"{runs}/eqvafford_part_kind_handle\n"
+    assert (dest / "data.txt").read_text() == "units 5\n"
+    head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True, text=True).stdout.strip()
+    assert (dest / "commit.txt").read_text().splitlines()[0] == head

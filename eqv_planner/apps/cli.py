@@ -123,7 +123,8 @@ def _cmd_train(args) -> int:
     from eqv_planner.training.config import load_train_config
     from eqv_planner.training.loop import train
 
-    overrides = {k: v for k, v in (("data", args.data), ("model", args.model), ("seed", args.seed)) if v is not None}
+    overrides = {k: v for k, v in (("data", args.data), ("model", args.model), ("init_from", args.init_from),
+                                   ("seed", args.seed)) if v is not None}
     try:
         config = load_train_config(path=args.config, overrides=overrides)
     except ValueError as err:
@@ -265,6 +266,7 @@ def _add_train(sub) -> None:
     p.add_argument("--out", required=True, help="run directory: checkpoint, metrics.jsonl, curves.png")
     p.add_argument("--data", help="override config.data (dataset directory)")
     p.add_argument("--model", help="override config.model: eqvafford | where2act")
+    p.add_argument("--init-from", help="override config.init_from (a checkpoint whose weights the run starts from)")
     p.add_argument("--seed", type=_count)
     p.add_argument("--threads", type=_count, default=0, help="torch CPU threads (default: torch's)")
     p.add_argument("--resume", action="store_true", help="continue a killed run in --out")

@@ -116,13 +116,15 @@ def test_a_part_kind_run_through_the_cli_reports_the_heads_recall_and_no_critic_
     assert "part-kind loss weights fixed " in out.err + out.out
     rows = [json.loads(line) for line in (tmp_path / "run/metrics.jsonl").read_text().splitlines()]
     assert [r["lr"] for r in rows] == pytest.approx([1e-3, 0.5e-3])
-    # A handle stage through the CLI: its precision and recall in the summary.
-    config.write_text("\n".join([f"data: {part_kind_dataset}", f"init_from: {tmp_path / 'run/checkpoint.pt'}",
-                                 "steps: [0, 0, 0, 0]", "handle_steps: 2",
-                                 *(f"{k}: {v}" for k, v in TINY.items())]) + "\n")
-    assert main(["train", "--config", str(config), "--out", str(tmp_path / "handle"), "--threads", "1"]) == 0
+    # A handle stage through the CLI, its start given there (--init-from): its precision and recall in the summary.
+    config.write_text("\n".join([f"data: {part_kind_dataset}", f"init_from: {SHIPPED}", "steps: [0, 0, 0, 0]",
+                                 "handle_steps: 2", *(f"{k}: {v}" for k, v in TINY.items())]) + "\n")
+    assert main(["train", "--config", str(config), "--out", str(tmp_path / "handle"), "--threads", "1",
+                 "--init-from", str(tmp_path / "run/checkpoint.pt")]) == 0
     out = capsys.readouterr()
     assert "2 steps, handle precision " in out.out and " recall " in out.out and "handle points " in out.err + out.out
+    saved = json.loads((tmp_path / "handle/train_config.json").read_text())
+    assert saved["init_from"] == str(tmp_path / "run/checkpoint.pt")
 
 
 def test_the_handle_stage_trains_the_handle_output_alone_and_logs_it(part_kind_dataset, head_run, handle_run):
