@@ -94,16 +94,14 @@ def test_invalid_trials_are_critic_negatives_only_when_asked(dataset, tmp_path, 
             made.append((kwargs["invalid_as_negative"], len(self.negatives)))
 
     monkeypatch.setattr(stages, "BalancedLoader", Recording)
+    negatives = {}
     for flag in (False, True):
         made.clear()
         train(config=TrainConfig(data=str(dataset), **{**tiny, "steps": [2, 0, 0, 0]}, invalid_as_negative=flag),
               out=tmp_path / f"run_{flag}", progress=False)
-        (val_flag, _), (train_flag, n_neg) = made[0], made[1]
+        (val_flag, _), (train_flag, negatives[flag]) = made[0], made[1]
         assert val_flag is False and train_flag is flag
-        if flag:
-            assert n_neg > without  # the invalid trials joined the negatives
-        else:
-            without = n_neg
+    assert negatives[True] > negatives[False]  # the invalid trials joined the negatives
 
 
 def test_the_training_loader_takes_the_configs_flip_fraction(dataset, tmp_path, monkeypatch, tiny):

@@ -18,7 +18,6 @@ from meshcat_html import (  # noqa: F401
     html_commands,
     material_rgb,
     screenshot,
-    serve_dir,
     without_line,
 )
 from pydrake.math import RigidTransform
