@@ -20,8 +20,9 @@ Each segment is timed by ruckig (rest to rest, the primitive's limits). The hand
 caller's goal holds, the part stops (the tracked point moved less than `stall_fraction` of a
 segment), the fingers have not touched the part for `lost_segments` segments, a contact force
 passes `max_force`, the part is at the end of its range, or the travel or turn limits are
-reached. The turn limit keeps the flight joints' Rx·Ry·Rz angles clear of gimbal lock
-(|ry| = 90°), whatever the axis the hand turns about.
+reached. Where the hand would turn more than REBASE from its flight frame F, F moves to the hand
+first (Scene.rebase_flight_frame): the flight joints' Rx·Ry·Rz angles stay clear of gimbal lock
+(|ry| = 90°) however far, and about whatever axis, the hand turns with a door.
 """
 
 from dataclasses import dataclass
@@ -36,16 +37,19 @@ from eqv_planner.sim.objects.types import PartInfo
 from eqv_planner.sim.timing import MotionLimits, time_polyline
 from eqv_planner.validation import is_real
 
-STOPS = ("goal_reached", "part_stopped", "contact_lost", "force_limit", "part_at_limit", "max_travel", "max_turn")
+STOPS = ("goal_reached", "part_at_limit", "part_stopped", "contact_lost", "force_limit", "max_travel", "max_turn")
 MIN_TURN = np.deg2rad(0.5)  # [rad] a part that turned less than this over a segment moved straight
 SEGMENT_HOLD = 0.05  # [s] at rest after each segment before the hand measures where it is
+REBASE = np.deg2rad(45.0)  # [rad] the hand's commanded turn from F beyond which F moves to the hand
 
 
 @dataclass
 class FollowThroughConfig:
     segment: float = 0.02  # [m] how far each re-aimed move takes the tracked point
-    max_travel: float = 0.6  # [m] of the tracked point's path after the stroke
-    max_turn_deg: float = 80.0  # the hand turns with a door no further than this
+    # [m] of the tracked point's path after the stroke: a tall fridge's door handle, 0.75 m from
+    # the hinge, travels 1.3 m to 100°.
+    max_travel: float = 2.0
+    max_turn_deg: float = 180.0  # the hand turns with a door no further than this
     stall_fraction: float = 0.3  # a segment that moved the tracked point less than this share of `segment`: stopped
     max_force: float = 300.0  # [N] a contact force above this stops the hand (a jam, a part at its stop)
     # The fingers may leave the part for this many segments in a row before the hand stops: a
@@ -53,7 +57,7 @@ class FollowThroughConfig:
     lost_segments: int = 3
 
     def __post_init__(self) -> None:
-        checks = (("segment", 0.002, 0.1, "m"), ("max_travel", 0.0, 2.0, "m"), ("max_turn_deg", 0.0, 85.0, "degrees"),
+        checks = (("segment", 0.002, 0.1, "m"), ("max_travel", 0.0, 5.0, "m"), ("max_turn_deg", 0.0, 360.0, "degrees"),
                   ("stall_fraction", 0.0, 1.0, ""), ("max_force", 1.0, 1e4, "N"))
         for name, lo, hi, unit in checks:
             value = getattr(self, name)
@@ -114,8 +118,14 @@ def follow(*, scene, target: PartInfo, p_B: np.ndarray, X_WB_start, q_cmd: np.nd
         direction = _scaled_rotation(R_inc, (1.0 + scale) / 2.0) @ (chord / np.linalg.norm(chord))
         X_WB_next = RigidTransform(RotationMatrix(R_WB_next), p_now + config.segment * direction
                                    - R_WB_next @ p_B)
+        X_WG_next = X_WB_next @ X_BG
+        if _angle(X_WF.rotation().matrix().T @ X_WG_next.rotation().matrix()) > REBASE:
+            X_WG_cmd = pose_from_flight_q(X_WF=X_WF, q=q_cmd)
+            X_WF = RigidTransform(X_WG_cmd.rotation(), X_WF.translation())
+            scene.rebase_flight_frame(X_WF=X_WF)
+            q_cmd[:6] = flight_q_from_pose(X_WF=X_WF, X_WG=X_WG_cmd)
         q_next = q_cmd.copy()
-        q_next[:6] = flight_q_from_pose(X_WF=X_WF, X_WG=X_WB_next @ X_BG)
+        q_next[:6] = flight_q_from_pose(X_WF=X_WF, X_WG=X_WG_next)
         touches, monitor.window_force = monitor.target_checks, 0.0
         path = time_polyline(waypoints=np.stack([q_cmd, q_next]), limits=limits)
         traj = path.to_piecewise_polynomial(dt=scene.physics.time_step, row_order=scene.gripper_row_order)
@@ -150,13 +160,13 @@ def _stop_after_segment(*, scene, target: PartInfo, step: float, lost: int, forc
     q = scene.object_q()
     if until is not None and until(q):
         return "goal_reached"
+    opened = target.opened_by(q[target.joint_name])
+    if opened <= 1e-3 or opened >= target.upper - target.lower - 1e-3:  # (which stops it too)
+        return "part_at_limit"
     if step < config.stall_fraction * config.segment:
         return "part_stopped"
     if lost >= config.lost_segments:
         return "contact_lost"
     if force > config.max_force:
         return "force_limit"
-    opened = target.opened_by(q[target.joint_name])
-    if opened <= 1e-3 or opened >= target.upper - target.lower - 1e-3:
-        return "part_at_limit"
     return ""

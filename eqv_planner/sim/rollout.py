@@ -215,9 +215,10 @@ def execute(
     until(q) holds for the object's joint values q, or another of its stops, where follow_if(part,
     dq) holds for the part and its joint's change over the stroke (None: any engaged part; a goal
     run carries on only with a part of its goal's kind, moved the goal's way); None (the benchmark's
-    protocol): Where2Act's single stroke, simulated exactly as without the option. The label
-    (dq, motion_cos, contacts) covers the whole trial; the strict-push rule reads the stroke's
-    contacts alone."""
+    protocol): Where2Act's single stroke, simulated exactly as without the option. The label's dq
+    and contacts cover the whole trial; the direction rule (motion_cos) reads the stroke's motion
+    (a follow-through goes along the part's own path, which turns away from the stroke's direction
+    as a door swings open) and the strict-push rule the stroke's contacts."""
     t_wall = time.perf_counter()
     config = config or RolloutConfig()
     state = state or ObjectState()
@@ -245,7 +246,7 @@ def execute(
     path = time_polyline(waypoints=waypoints.q, limits=config.primitive.limits)
     scene.set_gripper_trajectory(path.to_piecewise_polynomial(dt=scene.physics.time_step,
                                                               row_order=scene.gripper_row_order))
-    stroke = {}  # what the stroke left where a follow-through may run: its contacts and the summary
+    stroke = {}  # what the stroke left where a follow-through may run: its contacts, its cosine and the summary
     after_stroke = None if follow_through is None else functools.partial(
         _follow_if_engaged, stroke=stroke, scene=scene, target=target, p_P=p_P, X_WP0=X_WP0, action=action,
         q_before=q_before, q_cmd=waypoints.q[-1], config=config, follow_through=follow_through, until=until,
@@ -264,6 +265,7 @@ def execute(
         return label(part=target, valid=False, reason="non_finite_state", contacts=contacts, sim_time=t_end)
 
     dq_all, cos, disp = _motion(scene=scene, target=target, p_P=p_P, action=action, q_before=q_before)
+    cos = stroke.get("cos", cos)  # the stroke's, where a follow-through ran
     moved = dict(dq_all=dq_all, cos=cos, disp=disp, contacts=contacts, sim_time=t_end)
 
     strict_violation = (config.strict_push and action.primitive.startswith("pushing")
@@ -288,6 +290,7 @@ def _follow_if_engaged(monitor: _ContactMonitor, *, stroke: dict, scene: Scene, 
     engaged = _succeeded(target=target, dq=dq, cos=cos, action=action, config=config)
     if not engaged or (follow_if is not None and not follow_if(target, dq)):
         return  # the trial goes on as a single stroke
+    stroke["cos"] = cos
     stroke["follow_through"] = follow(
         scene=scene, target=target, p_B=p_P, X_WB_start=X_WP0, q_cmd=q_cmd, monitor=monitor, config=follow_through,
         limits=config.primitive.limits, until=until, dq_stroke=dq)

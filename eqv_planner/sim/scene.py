@@ -13,13 +13,22 @@ import numpy as np
 from pydrake.geometry import MakeRenderEngineVtk, ProximityProperties, RenderEngineVtkParams, Role, RoleAssign
 from pydrake.math import RigidTransform
 from pydrake.multibody.plant import AddMultibodyPlant, CoulombFriction, MultibodyPlantConfig
-from pydrake.multibody.tree import FixedOffsetFrame
+from pydrake.multibody.tree import FixedOffsetFrame, JacobianWrtVariable
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
-from eqv_planner.sim.gripper import FINGER_JOINTS, FLIGHT_JOINTS, GripperHandles, add_gripper, finalize_gripper
+from eqv_planner.sim.gripper import (
+    FINGER_JOINTS,
+    FLIGHT_JOINTS,
+    TOOL_BODY,
+    GripperHandles,
+    add_gripper,
+    finalize_gripper,
+    flight_q_from_pose,
+    pose_from_flight_q,
+)
 from eqv_planner.sim.objects.loading import add_object_to_plant, part_of_body
 from eqv_planner.sim.objects.types import LIMIT_TOLERANCE, ObjectModel
 from eqv_planner.types import ObjectState
@@ -187,6 +196,9 @@ class Scene:
         self._gripper_q_index = np.array(
             [plant.GetJointByName(n, self.gripper.instance).position_start() for n in names]
         )
+        self._flight_v_index = np.array(
+            [plant.GetJointByName(n, self.gripper.instance).velocity_start() for n in FLIGHT_JOINTS]
+        )
 
     # ----- per-trial state -------------------------------------------------------------------
     @property
@@ -223,6 +235,29 @@ class Scene:
         q[self._gripper_q_index] = q_gripper
         self.plant.SetPositions(ctx, q)
         self.plant.SetVelocities(ctx, np.zeros(self.plant.num_velocities()))
+
+    def rebase_flight_frame(self, *, X_WF: RigidTransform) -> None:
+        """Move the flight frame F to X_WF mid-trial with the hand where it is and moving as it
+        moves: its flight joints' positions and rates re-expressed in the new F. A hand that turns
+        far (the follow-through, with a door) stays clear of the Rx Ry Rz angles' gimbal lock this
+        way; the caller re-expresses its own commands (gripper.flight_q_from_pose)."""
+        check_pose(X_WF, field_name="X_WF")
+        plant, ctx = self.plant, self.plant_context
+        hand = plant.GetBodyByName(TOOL_BODY, self.gripper.instance)
+        V_WH = plant.EvalBodySpatialVelocityInWorld(ctx, hand).get_coeffs()
+        q, flight = plant.GetPositions(ctx), self._gripper_q_index[:len(FLIGHT_JOINTS)]
+        X_WG = pose_from_flight_q(X_WF=self._X_WF, q=q[flight])
+        self.gripper.frame_F.SetPoseInParentFrame(ctx, X_WF)
+        self._X_WF = X_WF
+        q[flight] = flight_q_from_pose(X_WF=X_WF, X_WG=X_WG)
+        plant.SetPositions(ctx, q)
+        # The flight joints' rates that give the hand its spatial velocity again (the fingers'
+        # joints do not move the hand body: their columns are zero).
+        J = plant.CalcJacobianSpatialVelocity(ctx, JacobianWrtVariable.kV, hand.body_frame(), np.zeros(3),
+                                              plant.world_frame(), plant.world_frame())
+        v, cols = plant.GetVelocities(ctx), self._flight_v_index
+        v[cols] = np.linalg.solve(J[:, cols], V_WH)
+        plant.SetVelocities(ctx, v)
 
     def set_gripper_positions(self, *, q_gripper: np.ndarray) -> None:
         """Place the gripper kinematically (at rest); q_gripper (8,) in joint-name order."""

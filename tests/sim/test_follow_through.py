@@ -40,18 +40,36 @@ def test_a_drawer_pulled_at_its_handle_opens_to_the_goal_and_no_further(drawer_s
     assert out.dq > part.upper - 1e-3
 
 
-def test_a_door_pulled_at_its_handle_passes_60_degrees_in_one_grasp(door_scene):
+def test_a_door_pulled_at_its_handle_opens_to_the_end_of_its_range_in_one_grasp(door_scene):
     (door,) = door_scene.object_model.movable_parts
+    assert door.upper - door.lower > np.deg2rad(100)  # past the flight joints' gimbal lock from one frame
     state = ObjectState(X_WO=random_pose(2))
     out = execute(scene=door_scene, action=handle_action(door_scene, state, door.link_name, "pulling"), state=state,
                   follow_through=FOLLOW)
     ft = out.follow_through
     assert out.valid and out.success, out
-    assert out.dq > np.deg2rad(60), (out.dq, ft)
-    # The hand turned with the door (up to the turn limit) and held its handle all the way.
-    assert ft.stop in ("max_turn", "part_at_limit"), ft
+    assert ft.stop == "part_at_limit" and door.opened_by(out.dq) > door.upper - door.lower - 1e-3, (out.dq, ft)
+    # The hand turned with the door and held its handle all the way.
     assert abs(ft.turn_deg - np.rad2deg(out.dq)) < 5.0, ft
     assert out.contacts.target_contact
+    # A turn limit stops it there.
+    out = execute(scene=door_scene, action=handle_action(door_scene, state, door.link_name, "pulling"), state=state,
+                  follow_through=FollowThroughConfig(max_turn_deg=60.0))
+    assert out.follow_through.stop == "max_turn" and np.deg2rad(55) < out.dq < np.deg2rad(62), out.follow_through
+
+
+def test_a_tall_door_opens_past_90_degrees_in_one_grasp():
+    """A refrigerator's door, its handle 0.75 m from the hinge: the hand travels over a metre and
+    turns past 90° (the flight frame moves with it)."""
+    scene = Scene(object_model=build_object(spec=ObjectSpec(family="refrigerator", seed=1,
+                                                            params={"handle": "bar_v"})))
+    door = next(p for p in scene.object_model.movable_parts if p.kind == "door")
+    state = ObjectState(X_WO=random_pose(5))
+    out = execute(scene=scene, action=handle_action(scene, state, door.link_name, "pulling"), state=state,
+                  follow_through=FOLLOW)
+    ft = out.follow_through
+    assert out.valid and out.success and out.dq > np.deg2rad(100), (out.dq, ft)
+    assert ft.travel > 1.0 and ft.turn_deg > 95.0, ft
 
 
 def test_a_push_closes_an_open_door_along_its_arc(door_scene):
@@ -106,7 +124,7 @@ def test_outcome_json_says_why_it_stopped(drawer_scene):
 
 
 @pytest.mark.parametrize("field,value", [("segment", 0.0), ("segment", float("nan")), ("max_travel", -1.0),
-                                         ("max_turn_deg", 90.0), ("stall_fraction", 1.5), ("max_force", 0.0),
+                                         ("max_turn_deg", 400.0), ("stall_fraction", 1.5), ("max_force", 0.0),
                                          ("lost_segments", 0), ("lost_segments", 2.5)])
 def test_bad_settings_name_the_field(field, value):
     with pytest.raises(ValueError, match=f"follow_through.{field}="):

@@ -1,4 +1,5 @@
-"""The scene's physics settings: friction on every gripper and object surface."""
+"""The scene's physics settings (friction on every gripper and object surface) and its per-trial
+flight frame."""
 
 import pytest
 
@@ -76,3 +77,37 @@ def test_friction_reaches_a_model_files_world_link_too(tmp_path):
     high = _frictions(Scene(object_model=model, physics=PhysicsConfig(friction=4)))
     assert len(high) == 3 + 3  # world box, base, door; palm and two fingers
     assert {mu[:2] for _, mu in high} == {(4.0, 4.0)}
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_moving_the_flight_frame_keeps_the_hand_where_it_is_and_as_it_moves(drawer_scene, seed):
+    """Scene.rebase_flight_frame mid-trial: the hand's pose and spatial velocity are unchanged, its
+    flight joints re-expressed in the new frame (turn angles zero with F at the hand's orientation)."""
+    import numpy as np
+    from pydrake.common.eigen_geometry import Quaternion
+    from pydrake.math import RigidTransform, RotationMatrix
+
+    from eqv_planner.sim.gripper import FLIGHT_JOINTS
+    from eqv_planner.types import ObjectState
+
+    rng = np.random.default_rng(seed)
+    plant, ctx = drawer_scene.plant, drawer_scene.plant_context
+    wxyz = rng.normal(size=4)
+    X_WF = RigidTransform(RotationMatrix(Quaternion(wxyz / np.linalg.norm(wxyz))), rng.normal(size=3))
+    q = np.concatenate([rng.normal(scale=0.2, size=3), rng.uniform(-1.0, 1.0, size=3), [0.02, 0.03]])
+    drawer_scene.reset(state=ObjectState(), X_WF=X_WF, q_gripper=q)
+    v = plant.GetVelocities(ctx)
+    for name in FLIGHT_JOINTS:
+        v[plant.GetJointByName(name).velocity_start()] = rng.normal()
+    plant.SetVelocities(ctx, v)
+    hand = plant.GetBodyByName("hand")
+    X_WG, V_WG = drawer_scene.X_WG(), plant.EvalBodySpatialVelocityInWorld(ctx, hand).get_coeffs()
+    X_WF_new = RigidTransform(X_WG.rotation(), rng.normal(size=3))
+    drawer_scene.rebase_flight_frame(X_WF=X_WF_new)
+    assert drawer_scene.X_WF.IsExactlyEqualTo(X_WF_new)
+    assert np.abs(drawer_scene.X_WG().GetAsMatrix4() - X_WG.GetAsMatrix4()).max() < 1e-12
+    assert np.abs(plant.EvalBodySpatialVelocityInWorld(ctx, hand).get_coeffs() - V_WG).max() < 1e-12
+    turn = [plant.GetJointByName(n).GetOnePosition(ctx) for n in ("flight_rx", "flight_ry", "flight_rz")]
+    assert np.abs(turn).max() < 1e-12
+    with pytest.raises(ValueError, match="X_WF"):
+        drawer_scene.rebase_flight_frame(X_WF=RigidTransform([np.nan, 0.0, 0.0]))
