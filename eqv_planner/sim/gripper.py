@@ -3,7 +3,9 @@
 Flight chain: world -> F (per-trial FixedOffsetFrame) -> x, y, z prismatic -> x, y, z revolute
 -> hand (= tool frame G). The joints meet at G's origin, so p_FG = q_xyz and
 R_FG = Rx(q_rx) Ry(q_ry) Rz(q_rz). Before each trial the scene sets R_WF to the commanded hand
-orientation, which keeps the revolute angles near zero: no gimbal lock for any R_WG in SO(3).
+orientation, which keeps the revolute angles near zero: no gimbal lock for any R_WG in SO(3);
+a hand that turns far within a trial (a follow-through with a door) moves F with it
+(Scene.rebase_flight_frame).
 """
 
 from __future__ import annotations
