@@ -287,6 +287,22 @@ def test_setup_installs_the_cuda_torch_where_a_gpu_is_seen_and_the_cpu_build_els
     assert (rc, pips) == (2, []) and "setup: unknown option --gpu (allowed: --test, --cuda, --cpu)" in err
 
 
+def _train_stub(tmp_path) -> tuple[Path, Path]:
+    """A stand-in for eqv-planner that logs its arguments (to the second path); train writes its
+    run's files into --out (the checkpoint holds the run's folder), dataset stats prints "units 3"
+    and dataset merge notes its source in the destination's merged.txt."""
+    calls = tmp_path / "calls.txt"
+    stub = tmp_path / "eqv-planner"
+    stub.write_text(f'#!/usr/bin/env bash\necho "$*" >> {calls}\n'
+                    '[[ $1 == dataset && $2 == stats ]] && echo "units 3"\n'
+                    '[[ $1 == dataset && $2 == merge ]] && mkdir -p "$4" && echo "+$3" >> "$4/merged.txt"\n'
+                    '[[ $1 == train ]] && while (($#)); do [[ $1 == --out ]] && mkdir -p "$2" && '
+                    'echo "$2" > "$2/checkpoint.pt" && echo {} > "$2/train_config.json" && echo > "$2/metrics.jsonl"; '
+                    'shift; done\nexit 0\n')
+    stub.chmod(0o755)
+    return stub, calls
+
+
 def test_release2_train_stage_trains_each_model_on_its_own_copy_and_ships_the_small_artefacts(tmp_path):
     """The offline sets finished first, then merged once per model (adaptive rounds append to
     it); the same recipe per model; a killed training resumed, a finished one not run again; the
@@ -294,16 +310,7 @@ def test_release2_train_stage_trains_each_model_on_its_own_copy_and_ships_the_sm
     import os
 
     root = Path(__file__).resolve().parent.parent
-    calls = tmp_path / "calls.txt"
-    stub = tmp_path / "eqv-planner"
-    # A stand-in for eqv-planner: logs its arguments; train writes its run's files into --out.
-    stub.write_text(f'#!/usr/bin/env bash\necho "$*" >> {calls}\n'
-                    '[[ $1 == dataset && $2 == stats ]] && echo "units 3"\n'
-                    '[[ $1 == dataset && $2 == merge ]] && mkdir -p "$4" && echo "+$3" >> "$4/merged.txt"\n'
-                    '[[ $1 == train ]] && while (($#)); do [[ $1 == --out ]] && mkdir -p "$2" && '
-                    'echo w > "$2/checkpoint.pt" && echo {} > "$2/train_config.json" && echo > "$2/metrics.jsonl"; '
-                    'shift; done\nexit 0\n')
-    stub.chmod(0o755)
+    stub, calls = _train_stub(tmp_path)
     release = tmp_path / "cache/release2"
     (release / "stages").mkdir(parents=True)
     (release / "data/pushpull_z").mkdir(parents=True)
@@ -419,13 +426,7 @@ def test_release2_part_kind_stage_chains_release_1s_three_trainings_from_the_v2_
     import os
 
     root = Path(__file__).resolve().parent.parent
-    calls = tmp_path / "calls.txt"
-    stub = tmp_path / "eqv-planner"
-    stub.write_text(f'#!/usr/bin/env bash\necho "$*" >> {calls}\n'
-                    '[[ $1 == dataset && $2 == stats ]] && echo "units 5"\n'
-                    '[[ $1 == train ]] && while (($#)); do [[ $1 == --out ]] && mkdir -p "$2" && '
-                    'echo "$2" > "$2/checkpoint.pt" && echo {} > "$2/train_config.json"; shift; done\nexit 0\n')
-    stub.chmod(0o755)
+    stub, calls = _train_stub(tmp_path)
     release = tmp_path / "cache/release2"
     (release / "stages").mkdir(parents=True)
     (release / "stages/train_eqvafford.txt").write_text("abc\n")
@@ -451,6 +452,6 @@ def test_release2_part_kind_stage_chains_release_1s_three_trainings_from_the_v2_
         f"{runs}/eqvafford_part_kind_balanced/checkpoint.pt --out {runs}/eqvafford_part_kind_handle --threads 2"]
     dest = ship / "eqvafford_part_kind"
     assert (dest / "checkpoint.pt").read_text() == f"{runs}/eqvafford_part_kind_handle\n"
-    assert (dest / "data.txt").read_text() == "units 5\n"
+    assert (dest / "data.txt").read_text() == "units 3\n"
     head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True, text=True).stdout.strip()
     assert (dest / "commit.txt").read_text().splitlines()[0] == head
