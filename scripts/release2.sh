@@ -23,11 +23,12 @@
 #                               cores, resumed after a kill; then models/v2/eqvafford_part_kind
 #   scripts/release2.sh eval MODEL   its cells at benchmark v2 into models/v2/eval (200 episodes a task):
 #                               the deployed protocol with the critic's held-out figures, the paper's
-#                               protocol, benchmark v1's physics (the robustness row), the clearance check,
-#                               and for EqvAfford the part-kind prior without and with the check (its
-#                               part-kind checkpoint; release 1's power, gate and handle power: KIND_PRIOR,
-#                               KIND_PRIOR_MIN_POINTS, KIND_PRIOR_HANDLE); z and SO(3) at once, one core
-#                               each; a finished cell is kept, a killed one starts over
+#                               protocol, benchmark v1's physics (the robustness row), and for EqvAfford
+#                               the deployed extensions release 1 adopted, the part-kind prior and the
+#                               clearance check together (its part-kind checkpoint; release 1's power, gate
+#                               and handle power: KIND_PRIOR, KIND_PRIOR_MIN_POINTS, KIND_PRIOR_HANDLE); z
+#                               and SO(3) at once, one core each; a finished cell is kept, a killed one
+#                               starts over
 #   scripts/release2.sh report  the tables of every cell there: models/v2/RESULTS.{md,json,png} (release 1's
 #                               models/RESULTS.* stay until release 2 ships)
 #   scripts/release2.sh goals   the shipped EqvAfford's goal runs (evaluate --goals, the six goal tasks, 200 runs
@@ -138,10 +139,9 @@ eval_cell() {  # eval_cell MODEL SETTING SPLIT VARIANT: one cell of release 2's 
   case $variant in
     paper) args=(--benchmark v2 --protocol paper) ;;  # the critic's figures are the deployed cell's
     v1_physics) args=(--benchmark v1) ;;  # the robustness row
-    clearance) args=(--benchmark v2 --clearance) ;;
-    # The head's held-out recall with the first; the critic is the policy's, unchanged.
-    kind_prior) args=(--benchmark v2 --data "$held" "${prior[@]}") checkpoint=${model}_part_kind ;;
-    kind_prior+clearance) args=(--benchmark v2 "${prior[@]}" --clearance) checkpoint=${model}_part_kind ;;
+    # With the head's held-out recall (the critic is the policy's, unchanged).
+    kind_prior+clearance) args=(--benchmark v2 --data "$held" "${prior[@]}" --clearance)
+                          checkpoint=${model}_part_kind ;;
   esac
   OMP_NUM_THREADS=1 $bin evaluate --checkpoint "${MODELS_DIR:-models/v2}/$checkpoint/checkpoint.pt" --setting "$setting" \
     --split "$split" --episodes "${EPISODES:-200}" "${args[@]}" --out "$out"  # written whole or not at all
@@ -153,11 +153,11 @@ evaluation() {  # evaluation MODEL: its cells, z and SO(3) at once (one core eac
     eqvafford|where2act) ;;
     *) echo "release2 eval: MODEL '${model}': allowed eqvafford, where2act" >&2; exit 2 ;;
   esac
-  local variants=("" paper v1_physics clearance)
+  local variants=("" paper v1_physics)
   train "$model"  # its checkpoint in this tree first (a trained model is not trained again, only shipped)
   if [[ $model == eqvafford ]]; then
     part_kind  # and its part-kind head's
-    variants+=(kind_prior kind_prior+clearance)
+    variants+=(kind_prior+clearance)
   fi
   data  # and the held-out sets (each set finished is not collected again)
   mkdir -p "$eval_dir"

@@ -356,7 +356,8 @@ def test_release2_train_stage_trains_each_model_on_its_own_copy_and_ships_the_sm
 
 def test_release2_eval_stage_runs_each_cell_once_and_report_tabulates_them(tmp_path):
     """Three tables' cells per setting and split (the deployed protocol with the held-out set of the
-    split, the paper's protocol, benchmark v1's physics), at benchmark v2 but the last; a cell
+    split, the paper's protocol, benchmark v1's physics), at benchmark v2 but the last, and for
+    EqvAfford a fourth, its part-kind checkpoint with the prior and the clearance check; a cell
     already there is kept; report reads every cell."""
     import os
 
@@ -383,7 +384,7 @@ def test_release2_eval_stage_runs_each_cell_once_and_report_tabulates_them(tmp_p
     lines = calls.read_text().splitlines()
     evaluations = [line for line in lines if line.startswith("evaluate")]
     by_out = {line.split("--out ")[1]: line for line in evaluations}
-    assert len(evaluations) == 23 and len(by_out) == 23 and all("--episodes 3" in line for line in evaluations)
+    assert len(evaluations) == 15 and len(by_out) == 15 and all("--episodes 3" in line for line in evaluations)
     # The prior's cells read the part-kind checkpoint, the others the policy's.
     for out, line in by_out.items():
         name = "eqvafford_part_kind" if "_kind_prior" in out else "eqvafford"
@@ -397,23 +398,20 @@ def test_release2_eval_stage_runs_each_cell_once_and_report_tabulates_them(tmp_p
     assert "--benchmark v2 --protocol paper --out" in by_out[f"{cells}/eqvafford_so3_train-cats_paper.json"]
     robustness = by_out[f"{cells}/eqvafford_z_test-cats_v1_physics.json"]
     assert "--split test-cats --episodes 3 --benchmark v1 --out" in robustness
-    assert "--benchmark v2 --clearance --out" in by_out[f"{cells}/eqvafford_so3_test-cats_clearance.json"]
     prior = "--kind-prior 0.125 --kind-prior-min-points 50 --handle-prior 1"
-    assert f"--benchmark v2 --data {release}/data/heldout_test_cats {prior} --out" in by_out[
-        f"{cells}/eqvafford_z_test-cats_kind_prior.json"]
-    assert f"--benchmark v2 {prior} --clearance --out" in by_out[
-        f"{cells}/eqvafford_z_train-cats_kind_prior+clearance.json"]
+    assert f"--benchmark v2 --data {release}/data/heldout_test_cats {prior} --clearance --out" in by_out[
+        f"{cells}/eqvafford_z_test-cats_kind_prior+clearance.json"]
     assert f"{cells}/eqvafford_so3_test-cats_paper.json" not in by_out
-    assert lines[-1].startswith("report ") and lines[-1].count(".json") == 24
+    assert lines[-1].startswith("report ") and lines[-1].count(".json") == 16
     assert lines[-1].endswith(f"--out {tmp_path}/RESULTS")
-    # The baseline has no part-kind head: its cells are the first four tables'.
+    # The baseline has no part-kind head: its cells are the first three tables'.
     proc = subprocess.run(["scripts/release2.sh", "eval", "where2act"], cwd=root, env=env, capture_output=True,
                           text=True)
     assert proc.returncode == 0, proc.stderr
     added = [line.split("--out ")[1] for line in calls.read_text().splitlines()[len(lines):] if "evaluate" in line]
     assert sorted(Path(out).name for out in added) == sorted(
         f"where2act_{setting}_{split}{variant}.json" for setting in ("z", "so3") for split in ("train-cats", "test-cats")
-        for variant in ("", "_paper", "_v1_physics", "_clearance"))
+        for variant in ("", "_paper", "_v1_physics"))
     proc = subprocess.run(["scripts/release2.sh", "eval", "pointnet"], cwd=root, env=env, capture_output=True,
                           text=True)
     assert proc.returncode == 2 and "release2 eval: MODEL 'pointnet': allowed eqvafford, where2act" in proc.stderr
