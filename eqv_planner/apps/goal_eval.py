@@ -15,17 +15,18 @@ from statistics import median
 import numpy as np
 from tqdm import tqdm
 
-from eqv_planner.apps.pipeline import GOALS, moved_its_part, run_learned
+from eqv_planner.apps.goals import GOALS, moved_its_part
+from eqv_planner.apps.pipeline import run_learned
 from eqv_planner.apps.scenario import Scenario, TaskConfig
 from eqv_planner.data.split import sample_object_pose
 from eqv_planner.evaluation.episodes import GOAL_TASKS, POSE_STREAM, part_opened, task_specs
 from eqv_planner.evaluation.protocol import EvalConfig, EvalResult, wilson
 from eqv_planner.jsonio import write_json_atomic
+from eqv_planner.learning.part_kind import KindPrior
 from eqv_planner.sim.follow_through import FollowThroughConfig
 from eqv_planner.sim.objects import build_object
 from eqv_planner.sim.rollout import RolloutConfig
 from eqv_planner.sim.scene import Scene
-from eqv_planner.learning.part_kind import KindPrior
 from eqv_planner.types import KindPriorConfig, ObjectState
 
 GOAL_STREAM = 7  # the goal episodes' seed stream: apart from the single-shot tasks' draws

@@ -5,15 +5,16 @@ from __future__ import annotations
 import dataclasses
 import time
 from contextlib import nullcontext
-from functools import partial
 from dataclasses import asdict, dataclass, field
+from functools import partial
 from typing import TYPE_CHECKING
 
 import numpy as np
 from pydrake.common import RandomGenerator
 from pydrake.math import RigidTransform
 
-from eqv_planner.apps.scenario import GOALS, ActionConfig, Scenario, check_with_object, object_spec
+from eqv_planner.apps.goals import GOALS, goal_reached, goes_its_way, moved_its_part
+from eqv_planner.apps.scenario import ActionConfig, Scenario, check_with_object, object_spec
 from eqv_planner.assets import models_dir
 from eqv_planner.decide.memory import FailedTries
 from eqv_planner.decide.planner import PlanResult, plan
@@ -300,22 +301,6 @@ DEFAULT_CHECKPOINT = "eqvafford_pushpull_z/checkpoint.pt"  # under models/
 PART_KIND_CHECKPOINT = "eqvafford_pushpull_z_part_kind/checkpoint.pt"
 
 
-def goal_reached(*, goal: str, amount: float, model, q: dict, q0: dict, outcome) -> bool:
-    """Whether the scenario's goal holds for joint values q (q0: at the start of the run)."""
-    kind, _, default = GOALS[goal]
-    if goal == "any":
-        return bool(outcome is not None and outcome.success)
-    amount = amount or default
-    parts = [p for p in model.movable_parts if p.kind == kind]
-    if goal.startswith("fully_open"):
-        return any(p.opened_by(q[p.joint_name]) >= amount * (p.upper - p.lower) for p in parts)
-    if goal.startswith("open"):
-        return any(p.opened_by(q[p.joint_name]) >= amount for p in parts)
-    # close: every part of the kind that was open at the start is back within `amount`
-    opened = [p for p in parts if p.opened_by(q0[p.joint_name]) > amount] or parts
-    return all(p.opened_by(q[p.joint_name]) <= amount for p in opened)
-
-
 TOP_ACTIONS = 5  # ranked actions a step records, best first
 
 
@@ -328,27 +313,6 @@ def load_policy(*, scenario: Scenario) -> tuple[Policy, KindPrior | None]:
     policy = Policy.from_checkpoint(checkpoint)
     policy.check_kind_prior(prior, field="task.kind_prior")
     return policy, prior
-
-
-def moved_its_part(outcome: Outcome, *, goal: str, rollout: RolloutConfig, model) -> bool:
-    """Whether a goal run's stroke moved a part of the goal's kind the way the goal asks (opened it
-    for an open goal, closed it for a close goal) at all: by a quarter of the success rule's
-    success_dq, or by the rule. A try that moved nothing, moved another part, moved the part the
-    wrong way or was invalid is one to remember, while one that moved the part too little for
-    the rule may be the way on (the next stroke from where it left the part)."""
-    kind = GOALS[goal][0]
-    moved = outcome.success or abs(outcome.dq) >= rollout.success_dq / 4
-    if not (outcome.valid and moved):
-        return False
-    return kind == "any" or (outcome.target_kind == kind
-                             and goes_its_way(model.part(link_name=outcome.target_link), outcome.dq, goal=goal))
-
-
-def goes_its_way(part, dq: float, *, goal: str) -> bool:
-    """Whether a joint change dq [m] or [rad] of `part` moves it the way `goal` asks: a part of the
-    goal's kind, opened by an open goal or closed by a close goal (what a follow-through carries on)."""
-    sign = -1.0 if goal.startswith("close") else 1.0
-    return part.kind == GOALS[goal][0] and sign * part.opening * dq > 0
 
 
 def run_learned(*, scenario: Scenario, model, scene: Scene, state: ObjectState, viz=None,

@@ -16,6 +16,7 @@ import numpy as np
 import yaml
 from pydrake.common.schema import Transform
 
+from eqv_planner.apps.goals import GOALS, check_goal_amount
 from eqv_planner.config import load_config
 from eqv_planner.decide.memory import MemoryConfig
 from eqv_planner.decide.planner import PlannerConfig
@@ -85,16 +86,6 @@ class ActionConfig:
     closing: List[float] = field(default_factory=list)
 
 
-GOALS = {  # goal -> (part kind, primitive, default amount in the part's joint units)
-    "open_drawer": ("drawer", "pulling", 0.15),  # [m]
-    "open_door": ("door", "pulling", 0.5236),  # [rad] (30°)
-    "close_drawer": ("drawer", "pushing", 0.02),  # within this of closed
-    "close_door": ("door", "pushing", 0.0873),  # [rad] (5°)
-    # Fully open: a part of the kind opened to at least `amount` of its range.
-    "fully_open_drawer": ("drawer", "pulling", 0.9),  # [fraction of the range]
-    "fully_open_door": ("door", "pulling", 0.9),
-    "any": ("any", "", 0.0),  # any part moves by the success rule
-}
 TASK_MODES = ("action", "primitive", "goal")
 TASK_CAMERAS = ("fixed", "per_step")
 
@@ -433,7 +424,8 @@ def _check_file_frame(config: ObjectConfig) -> None:
 
 def check_with_object(scenario: Scenario, *, model: ObjectModel, name: str) -> None:
     """What only the built object `model` can tell: initial_state.q names its movable joints, each
-    value within that joint's limits, and action.part (task.mode action) names one of its parts.
+    value within that joint's limits, action.part (task.mode action) names one of its parts, and
+    an open goal's own task.amount is within reach of a part of its kind.
     Raises ScenarioError naming the scenario (`name`) and its file (where it came from one)."""
     joints = {p.joint_name: p for p in model.movable_parts}
     links = [p.link_name for p in model.parts]
@@ -448,6 +440,8 @@ def check_with_object(scenario: Scenario, *, model: ObjectModel, name: str) -> N
             break
     if not problem and scenario.task.mode == "action" and scenario.action.part and scenario.action.part not in links:
         problem = f"action.part={scenario.action.part!r}: no such part in {model.model_name}; parts: {links}"
+    if not problem and scenario.task.mode == "goal":
+        problem = check_goal_amount(goal=scenario.task.goal, amount=scenario.task.amount, model=model)
     if problem:
         raise ScenarioError(f"{scenario.source + ': ' if scenario.source else ''}scenario {name!r}: {problem}")
 

@@ -9,7 +9,7 @@ import pytest
 
 from eqv_planner.apps.cli import main
 from eqv_planner.apps.goal_eval import goal_state
-from eqv_planner.apps.pipeline import goal_reached
+from eqv_planner.apps.goals import goal_reached
 from eqv_planner.evaluation.episodes import GOAL_TASKS
 from eqv_planner.sim.objects import ObjectSpec, build_object
 

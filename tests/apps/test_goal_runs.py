@@ -5,7 +5,8 @@ import textwrap
 import numpy as np
 import pytest
 
-from eqv_planner.apps.pipeline import moved_its_part, run
+from eqv_planner.apps.goals import moved_its_part
+from eqv_planner.apps.pipeline import run
 from eqv_planner.apps.scenario import ScenarioError, load_scenario
 from eqv_planner.sim.objects import ObjectSpec, build_object
 from eqv_planner.sim.rollout import Outcome, RolloutConfig
@@ -85,7 +86,7 @@ def test_a_try_that_moved_its_part_the_wrong_way_is_a_failed_try():
 
 
 def test_a_follow_through_goes_the_goals_way_only():
-    from eqv_planner.apps.pipeline import goes_its_way
+    from eqv_planner.apps.goals import goes_its_way
 
     model = build_object(spec=ObjectSpec(family="storage_cabinet", seed=3))
     door = model.movable_parts[0]

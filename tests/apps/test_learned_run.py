@@ -241,7 +241,7 @@ def test_a_goal_run_does_not_repeat_a_failed_try(tmp_path):
     step pulls where an earlier one failed (it moved the door the wrong way), the same point and
     approach again; with it no step chooses an action next to a failed try, and the steps that
     passed some over say how many."""
-    from eqv_planner.apps.pipeline import moved_its_part
+    from eqv_planner.apps.goals import moved_its_part
     from eqv_planner.decide.memory import FailedTries, MemoryConfig
     from eqv_planner.sim.objects import ObjectSpec, build_object
     from eqv_planner.sim.rollout import RolloutConfig

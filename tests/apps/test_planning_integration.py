@@ -20,7 +20,8 @@ import textwrap
 import pytest
 from cabinet_models import cabinet_mjcf
 
-from eqv_planner.apps.pipeline import goal_reached, run
+from eqv_planner.apps.goals import goal_reached
+from eqv_planner.apps.pipeline import run
 from eqv_planner.apps.scenario import load_scenario, object_spec
 from eqv_planner.sim.objects import build_object
 

@@ -8,7 +8,8 @@ import pytest
 from cabinet_models import cabinet_mjcf
 from pydrake.math import RigidTransform, RotationMatrix
 
-from eqv_planner.apps.pipeline import goal_reached, run
+from eqv_planner.apps.goals import goal_reached
+from eqv_planner.apps.pipeline import run
 from eqv_planner.apps.scenario import load_scenario
 from eqv_planner.perception.observation import CameraConfig, observe, sample_camera_pose
 from eqv_planner.sim.objects import FAMILIES, ObjectSpec, build_object, load_object_file, sample_initial_q
