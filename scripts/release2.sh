@@ -154,10 +154,13 @@ evaluation() {  # evaluation MODEL: its cells, z and SO(3) at once (one core eac
     *) echo "release2 eval: MODEL '${model}': allowed eqvafford, where2act" >&2; exit 2 ;;
   esac
   local variants=("" paper v1_physics)
-  train "$model"  # its checkpoint in this tree first (a trained model is not trained again, only shipped)
+  # Its checkpoint in this tree first (a trained model is not trained again, only shipped), and
+  # EqvAfford's part-kind checkpoint (the part_kind stage ships the policy first).
   if [[ $model == eqvafford ]]; then
-    part_kind  # and its part-kind head's
+    part_kind
     variants+=(kind_prior+clearance)
+  else
+    train "$model"
   fi
   data  # and the held-out sets (each set finished is not collected again)
   mkdir -p "$eval_dir"

@@ -5,7 +5,8 @@ part the goal's way.
 A goal's default amount is for parts the size of the benchmark's (a drawer pulled 15 cm, a door
 turned 30°). A part whose range is smaller takes a share of its range instead: a real cabinet's
 23° door cannot open 30°, nor is closing it "within 5°" a task when it is open 3°. A task's own
-amount is taken as given; check_goal_amount refuses one that no part of the object can reach.
+amount is taken as given; check_goal refuses a goal that is no task on the object (no part of its
+kind, or an amount out of reach or trivially met).
 """
 
 from __future__ import annotations
@@ -20,19 +21,22 @@ GOALS = {  # goal -> (part kind, primitive, default amount in the part's joint u
     "fully_open_door": ("door", "pulling", 0.9),
     "any": ("any", "", 0.0),  # any part moves by the success rule
 }
-# The shares of a part's range that open and close goals ask of a part smaller than their default.
+# The shares of its range that open and close goals ask of a small part: one whose SMALL_PART_OPEN
+# share is less than its kind's open default (a door under 33°, a drawer under 16.7 cm).
 SMALL_PART_OPEN, SMALL_PART_CLOSE = 0.9, 0.1
 
 
 def goal_threshold(*, goal: str, amount: float, part) -> float:
     """How far open [m] or [rad] `part` must be at least (open goals) or at most (close goals) for
-    `goal` with the task's `amount` (0: the goal's default, or for a part whose range is smaller,
-    SMALL_PART_OPEN or SMALL_PART_CLOSE of its range); fully open goals: that share of the range."""
+    `goal` with the task's `amount` (0: the goal's default, or for a small part SMALL_PART_OPEN or
+    SMALL_PART_CLOSE of its range where that asks less); fully open goals: that share of the range."""
     default, span = GOALS[goal][2], part.upper - part.lower
     if goal.startswith("fully_open"):
         return (amount or default) * span
     if amount:
         return amount
+    if SMALL_PART_OPEN * span >= GOALS[f"open_{part.kind}"][2]:
+        return default
     return min(default, (SMALL_PART_CLOSE if goal.startswith("close") else SMALL_PART_OPEN) * span)
 
 
@@ -49,19 +53,29 @@ def goal_reached(*, goal: str, amount: float, model, q: dict, q0: dict, outcome)
     return all(p.opened_by(q[p.joint_name]) <= needed[p.joint_name] for p in opened)
 
 
-def check_goal_amount(*, goal: str, amount: float, model) -> str:
-    """Why an open goal's own `amount` cannot be reached on `model` (no part of its kind opens that
-    far), or "" where it can, or the task takes the default."""
+def check_goal(*, goal: str, amount: float, model) -> str:
+    """Why `goal` with the task's own `amount` is no task on `model`, or "": it has no part of the
+    goal's kind, an open amount no part of it can reach, or a close amount at least its range (it
+    would hold from any start)."""
     kind = GOALS[goal][0]
-    if not amount or not goal.startswith("open") or kind == "any":
+    if kind == "any":
         return ""
     spans = [p.upper - p.lower for p in model.movable_parts if p.kind == kind]
-    if not spans or amount <= max(spans) + 1e-9:
+    if not spans:
+        kinds = sorted({p.kind for p in model.movable_parts})
+        return f"task.goal={goal!r}: {model.model_name} has no {kind}; its movable parts are {kinds or 'none'}"
+    largest, unit = max(spans), "m" if kind == "drawer" else "rad"
+    if not amount or goal.startswith("fully_open"):
         return ""
-    unit = "m" if kind == "drawer" else "rad"
-    return (f"task.amount={amount!r}: {goal} asks a {kind} open by {amount} {unit} and the {kind}s of "
-            f"{model.model_name} open {max(spans):.4g} {unit} at most; allowed (0, {max(spans):.4g}], or 0 for "
-            "the goal's default")
+    if goal.startswith("open") and amount > largest + 1e-9:
+        return (f"task.amount={amount!r}: {goal} asks a {kind} open by {amount} {unit} and the {kind}s of "
+                f"{model.model_name} open {largest:.4g} {unit} at most; allowed (0, {largest:.4g}], or 0 for "
+                "the goal's default")
+    if goal.startswith("close") and amount >= largest:
+        return (f"task.amount={amount!r}: {goal} asks a {kind} within {amount} {unit} of closed and the {kind}s "
+                f"of {model.model_name} open {largest:.4g} {unit} at most, so it holds from any start; allowed "
+                f"(0, {largest:.4g}), or 0 for the goal's default")
+    return ""
 
 
 def moved_its_part(outcome, *, goal: str, rollout, model) -> bool:

@@ -16,7 +16,7 @@ import numpy as np
 import yaml
 from pydrake.common.schema import Transform
 
-from eqv_planner.apps.goals import GOALS, check_goal_amount
+from eqv_planner.apps.goals import GOALS, check_goal
 from eqv_planner.config import load_config
 from eqv_planner.decide.memory import MemoryConfig
 from eqv_planner.decide.planner import PlannerConfig
@@ -425,7 +425,7 @@ def _check_file_frame(config: ObjectConfig) -> None:
 def check_with_object(scenario: Scenario, *, model: ObjectModel, name: str) -> None:
     """What only the built object `model` can tell: initial_state.q names its movable joints, each
     value within that joint's limits, action.part (task.mode action) names one of its parts, and
-    an open goal's own task.amount is within reach of a part of its kind.
+    a goal is a task on it (goals.check_goal).
     Raises ScenarioError naming the scenario (`name`) and its file (where it came from one)."""
     joints = {p.joint_name: p for p in model.movable_parts}
     links = [p.link_name for p in model.parts]
@@ -441,7 +441,7 @@ def check_with_object(scenario: Scenario, *, model: ObjectModel, name: str) -> N
     if not problem and scenario.task.mode == "action" and scenario.action.part and scenario.action.part not in links:
         problem = f"action.part={scenario.action.part!r}: no such part in {model.model_name}; parts: {links}"
     if not problem and scenario.task.mode == "goal":
-        problem = check_goal_amount(goal=scenario.task.goal, amount=scenario.task.amount, model=model)
+        problem = check_goal(goal=scenario.task.goal, amount=scenario.task.amount, model=model)
     if problem:
         raise ScenarioError(f"{scenario.source + ': ' if scenario.source else ''}scenario {name!r}: {problem}")
 

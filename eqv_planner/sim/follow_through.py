@@ -7,9 +7,10 @@ the part's measured motion, with no model of the part (no joint axis, no range):
 - the tracked point is the action's point on the part. Its measured displacement over the last
   segment (the first: over the stroke) and the part's measured rotation over it are the part's
   last increment of motion: a drawer's line, a door's arc;
-- the next segment moves the tracked point one `segment` on along that motion, the increment
-  scaled to that length and aimed ahead by the turn it measured (the next chord of an arc turns
-  as far again), and the hand keeps its pose relative to the part: a handle held in the
+- the next segment moves the tracked point one `segment` on along that motion (less where that
+  would turn the part more than MAX_SEGMENT_TURN: a point near a hinge), the increment scaled to
+  that length and aimed ahead by the turn it measured (the next chord of an arc turns as far
+  again), and the hand keeps its pose relative to the part: a handle held in the
   fingers is not twisted out of them, and a pushing fingertip stays square to a door it closes.
 
 The part's motion is what a robot's perception would track (in simulation it is read from the
@@ -41,6 +42,7 @@ STOPS = ("goal_reached", "part_at_limit", "part_stopped", "contact_lost", "force
 MIN_TURN = np.deg2rad(0.5)  # [rad] a part that turned less than this over a segment moved straight
 SEGMENT_HOLD = 0.05  # [s] at rest after each segment before the hand measures where it is
 REBASE = np.deg2rad(45.0)  # [rad] the hand's commanded turn from F beyond which F moves to the hand
+MAX_SEGMENT_TURN = np.deg2rad(15.0)  # [rad] the most a segment turns the hand
 
 
 @dataclass
@@ -49,7 +51,9 @@ class FollowThroughConfig:
     # [m] of the tracked point's path after the stroke: a tall fridge's door handle, 0.75 m from
     # the hinge, travels 1.3 m to 100°.
     max_travel: float = 2.0
-    max_turn_deg: float = 180.0  # the hand turns with a door no further than this
+    # The hand turns with a door no further than this from the stroke's end (180: no limit; the
+    # turn is measured as one rotation, at most a half turn).
+    max_turn_deg: float = 180.0
     stall_fraction: float = 0.3  # a segment that moved the tracked point less than this share of `segment`: stopped
     max_force: float = 300.0  # [N] a contact force above this stops the hand (a jam, a part at its stop)
     # The fingers may leave the part for this many segments in a row before the hand stops: a
@@ -57,7 +61,7 @@ class FollowThroughConfig:
     lost_segments: int = 3
 
     def __post_init__(self) -> None:
-        checks = (("segment", 0.002, 0.1, "m"), ("max_travel", 0.0, 5.0, "m"), ("max_turn_deg", 0.0, 360.0, "degrees"),
+        checks = (("segment", 0.002, 0.1, "m"), ("max_travel", 0.0, 5.0, "m"), ("max_turn_deg", 0.0, 180.0, "degrees"),
                   ("stall_fraction", 0.0, 1.0, ""), ("max_force", 1.0, 1e4, "N"))
         for name, lo, hi, unit in checks:
             value = getattr(self, name)
@@ -107,8 +111,11 @@ def follow(*, scene, target: PartInfo, p_B: np.ndarray, X_WB_start, q_cmd: np.nd
         # The part's last increment, scaled to move the tracked point one segment on.
         p_prev, p_now = X_WB_prev @ p_B, X_WB @ p_B
         chord = p_now - p_prev
-        scale = config.segment / max(float(np.linalg.norm(chord)), 1e-9)
         R_inc = X_WB.rotation().matrix() @ X_WB_prev.rotation().matrix().T
+        # A point near the hinge moves little for a large turn: the turn ahead is capped, so one
+        # segment never takes the hand toward gimbal lock from a frame just re-based.
+        scale = min(config.segment / max(float(np.linalg.norm(chord)), 1e-9),
+                    MAX_SEGMENT_TURN / max(_angle(R_inc), 1e-9))
         R_ahead = _scaled_rotation(R_inc, scale)
         R_WB_next = R_ahead @ X_WB.rotation().matrix()
         if _angle(R_WB_next @ R_WB0.T) > np.deg2rad(config.max_turn_deg):
@@ -116,7 +123,7 @@ def follow(*, scene, target: PartInfo, p_B: np.ndarray, X_WB_start, q_cmd: np.nd
             break
         # The next chord points (1 + scale)/2 increments further round than the last one.
         direction = _scaled_rotation(R_inc, (1.0 + scale) / 2.0) @ (chord / np.linalg.norm(chord))
-        X_WB_next = RigidTransform(RotationMatrix(R_WB_next), p_now + config.segment * direction
+        X_WB_next = RigidTransform(RotationMatrix(R_WB_next), p_now + scale * np.linalg.norm(chord) * direction
                                    - R_WB_next @ p_B)
         X_WG_next = X_WB_next @ X_BG
         if _angle(X_WF.rotation().matrix().T @ X_WG_next.rotation().matrix()) > REBASE:
@@ -160,8 +167,10 @@ def _stop_after_segment(*, scene, target: PartInfo, step: float, lost: int, forc
     q = scene.object_q()
     if until is not None and until(q):
         return "goal_reached"
+    # A part at its limit also stalls (and may push the force past max_force): the limit is
+    # named first, as the cause.
     opened = target.opened_by(q[target.joint_name])
-    if opened <= 1e-3 or opened >= target.upper - target.lower - 1e-3:  # (which stops it too)
+    if opened <= 1e-3 or opened >= target.upper - target.lower - 1e-3:
         return "part_at_limit"
     if step < config.stall_fraction * config.segment:
         return "part_stopped"

@@ -101,7 +101,9 @@ class Outcome:
     distance_to_surface: float  # [m] from p_W to the nearest object geometry
     dq: float  # change of the target joint [m] or [rad]; 0 for the carcass
     dq_all: dict[str, float]
-    motion_cos: float | None  # cosine(touched point motion, stroke direction); None if undefined
+    # cosine(touched point motion, stroke direction), over the stroke alone where a follow-through
+    # ran (point_displacement_W covers the whole trial); None if undefined
+    motion_cos: float | None
     point_displacement_W: list[float]  # [m]
     contacts: ContactSummary | None
     sim_time: float  # [s] simulated

@@ -46,22 +46,31 @@ def test_a_door_smaller_than_the_default_opens_to_a_share_of_its_range(small_doo
     assert goal_threshold(goal="fully_open_door", amount=0.5, part=door) == pytest.approx(0.2, rel=1e-9)
 
 
-def test_parts_as_large_as_the_benchmarks_keep_the_goals_defaults():
-    model = build_object(spec=ObjectSpec(family="microwave", seed=0))
-    (door,) = model.movable_parts
-    assert SMALL_PART_OPEN * (door.upper - door.lower) > GOALS["open_door"][2]
-    for goal in ("open_door", "close_door"):
-        assert goal_threshold(goal=goal, amount=0.0, part=door) == GOALS[goal][2]
+def test_parts_as_large_as_the_benchmarks_keep_the_goals_defaults(tmp_path):
+    """The benchmark's doors and drawers (none of its 2,238 is small) and a door just too large to
+    be small, 0.6 rad, whose tenth of its range (0.06 rad) would ask more of a close goal than 5°."""
+    parts = [*build_object(spec=ObjectSpec(family="microwave", seed=0)).movable_parts,
+             *build_object(spec=ObjectSpec(family="drawer_chest", seed=0)).movable_parts,
+             *load_object_file(path=cabinet_mjcf(tmp_path / "c.xml", hinge_range=(-0.6, 0.0))).movable_parts]
+    assert {p.kind for p in parts} == {"door", "drawer"}
+    for part in parts:
+        for goal in (f"open_{part.kind}", f"close_{part.kind}"):
+            assert goal_threshold(goal=goal, amount=0.0, part=part) == GOALS[goal][2], (part.link_name, goal)
 
 
-def test_an_amount_no_part_can_reach_is_refused_naming_the_field(small_door, tmp_path):
+@pytest.mark.parametrize("goal,amount,error", [
+    ("open_door", 0.6, r"task.amount=0.6: open_door asks a door open by 0.6 rad and the doors of .* open 0.4 rad at "
+                       r"most; allowed \(0, 0.4\]"),
+    ("close_door", 0.4, r"task.amount=0.4: close_door asks a door within 0.4 rad of closed and the doors of .* open "
+                        r"0.4 rad at most, so it holds from any start; allowed \(0, 0.4\)"),
+    ("open_drawer", 0.0, r"task.goal='open_drawer': .* has no drawer; its movable parts are \['door'\]")])
+def test_a_goal_that_is_no_task_on_the_object_is_refused_naming_the_field(small_door, tmp_path, goal, amount, error):
     path, _, _ = small_door
     scenario = tmp_path / "s.yaml"
     scenario.write_text(textwrap.dedent(f"""
     s:
       object: {{file: {path}}}
-      task: {{mode: goal, goal: open_door, amount: 0.6}}
+      task: {{mode: goal, goal: {goal}, amount: {amount}}}
     """))
-    with pytest.raises(ScenarioError, match=r"task.amount=0.6: open_door asks a door open by 0.6 rad and the doors "
-                                            r"of .* open 0.4 rad at most; allowed \(0, 0.4\]"):
+    with pytest.raises(ScenarioError, match=error):
         run(scenario=load_scenario(filename=scenario)[1])

@@ -58,11 +58,14 @@ def test_a_door_pulled_at_its_handle_opens_to_the_end_of_its_range_in_one_grasp(
     assert out.follow_through.stop == "max_turn" and np.deg2rad(55) < out.dq < np.deg2rad(62), out.follow_through
 
 
-def test_a_tall_door_opens_past_90_degrees_in_one_grasp():
+@pytest.mark.parametrize("handle", ["bar_v", "bar_h"])
+def test_a_tall_door_opens_past_90_degrees_in_one_grasp(handle):
     """A refrigerator's door, its handle 0.75 m from the hinge: the hand travels over a metre and
-    turns past 90° (the flight frame moves with it)."""
+    turns past 90°. A horizontal bar is held with the fingers closing along the hinge axis, so the
+    hand turns about its own y axis, where Rx·Ry·Rz locks at 90°: the flight frame moves with it
+    (without, the hand stalls at the door's 12°)."""
     scene = Scene(object_model=build_object(spec=ObjectSpec(family="refrigerator", seed=1,
-                                                            params={"handle": "bar_v"})))
+                                                            params={"handle": handle})))
     door = next(p for p in scene.object_model.movable_parts if p.kind == "door")
     state = ObjectState(X_WO=random_pose(5))
     out = execute(scene=scene, action=handle_action(scene, state, door.link_name, "pulling"), state=state,
@@ -124,7 +127,7 @@ def test_outcome_json_says_why_it_stopped(drawer_scene):
 
 
 @pytest.mark.parametrize("field,value", [("segment", 0.0), ("segment", float("nan")), ("max_travel", -1.0),
-                                         ("max_turn_deg", 400.0), ("stall_fraction", 1.5), ("max_force", 0.0),
+                                         ("max_turn_deg", 181.0), ("stall_fraction", 1.5), ("max_force", 0.0),
                                          ("lost_segments", 0), ("lost_segments", 2.5)])
 def test_bad_settings_name_the_field(field, value):
     with pytest.raises(ValueError, match=f"follow_through.{field}="):
