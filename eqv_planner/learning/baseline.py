@@ -18,7 +18,6 @@ from .common import NUM_PRIMITIVES, AffordanceModel, Encoding, check_primitive_i
 from .encoder import check_points
 from .pointnet2 import PointNet2Config, PointNet2Seg
 
-
 INPUT_FRAMES = ("upright_camera", "world")
 
 

@@ -17,7 +17,6 @@ from eqv_planner.data.dataset import Dataset
 from eqv_planner.data.loader import BalancedLoader, CloudBatch, CloudLoader, InteractionBatch
 from eqv_planner.learning.common import losses, score_actions
 from eqv_planner.learning.metrics import COLLAPSED, f1_score
-from eqv_planner.learning.pointnet2 import spread
 from eqv_planner.learning.part_kind import (
     confusion,
     handle_loss,
@@ -26,6 +25,7 @@ from eqv_planner.learning.part_kind import (
     part_kind_loss,
     recall,
 )
+from eqv_planner.learning.pointnet2 import spread
 from eqv_planner.sim.part_geometry import handle_points
 from eqv_planner.training.config import TrainConfig
 from eqv_planner.types import PART_KINDS, PRIMITIVES

@@ -5,7 +5,14 @@ import itertools
 
 import numpy as np
 import pytest
-from meshcat_html import assert_opens_on, box_corners_W, commands_by_path, geometry_attributes, html_commands, material_rgb
+from meshcat_html import (
+    assert_opens_on,
+    box_corners_W,
+    commands_by_path,
+    geometry_attributes,
+    html_commands,
+    material_rgb,
+)
 from pydrake.math import RigidTransform, RotationMatrix
 
 from eqv_planner.apps.cli import main

@@ -11,13 +11,13 @@ from .body import (
     SURFACE,
     cabinet_body,
     construction,
+    design_handles,
     dims,
     door_motion,
     door_params,
     drawer_motion,
     drawer_params,
     handle_params,
-    design_handles,
 )
 from .layout import Leaf, Split
 from .params import Choice, Draw, Range

@@ -17,6 +17,7 @@ from .body import (
     check_fit,
     construction,
     count_then_size,
+    design_handles,
     dims,
     door_motion,
     door_params,
@@ -25,13 +26,11 @@ from .body import (
     equal_split,
     fit_count,
     handle_params,
-    design_handles,
 )
 from .layout import Leaf, Split
 from .params import Choice, Draw, Range
 from .parts import COLORS, Design, box_carcass
 from .sdf import box
-
 
 # --- drawer_chest ----------------------------------------------------------------------------
 
