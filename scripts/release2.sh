@@ -31,6 +31,8 @@
 #                               starts over
 #   scripts/release2.sh report  the tables of every cell there: models/v2/RESULTS.{md,json,png} (release 1's
 #                               models/RESULTS.* stay until release 2 ships)
+#   scripts/release2.sh status  where the chain stands: each stage done (its commit and time) or not,
+#                               and each dataset collected, under way (what it holds so far) or not started
 #   scripts/release2.sh goals   the shipped EqvAfford's goal runs (evaluate --goals, the six goal tasks, 200 runs
 #                               each, with the part-kind prior and memory as the planning-integration suite runs
 #                               them): a cell per setting and split into models/goals/, z and SO(3) at once, one
@@ -197,6 +199,32 @@ goals() {
   record goals
 }
 
+status() {
+  local name f part d
+  for name in data train_eqvafford train_where2act "${head_runs[@]/#/train_eqvafford_}" eval_eqvafford \
+              eval_where2act report goals; do
+    f=$root/stages/$name.txt
+    if [[ -f $f ]]; then
+      printf '%-38s done %s, commit %s\n' "$name" "$(sed -n 2p "$f")" "$(head -c 12 "$f")"
+    else
+      printf '%-38s not done\n' "$name"
+    fi
+  done
+  for part in "${offline_sets[@]}" heldout_test_shapes heldout_test_cats; do
+    d=$root/data/$part
+    if [[ -f $root/.collected_$part ]]; then
+      printf '%-38s collected\n' "data/$part"
+    elif [[ -f $d/dataset.json ]]; then
+      local stats
+      stats=$($bin dataset stats "$d")
+      stats=${stats%%$'\n'*}
+      printf '%-38s under way: %s\n' "data/$part" "${stats#"$d": }"
+    else
+      printf '%-38s not started\n' "data/$part"
+    fi
+  done
+}
+
 case $stage in
   data) data ;;
   train) train "${2:-}" ;;
@@ -204,5 +232,7 @@ case $stage in
   eval) evaluation "${2:-}" ;;
   report) $bin report "$eval_dir"/*.json --out "${RESULTS:-models/v2/RESULTS}" && record report ;;
   goals) goals ;;
-  *) echo "release2: unknown stage '${stage}'; stages: data, train, part_kind, eval, report, goals" >&2; exit 2 ;;
+  status) status ;;
+  *) echo "release2: unknown stage '${stage}'; stages: data, train, part_kind, eval, report, goals, status" >&2
+     exit 2 ;;
 esac

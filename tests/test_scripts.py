@@ -195,7 +195,7 @@ def test_release2_data_stage_collects_into_the_cache_and_records_its_commit(tmp_
     assert (tmp_path / "cache/release2/stages/data.txt").read_text().splitlines()[0] == head
     assert not list(root.glob("runs/.collected_heldout_test_cats"))  # no marks in the work tree
     proc = subprocess.run(["scripts/release2.sh", "publish"], cwd=root, env=env, capture_output=True, text=True)
-    assert proc.returncode == 2 and "release2: unknown stage 'publish'; stages: data, train, part_kind, eval, report, goals" in proc.stderr
+    assert proc.returncode == 2 and "release2: unknown stage 'publish'; stages: data, train, part_kind, eval, report, goals, status" in proc.stderr
 
 
 def _evaluate_stub(tmp_path) -> tuple[Path, Path]:
@@ -453,3 +453,27 @@ def test_release2_part_kind_stage_chains_release_1s_three_trainings_from_the_v2_
     assert (dest / "data.txt").read_text() == "units 3\n"
     head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True, text=True).stdout.strip()
     assert (dest / "commit.txt").read_text().splitlines()[0] == head
+
+
+def test_release2_status_says_which_stages_are_done_and_how_far_each_dataset_is(tmp_path):
+    import os
+
+    root = Path(__file__).resolve().parent.parent
+    stub, _ = _train_stub(tmp_path)
+    release = tmp_path / "cache/release2"
+    (release / "stages").mkdir(parents=True)
+    (release / "stages/train_eqvafford.txt").write_text("0123456789abcdef\n2026-12-22T01:00:00Z\n")
+    (release / ".collected_pushpull_z").write_text("")
+    (release / "data/pull_z").mkdir(parents=True)
+    (release / "data/pull_z/dataset.json").write_text("{}")  # under way
+    env = {**os.environ, "EQV_PLANNER_CACHE": str(tmp_path / "cache"), "EQV_PLANNER_BIN": str(stub)}
+    proc = subprocess.run(["scripts/release2.sh", "status"], cwd=root, env=env, capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    rows = {line.split()[0]: " ".join(line.split()[1:]) for line in proc.stdout.splitlines()}
+    assert rows["train_eqvafford"] == "done 2026-12-22T01:00:00Z, commit 0123456789ab"
+    assert rows["train_where2act"] == rows["train_eqvafford_part_kind_handle"] == rows["goals"] == "not done"
+    assert rows["data/pushpull_z"] == "collected"
+    assert rows["data/pull_z"] == "under way: units 3"
+    assert rows["data/push_z"] == rows["data/heldout_test_cats"] == "not started"
+    assert list(rows)[:6] == ["data", "train_eqvafford", "train_where2act", "train_eqvafford_part_kind",
+                              "train_eqvafford_part_kind_balanced", "train_eqvafford_part_kind_handle"]

@@ -2,6 +2,7 @@
 
 import argparse
 import math
+import os
 import sys
 
 from eqv_planner.jsonio import write_json_atomic
@@ -399,6 +400,11 @@ def main(argv: list[str] | None = None) -> int:
     except (ValueError, FileNotFoundError) as err:  # bad input: a message; any other error is a traceback
         print(f"eqv-planner: error: {err}", file=sys.stderr)
         return 2
+    except BrokenPipeError:  # the reader closed the pipe (`| head`): it has what it wanted
+        # The flush of stdout at exit would fail again: it goes nowhere instead (Python's docs'
+        # advice for SIGPIPE).
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
 
 
 if __name__ == "__main__":

@@ -133,6 +133,19 @@ def test_dataset_summary_and_show():
     assert proc.returncode == 2 and "index=5000" in proc.stderr
 
 
+def test_a_reader_that_closes_the_pipe_ends_the_command_quietly():
+    """`eqv-planner dataset summary | head -1`: the reader has gone before the first write. The
+    command ends with 0 and no traceback (a script under `set -o pipefail` goes on)."""
+    read_end, write_end = os.pipe()
+    os.close(read_end)
+    try:
+        proc = subprocess.run([sys.executable, "-m", "eqv_planner.apps.cli", "dataset", "summary"], cwd=ROOT,
+                              stdout=write_end, stderr=subprocess.PIPE, text=True, timeout=120)
+    finally:
+        os.close(write_end)
+    assert proc.returncode == 0 and proc.stderr == "", proc.stderr
+
+
 def test_bench_observe_prints_json_lines():
     proc = cli("bench", "observe", "--views", "2", "--n-points", "256")
     assert proc.returncode == 0, proc.stderr
