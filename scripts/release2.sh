@@ -52,8 +52,10 @@ record() {  # record STAGE: the commit and time this stage finished at
 }
 
 # The offline random data (configs/collect_v2_SET.yaml each): push/pull, then the extra pulls and
-# pushes toward 10,000 positives each.
+# pushes toward 10,000 positives each; and the splits of the held-out sets (configs/heldout_v2.yaml).
 offline_sets=(pushpull_z pull_z push_z)
+heldout_splits=(test_shapes test_cats)
+models=${MODELS_DIR:-models/v2}  # the small artefacts, committed (a test points it elsewhere)
 
 offline() {
   local part
@@ -62,7 +64,7 @@ offline() {
 
 data() {
   offline
-  for split in test_shapes test_cats; do
+  for split in "${heldout_splits[@]}"; do
     collect "$root/data/heldout_$split" --split "$split" --config configs/heldout_v2.yaml
   done
   local part
@@ -80,20 +82,23 @@ train() {  # train MODEL
     *) echo "release2 train: MODEL '${model}': allowed eqvafford, where2act" >&2; exit 2 ;;
   esac
   offline  # its input first (done: nothing to do; missing or killed: collected the same way again)
-  local data=$root/data/offline_z_$model out=$root/runs/$model ship=${MODELS_DIR:-models/v2}/$model
+  local data=$root/data/offline_z_$model out=$root/runs/$model
   if [[ ! -d "$data" ]]; then  # the three offline sets merged into the model's own, whole or not at all
     rm -rf "$data.tmp"
     local part
     for part in "${offline_sets[@]}"; do $bin dataset merge "$root/data/$part" "$data.tmp"; done
     mv "$data.tmp" "$data"
   fi
-  if [[ ! -f "$root/stages/train_$model.txt" ]]; then
-    local args=(--config "configs/train_v2_$model.yaml" --data "$data" --out "$out" --threads "${THREADS:-2}")
-    mkdir -p "$root/runs"
-    if has_state "$out"; then $bin train "${args[@]}" --resume; else $bin train "${args[@]}"; fi
-    record "train_$model"
-  fi
-  ship_run "$out" "$data" "train_$model" "$ship"
+  train_once "train_$model" "$out" --config "configs/train_v2_$model.yaml" --data "$data"
+  ship_run "$out" "$data" "train_$model" "$models/$model"
+}
+
+train_once() {  # train_once STAGE RUN ARGS...: `train ARGS` into RUN unless STAGE is recorded; a killed run resumed
+  [[ -f "$root/stages/$1.txt" ]] && return 0
+  local args=("${@:3}" --out "$2" --threads "${THREADS:-2}")
+  mkdir -p "$root/runs"
+  if has_state "$2"; then $bin train "${args[@]}" --resume; else $bin train "${args[@]}"; fi
+  record "$1"
 }
 
 ship_run() {  # ship_run RUN DATA STAGE DEST: a run's small artefacts, its data's summary and its commit into DEST
@@ -117,15 +122,11 @@ part_kind() {
   local labels=$root/data/pushpull_z start=$root/runs/eqvafford/checkpoint.pt name out
   for name in "${head_runs[@]}"; do
     out=$root/runs/eqvafford_$name
-    if [[ ! -f "$root/stages/train_eqvafford_$name.txt" ]]; then
-      local args=(--config "configs/train_eqvafford_$name.yaml" --data "$labels" --init-from "$start"
-                  --out "$out" --threads "${THREADS:-2}")
-      if has_state "$out"; then $bin train "${args[@]}" --resume; else $bin train "${args[@]}"; fi
-      record "train_eqvafford_$name"
-    fi
+    train_once "train_eqvafford_$name" "$out" --config "configs/train_eqvafford_$name.yaml" --data "$labels" \
+      --init-from "$start"
     start=$out/checkpoint.pt
   done
-  ship_run "$out" "$labels" "train_eqvafford_$name" "${MODELS_DIR:-models/v2}/eqvafford_part_kind"
+  ship_run "$out" "$labels" "train_eqvafford_$name" "$models/eqvafford_part_kind"
 }
 
 eval_dir=${EVAL_DIR:-models/v2/eval}  # small JSON, committed (a test points it elsewhere)
@@ -145,7 +146,7 @@ eval_cell() {  # eval_cell MODEL SETTING SPLIT VARIANT: one cell of release 2's 
     kind_prior+clearance) args=(--benchmark v2 --data "$held" "${prior[@]}" --clearance)
                           checkpoint=${model}_part_kind ;;
   esac
-  OMP_NUM_THREADS=1 $bin evaluate --checkpoint "${MODELS_DIR:-models/v2}/$checkpoint/checkpoint.pt" --setting "$setting" \
+  OMP_NUM_THREADS=1 $bin evaluate --checkpoint "$models/$checkpoint/checkpoint.pt" --setting "$setting" \
     --split "$split" --episodes "${EPISODES:-200}" "${args[@]}" --out "$out"  # written whole or not at all
 }
 
@@ -210,7 +211,7 @@ status() {
       printf '%-38s not done\n' "$name"
     fi
   done
-  for part in "${offline_sets[@]}" heldout_test_shapes heldout_test_cats; do
+  for part in "${offline_sets[@]}" "${heldout_splits[@]/#/heldout_}"; do
     d=$root/data/$part
     if [[ -f $root/.collected_$part ]]; then
       printf '%-38s collected\n' "data/$part"
