@@ -111,20 +111,19 @@ def follow(*, scene, target: PartInfo, p_B: np.ndarray, X_WB_start, q_cmd: np.nd
         # The part's last increment, scaled to move the tracked point one segment on.
         p_prev, p_now = X_WB_prev @ p_B, X_WB @ p_B
         chord = p_now - p_prev
+        length = float(np.linalg.norm(chord))
         R_inc = X_WB.rotation().matrix() @ X_WB_prev.rotation().matrix().T
         # A point near the hinge moves little for a large turn: the turn ahead is capped, so one
         # segment never takes the hand toward gimbal lock from a frame just re-based.
-        scale = min(config.segment / max(float(np.linalg.norm(chord)), 1e-9),
-                    MAX_SEGMENT_TURN / max(_angle(R_inc), 1e-9))
+        scale = min(config.segment / max(length, 1e-9), MAX_SEGMENT_TURN / max(_angle(R_inc), 1e-9))
         R_ahead = _scaled_rotation(R_inc, scale)
         R_WB_next = R_ahead @ X_WB.rotation().matrix()
         if _angle(R_WB_next @ R_WB0.T) > np.deg2rad(config.max_turn_deg):
             stop = "max_turn"
             break
         # The next chord points (1 + scale)/2 increments further round than the last one.
-        direction = _scaled_rotation(R_inc, (1.0 + scale) / 2.0) @ (chord / np.linalg.norm(chord))
-        X_WB_next = RigidTransform(RotationMatrix(R_WB_next), p_now + scale * np.linalg.norm(chord) * direction
-                                   - R_WB_next @ p_B)
+        direction = _scaled_rotation(R_inc, (1.0 + scale) / 2.0) @ (chord / length)
+        X_WB_next = RigidTransform(RotationMatrix(R_WB_next), p_now + scale * length * direction - R_WB_next @ p_B)
         X_WG_next = X_WB_next @ X_BG
         if _angle(X_WF.rotation().matrix().T @ X_WG_next.rotation().matrix()) > REBASE:
             X_WG_cmd = pose_from_flight_q(X_WF=X_WF, q=q_cmd)
