@@ -187,5 +187,5 @@ def test_feature_spreads_tell_the_shipped_baseline_collapsed_and_a_sound_encoder
     assert main(["evaluate", "--checkpoint", str(ROOT / "models/where2act_pushpull_z/checkpoint.pt"), "--episodes",
                  "0", "--split", "train-cats", "--data", str(held_out), "--out", str(out)]) == 0
     stored = __import__("json").loads(out.read_text())["feature_spread"]
-    assert list(stored) == list(levels) and min(stored.values()) < COLLAPSED
+    assert stored == feature_spreads(policy=shipped, data=held_out, setting="z")
     assert "(collapsed at " in capsys.readouterr().out
